@@ -1,0 +1,45 @@
+"""What one reach interaction returns (SPEC §3), shared by every world (robot, toy, real).
+
+All fields carry the batch axes of the actions in front.  The orientation part of the effect is
+the *rotation vector* (axis × angle, radians, world frame) of the object's relative rotation
+``q_final ⊗ q_initial⁻¹``; it is zero for no rotation and ≈ π/2 in magnitude for a toppled cylinder.
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+N_WAYPOINTS = 60  # §7.2: 60 points sampled from the joint-space spline
+
+# Physical categories of an interaction (world ground truth, not the learner's clusters).
+MISS, PUSH, GRASP, INVALID = 0, 1, 2, 3
+CATEGORY_NAMES = ("miss", "push", "grasp", "invalid")
+
+
+@struct.dataclass
+class Outcome:
+    effect: jax.Array        # (..., 6) float32: Δposition (m, world), Δorientation (rotation vector, rad)
+    hand: jax.Array          # (..., 60, 3) float32: measured tool-point position at each waypoint instant (m)
+    contact: jax.Array       # (...,) bool: the gripper or arm touched the object
+    contact_time: jax.Array  # (...,) int32: waypoint index of first contact, -1 when none
+    valid: jax.Array         # (...,) bool: False for IK failure, NaN or unstable physics
+    lifted: jax.Array        # (...,) float32: final object height minus initial height (m)
+
+
+# An object counts as grasped when it ends held at least this far above where it started.  The final
+# waypoint is 15 cm above the object's centre, so a held object rises ≈ 15 cm; a toppled one sinks.
+GRASP_LIFT_M = 0.05
+# Below these the object did not move: a miss (unless a contact was seen).
+MOVE_EPS_M = 0.005
+ROTATE_EPS_RAD = 0.05
+
+
+def categorize(outcome: Outcome) -> jax.Array:
+    """Physical category per interaction: MISS / PUSH / GRASP / INVALID (int32, batch shape)."""
+    moved = (jnp.linalg.norm(outcome.effect[..., :3], axis=-1) > MOVE_EPS_M) | (
+        jnp.linalg.norm(outcome.effect[..., 3:], axis=-1) > ROTATE_EPS_RAD
+    )
+    touched = outcome.contact | moved
+    cat = jnp.where(outcome.lifted > GRASP_LIFT_M, GRASP, jnp.where(touched, PUSH, MISS))
+    return jnp.where(outcome.valid, cat, INVALID).astype(jnp.int32)

@@ -1,0 +1,64 @@
+"""The parameterised reach action a = (x, y, z, θ, ϑ) (thesis §7.1–§7.2, SPEC §2).
+
+(x, y, z) is the approach vector: the approach position is P = object_centre − (x, y, z).
+θ ∈ [−π, π] is the wrist rotation about the table normal, ϑ ∈ [0, 5] the aperture (0 open, 5 closed).
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from lppa_jax.world.config import DEFAULT, WorldConfig
+
+ACTION_DIM = 5
+APERTURE_MAX = 5.0
+FEATURE_DIM = 6  # (x, y, z, cos θ, sin θ, ϑ): the linear-model representation of an action
+
+
+def sample_actions(key: jax.Array, n: int, config: WorldConfig = DEFAULT) -> jax.Array:
+    """n uniform actions (n, 5) per §7.2: P uniform on the lateral surface of the approach cylinder."""
+    key_az, key_h, key_theta, key_ap = jax.random.split(key, 4)
+    azimuth = jax.random.uniform(key_az, (n,), minval=-jnp.pi, maxval=jnp.pi)
+    height = config.approach_band_bottom + config.approach_band_height * jax.random.uniform(key_h, (n,))
+    cx, cy, cz = config.object_center
+    approach = jnp.stack(
+        [cx + config.approach_radius * jnp.cos(azimuth), cy + config.approach_radius * jnp.sin(azimuth), height],
+        axis=-1,
+    )
+    vector = jnp.asarray([cx, cy, cz]) - approach
+    theta = jax.random.uniform(key_theta, (n, 1), minval=-jnp.pi, maxval=jnp.pi)
+    aperture = jax.random.uniform(key_ap, (n, 1), minval=0.0, maxval=APERTURE_MAX)
+    return jnp.concatenate([vector, theta, aperture], axis=-1).astype(jnp.float32)
+
+
+def approach_position(action: jax.Array, config: WorldConfig = DEFAULT) -> jax.Array:
+    """P = object_centre − (x, y, z); batch axes in front."""
+    return jnp.asarray(config.object_center, dtype=action.dtype) - action[..., :3]
+
+
+def task_waypoints(action: jax.Array, config: WorldConfig = DEFAULT) -> jax.Array:
+    """(..., 3, 3): approach position, object centre, final position (approach mirrored, raised)."""
+    centre = jnp.broadcast_to(jnp.asarray(config.object_center, dtype=action.dtype), action[..., :3].shape)
+    approach = centre - action[..., :3]
+    final = centre + action[..., :3] + jnp.asarray([0.0, 0.0, config.final_rise], dtype=action.dtype)
+    return jnp.stack([approach, centre, final], axis=-2)
+
+
+def action_features(action: jax.Array) -> jax.Array:
+    """(..., 6) linear-model features: θ enters as (cos θ, sin θ) because it is circular (SPEC §2)."""
+    theta = action[..., 3:4]
+    return jnp.concatenate([action[..., :3], jnp.cos(theta), jnp.sin(theta), action[..., 4:5]], axis=-1)
+
+
+def in_action_space(action: jax.Array, config: WorldConfig = DEFAULT, tol: float = 1e-4) -> jax.Array:
+    """True where an action lies in the §7.2 sampling domain (radius, height band, θ and ϑ ranges)."""
+    radius = jnp.linalg.norm(action[..., :2], axis=-1)
+    height = config.object_center[2] - action[..., 2]
+    return (
+        (jnp.abs(radius - config.approach_radius) < tol + 1e-3)
+        & (height >= config.approach_band_bottom - tol)
+        & (height <= config.approach_band_bottom + config.approach_band_height + tol)
+        & (jnp.abs(action[..., 3]) <= jnp.pi + tol)
+        & (action[..., 4] >= -tol)
+        & (action[..., 4] <= APERTURE_MAX + tol)
+    )

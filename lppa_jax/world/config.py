@@ -1,0 +1,83 @@
+"""Everything about the simulated world a user may change, in one frozen (hashable, static) config.
+
+Every value is SI (metres, seconds, radians, kilograms, newtons).  The reasons for each choice the
+thesis leaves open are in docs/DESIGN.md ("World layout").
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+
+@dataclasses.dataclass(frozen=True)
+class WorldConfig:
+    # --- object (§7: identity and place fixed) ---------------------------------------------------
+    object_radius: float = 0.035          # m; the gripper (15.5 cm max opening) encloses it
+    object_height: float = 0.12           # m
+    object_mass: float = 0.3              # kg
+    object_xy: tuple[float, float] = (0.70, 0.0)  # m, in front of the robot base (base at origin, facing +x)
+    object_friction: float = 1.0          # rubber-padded fingertips on a plastic/cardboard cylinder
+
+    # --- action sampling (§7.2) ------------------------------------------------------------------
+    approach_radius: float = 0.30         # m, imaginary cylinder around the object's axis
+    approach_band_bottom: float = 0.05    # m above the table
+    approach_band_height: float = 0.05    # m
+    final_rise: float = 0.15              # m: final position = approach mirrored through the centre, raised
+
+    # --- timing (SPEC §1 physics budget: ≤ ~1000 steps per interaction) ------------------------------
+    timestep: float = 0.0025              # s
+    substeps: int = 14                    # physics steps per waypoint (control + reflex update rate)
+    segment_waypoints: tuple[int, int, int] = (20, 20, 20)  # home→approach, approach→centre, centre→final
+    settle_steps: int = 160               # steps after the last waypoint before the object pose is read
+
+    # --- arm control ------------------------------------------------------------------------------
+    arm_kp: float = 3000.0                # N·m/rad, position servo (arm gravity-compensated, see DESIGN)
+    arm_damping: float = 120.0            # N·m·s/rad joint damping
+    arm_force_limit: float = 330.0        # N·m (UR10 base/shoulder joint torque class)
+
+    # --- gripper (Robotiq 3-Finger datasheet: stroke 155 mm, 22–110 mm/s, grip 15–60 N) --------------
+    finger_close_speed: float = 1.0       # rad/s of the proximal joint ≈ 110 mm/s at the fingertip
+    finger_kp: float = 20.0               # N·m/rad
+    finger_damping: float = 0.5
+    finger_force_limit: float = 3.0       # N·m per joint ≈ 60 N at a 5 cm lever
+
+    # --- inverse kinematics -------------------------------------------------------------------------
+    ik_iterations: int = 60
+    ik_tolerance: float = 1e-3            # m; larger residual ⇒ target unreachable (valid=False)
+
+    @property
+    def n_waypoints(self) -> int:
+        return sum(self.segment_waypoints)
+
+    @property
+    def object_center(self) -> tuple[float, float, float]:
+        return (self.object_xy[0], self.object_xy[1], self.object_height / 2)
+
+    @property
+    def steps_per_interaction(self) -> int:
+        return self.n_waypoints * self.substeps + self.settle_steps
+
+    def validate(self) -> "WorldConfig":
+        """Raise ValueError naming the first out-of-range field; returns self."""
+        checks = [
+            ("object_radius", 0.01 <= self.object_radius <= 0.07, "in [0.01, 0.07] m (the gripper must enclose it)"),
+            ("object_height", 0.04 <= self.object_height <= 0.30, "in [0.04, 0.30] m"),
+            ("object_mass", 0.01 <= self.object_mass <= 5.0, "in [0.01, 5] kg"),
+            ("approach_radius", 0.05 <= self.approach_radius <= 0.6, "in [0.05, 0.6] m"),
+            ("timestep", 1e-4 <= self.timestep <= 0.005, "in [0.0001, 0.005] s"),
+            ("substeps", 1 <= self.substeps <= 100, "in [1, 100]"),
+            ("settle_steps", 0 <= self.settle_steps <= 2000, "in [0, 2000]"),
+            ("segment_waypoints", len(self.segment_waypoints) == 3 and min(self.segment_waypoints) >= 1
+             and sum(self.segment_waypoints) == 60, "three positive counts summing to 60 (§7.2)"),
+            ("finger_close_speed", 0.05 <= self.finger_close_speed <= 20, "in [0.05, 20] rad/s"),
+            ("ik_iterations", 1 <= self.ik_iterations <= 1000, "in [1, 1000]"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"world config: {name}={getattr(self, name)!r} out of range; must be {allowed}")
+        if math.hypot(*self.object_xy) < 0.35:
+            raise ValueError(f"world config: object_xy={self.object_xy!r} too close to the robot base (< 0.35 m)")
+        return self
+
+
+DEFAULT = WorldConfig()
