@@ -1,0 +1,37 @@
+"""Throughput benchmarks: ``python -m experiments.bench {world,split,sweep} [--json FILE]``.
+
+Each subcommand lives in its own module (experiments/bench_<name>.py) exposing ``main(argv)``.
+Timings are printed as tables and ratios measured in the same run; tests never assert them.
+"""
+from __future__ import annotations
+
+import importlib
+import sys
+
+SUBCOMMANDS = {
+    "world": "physics throughput of each engine at several batch widths (SPEC §11)",
+    "split": "jitted 60-candidate split scoring vs a numpy/sklearn loop (SPEC §5.5)",
+    "sweep": "targets T1–T4 of the speed-and-scale work",
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] in ("-h", "--help") or argv[0] not in SUBCOMMANDS:
+        print("usage: python -m experiments.bench {world,split,sweep} [--json FILE] [options]\n")
+        for name, what in SUBCOMMANDS.items():
+            print(f"  {name:6s} {what}")
+        if argv and argv[0] not in ("-h", "--help"):
+            print(f"\nerror: unknown benchmark {argv[0]!r}", file=sys.stderr)
+            return 2
+        return 0
+    try:
+        module = importlib.import_module(f"experiments.bench_{argv[0]}")
+    except ModuleNotFoundError:
+        print(f"error: benchmark {argv[0]!r} is not implemented yet", file=sys.stderr)
+        return 2
+    return module.main(argv[1:])
+
+
+if __name__ == "__main__":
+    sys.exit(main())
