@@ -1,0 +1,1 @@
+"""Figures of the thesis reproduced from sweep results (matplotlib, Agg backend; files only)."""
