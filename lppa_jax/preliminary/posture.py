@@ -50,12 +50,15 @@ class PostureConfig:
     ae_batch_size: int = 50
     ae_learning_rate: float = 2e-3
     tsne_perplexity: float = 30.0
+    tsne_max_iter: int = 1000  # scikit-learn's default; >= 250
 
     def __post_init__(self):
         for name in ("n_train_per_class", "n_test_per_class", "image_size", "render_scale", "code_dim",
                      "ae_epochs", "ae_batch_size"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.tsne_max_iter < 250:
+            raise ValueError(f"tsne_max_iter must be >= 250 (scikit-learn), got {self.tsne_max_iter}")
         if self.image_size % 4:
             raise ValueError(f"image_size must be a multiple of 4 (two stride-2 convolutions), got {self.image_size}")
         if self.ae_batch_size > 2 * self.n_train_per_class:
@@ -292,12 +295,13 @@ def train_autoencoder(key: jax.Array, images: jax.Array, config: PostureConfig) 
 # t-SNE and separation
 
 
-def tsne_embed(codes: np.ndarray, seed: int, perplexity: float) -> np.ndarray:
+def tsne_embed(codes: np.ndarray, seed: int, perplexity: float, max_iter: int = 1000) -> np.ndarray:
     """scikit-learn t-SNE of all codes at once (it cannot embed new points): (n, code_dim) -> (n, 2)."""
     from sklearn.manifold import TSNE
 
     perplexity = min(perplexity, (len(codes) - 1) / 3.0)
-    return TSNE(n_components=2, perplexity=perplexity, init="pca", random_state=seed).fit_transform(
+    return TSNE(n_components=2, perplexity=perplexity, init="pca", random_state=seed,
+                max_iter=max_iter).fit_transform(
         np.asarray(codes, np.float64)).astype(np.float32)
 
 
