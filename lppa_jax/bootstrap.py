@@ -1,0 +1,212 @@
+"""Bootstrapping (thesis §6.1, §8.1.1–§8.1.2; SPEC §4): effect clustering, latent space, initial regions.
+
+Runs once per run, on the host, with scikit-learn and numpy (off the hot path).  Its result is a plain
+``BootstrapResult`` of numpy arrays that ``learner.init`` turns into the learner's pytree; the latent
+transform is a linear map ``latent = action_features(a) @ matrix + offset`` usable in JAX.
+
+Steps:
+1. Interactions without contact (misses) and invalid ones are counted and left out (§6.1).
+2. Effects are scaled per component by a physical unit (Δposition / 2 cm, Δorientation / 0.25 rad: the
+   prediction tolerances, so 1 unit = 1 tolerance) and spectrally clustered into 2 clusters (Gaussian
+   affinity, width half the 15 cm final rise).
+3. The cluster whose mean raises the object (mean Δz above ``outcome.GRASP_LIFT_M``) is *grasp*.
+4. Latent axis 1: Fisher's LDA discriminant of the two clusters on the standardised 6 action features
+   (θ as cos/sin).  Latent axis 2 (2-class LDA has only one): the action direction along which the
+   (scaled) effects change fastest *within* the clusters — the leading left singular vector of the
+   within-cluster least-squares map from standardised features to scaled effects — made orthogonal to
+   axis 1.  Both axes are centred and scaled to unit variance over the contact interactions.
+5. The initial regions are the latent bounding boxes of the two clusters (Fig. 8.1).
+
+Degenerate data is reported in ``note`` (and ``degenerate=True``), never hidden:
+* fewer than ``min_contacts`` contact interactions: one region (family by its mean lift) over all valid
+  interactions, latent axes = the two leading within-data effect-regression directions;
+* clustering yields a cluster with fewer than 2 members: one region, as above, over the contacts;
+* no cluster raises the object (only push-like effects) or both do: the two clusters are kept as two
+  regions and both get the same family name.
+"""
+from __future__ import annotations
+
+import dataclasses
+import warnings
+
+import numpy as np
+
+from lppa_jax.forward_model import POS_TOL_M, ROT_TOL_RAD
+from lppa_jax.outcome import GRASP_LIFT_M, INVALID, MISS, PUSH as CAT_PUSH, GRASP as CAT_GRASP, categorize
+from lppa_jax.regions import GRASP, PUSH
+
+
+@dataclasses.dataclass
+class BootstrapResult:
+    actions: np.ndarray          # (N, 5) float32 bootstrap actions (memory rows 0..N−1)
+    effects: np.ndarray          # (N, 6) float32 effects in physical units, 0 where invalid
+    valid: np.ndarray            # (N,) bool
+    feature_mean: np.ndarray     # (6,) float32 standardisation of action features (valid interactions)
+    feature_std: np.ndarray      # (6,) float32
+    matrix: np.ndarray           # (6, 2) float32 latent = features @ matrix + offset
+    offset: np.ndarray           # (2,) float32
+    labels: np.ndarray           # (N,) int32 initial region of each interaction, −1 excluded
+    region_family: np.ndarray    # (k,) int32 PUSH / GRASP per initial region (k = 1 or 2)
+    lo: np.ndarray               # (k, 2) float32 latent boxes
+    hi: np.ndarray               # (k, 2) float32
+    categories: np.ndarray       # (N,) int32 physical categories (outcome.categorize)
+    cluster_sizes: dict          # {"grasp": n, "push": n} (contact interactions per named cluster)
+    degenerate: bool = False
+    note: str = ""
+
+    @property
+    def fractions(self) -> dict:
+        n = max(len(self.categories), 1)
+        return {
+            "grasp_fraction": float(np.sum(self.categories == CAT_GRASP) / n),
+            "push_fraction": float(np.sum(self.categories == CAT_PUSH) / n),
+            "miss_fraction": float(np.sum(self.categories == MISS) / n),
+            "invalid_fraction": float(np.sum(self.categories == INVALID) / n),
+        }
+
+
+def scale_effects(effects: np.ndarray, pos_unit: float = POS_TOL_M, rot_unit: float = ROT_TOL_RAD) -> np.ndarray:
+    return np.concatenate([effects[:, :3] / pos_unit, effects[:, 3:] / rot_unit], axis=1)
+
+
+def features_np(actions: np.ndarray) -> np.ndarray:
+    th = actions[:, 3:4]
+    return np.concatenate([actions[:, :3], np.cos(th), np.sin(th), actions[:, 4:5]], axis=1).astype(np.float64)
+
+
+# Kernel width of the clustering affinity, in metres: half of the 15 cm rise of the final waypoint
+# (WorldConfig.final_rise), the one effect scale the task itself fixes.  Effects closer than about half a
+# lift are similar.  In scaled units: 0.075 m / 2 cm = 3.75.
+KERNEL_WIDTH_M = 0.075
+
+
+def cluster_effects(scaled: np.ndarray, seed: int, kernel_width: float = KERNEL_WIDTH_M / POS_TOL_M) -> np.ndarray:
+    """Spectral clustering of scaled effects into 2 clusters (0/1 labels), Gaussian affinity of width
+    ``kernel_width`` scaled units: exp(−d² / (2 w²)).  Discrete label assignment (cluster_qr) so that
+    the result does not depend on a k-means restart."""
+    from sklearn.cluster import SpectralClustering
+
+    model = SpectralClustering(
+        n_clusters=2, affinity="rbf", gamma=1.0 / (2.0 * kernel_width**2),
+        assign_labels="cluster_qr", random_state=seed,
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # "graph is not fully connected": reported through the result
+        return model.fit_predict(scaled).astype(np.int32)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / max(np.linalg.norm(v), 1e-12)
+
+
+def _effect_directions(z: np.ndarray, y: np.ndarray, groups: np.ndarray) -> np.ndarray:
+    """(6, 6) feature-space directions ordered by how fast the effects change along them (within groups)."""
+    zc, yc = z.copy(), y.copy()
+    for g in np.unique(groups):
+        m = groups == g
+        zc[m] -= zc[m].mean(0)
+        yc[m] -= yc[m].mean(0)
+    b = np.linalg.solve(zc.T @ zc + 1e-3 * len(zc) * np.eye(z.shape[1]), zc.T @ yc)  # (6 feat, 6 effect)
+    u, _, _ = np.linalg.svd(b)
+    return u.T
+
+
+def _second_axis(first: np.ndarray, directions: np.ndarray) -> np.ndarray:
+    for d in directions:
+        v = d - (d @ first) * first
+        if np.linalg.norm(v) > 1e-3:
+            return _sign(_unit(v))
+    return _sign(_unit(np.linalg.svd(np.eye(len(first)) - np.outer(first, first))[0][:, 0]))
+
+
+def _sign(v: np.ndarray) -> np.ndarray:
+    return v if v[np.argmax(np.abs(v))] >= 0 else -v
+
+
+def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10) -> BootstrapResult:
+    """Bootstrap from N uniform interactions: ``actions`` (N, 5), ``outcome`` an Outcome (numpy or jax)."""
+    actions = np.asarray(actions, np.float32)
+    categories = np.asarray(categorize(outcome))
+    valid = np.asarray(outcome.valid, bool)
+    effects = np.where(valid[:, None], np.nan_to_num(np.asarray(outcome.effect, np.float32)), 0.0).astype(np.float32)
+    n = len(actions)
+    if n < 2 or not valid.any():
+        raise ValueError(f"bootstrap: {int(valid.sum())} valid interactions of {n}; need at least 2")
+    feats = features_np(actions)
+    mean = feats[valid].mean(0)
+    std = np.maximum(feats[valid].std(0), 1e-6)
+    z_all = (feats - mean) / std
+    scaled = scale_effects(effects.astype(np.float64))
+    contact = (categories == CAT_PUSH) | (categories == CAT_GRASP)
+    notes, degenerate = [], False
+
+    labels_c = None
+    if contact.sum() >= min_contacts:
+        labels_c = cluster_effects(scaled[contact], seed)
+        if min(np.sum(labels_c == 0), np.sum(labels_c == 1)) < 2:
+            notes.append("spectral clustering put fewer than 2 interactions in one cluster: one region")
+            labels_c = None
+    else:
+        notes.append(f"only {int(contact.sum())} contact interactions (< {min_contacts}): one region over all valid ones")
+
+    if labels_c is None:  # one region
+        degenerate = True
+        member = contact if contact.sum() >= 2 else valid
+        z, y = z_all[member], scaled[member]
+        dirs = _effect_directions(z, y, np.zeros(len(z), int))
+        first = _sign(_unit(dirs[0]))
+        second = _second_axis(first, dirs[1:])
+        lifted = effects[member, 2].mean() > GRASP_LIFT_M
+        region_family = np.asarray([GRASP if lifted else PUSH], np.int32)
+        labels = np.where(member, 0, -1).astype(np.int32)
+        notes.append(f"the single region is named {'grasp' if lifted else 'push'} by its mean lift")
+    else:
+        lift = np.asarray([effects[contact][labels_c == c, 2].mean() for c in (0, 1)])
+        grasp_cluster = int(np.argmax(lift))
+        family_of_cluster = np.where(np.arange(2) == grasp_cluster, GRASP, PUSH)
+        raises = lift > GRASP_LIFT_M
+        if not raises.any():
+            degenerate = True
+            family_of_cluster[:] = PUSH
+            notes.append("no cluster raises the object: only push-like effects were seen; both regions are push")
+        elif raises.all():
+            degenerate = True
+            family_of_cluster[:] = GRASP
+            notes.append("both clusters raise the object: only grasp-like effects were seen; both regions are grasp")
+        # region 0 = push cluster, region 1 = grasp cluster (when named apart)
+        order = [1 - grasp_cluster, grasp_cluster]
+        region_family = family_of_cluster[order].astype(np.int32)
+        labels = np.full(n, -1, np.int32)
+        lab_region = np.where(labels_c == order[0], 0, 1)
+        labels[np.flatnonzero(contact)] = lab_region
+        z, y = z_all[contact], scaled[contact]
+        m0, m1 = z[lab_region == 0].mean(0), z[lab_region == 1].mean(0)
+        zc = np.where((lab_region == 0)[:, None], z - m0, z - m1)
+        sw = zc.T @ zc / len(z) + 1e-3 * np.eye(z.shape[1])
+        first = _unit(np.linalg.solve(sw, m1 - m0))  # region 1 (grasp) on the positive side
+        second = _second_axis(first, _effect_directions(z, y, lab_region))
+
+    member = labels >= 0
+    w = np.stack([first, second], axis=1)                    # (6, 2) in standardised space
+    proj = z_all[member] @ w
+    centre, spread = proj.mean(0), np.maximum(proj.std(0), 1e-6)
+    matrix = (w / std[:, None]) / spread[None, :]
+    offset = (-(mean / std) @ w - centre) / spread
+    latent = (feats @ matrix + offset)
+    k = len(region_family)
+    lo = np.stack([latent[labels == r].min(0) for r in range(k)]) - 1e-4
+    hi = np.stack([latent[labels == r].max(0) for r in range(k)]) + 1e-4
+    names = {PUSH: "push", GRASP: "grasp"}
+    sizes = {"grasp": 0, "push": 0}
+    for r in range(k):
+        sizes[names[int(region_family[r])]] += int(np.sum(labels == r))
+    if labels_c is not None and min(np.sum(labels == 0), np.sum(labels == 1)) < 10:
+        notes.append("one cluster has fewer than 10 interactions")
+    return BootstrapResult(
+        actions=actions, effects=effects, valid=valid,
+        feature_mean=mean.astype(np.float32), feature_std=std.astype(np.float32),
+        matrix=matrix.astype(np.float32), offset=offset.astype(np.float32), labels=labels,
+        region_family=region_family, lo=lo.astype(np.float32), hi=hi.astype(np.float32),
+        categories=categories.astype(np.int32), cluster_sizes=sizes, degenerate=degenerate,
+        note="; ".join(notes),
+    )

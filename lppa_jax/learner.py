@@ -1,0 +1,304 @@
+"""The LPPA learner in ask/tell form (thesis §6.2–§6.4, SPEC §5, §10).
+
+    state = init(config, bootstrap_result, params, key)
+    actions, region = propose(state, key)          # ask: ε-greedy region by LP, action sampled in it
+    outcome = world(actions)                        # any world: toy, MJX, C engine, a real robot
+    state = observe(state, actions, region, outcome)  # tell: predict-before-execute γ, learn, split
+
+Everything is written for one run; batch axes (seeds × strategies) are added with ``vmap`` by the caller.
+The state is one pytree of fixed shapes.  Structural sizes are static (``LearnerConfig``, carried in the
+state's tree structure); numeric hyper-parameters are traced (``LearnerParams``) so that they, and the
+strategy, can differ between the rows of one vmapped batch.
+
+Interactions live in a global per-run memory (row = time: bootstrap rows 0..N−1, then one row per
+``observe``); regions own interactions through index buffers (see ``regions``).
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from lppa_jax import forward_model as fm
+from lppa_jax import progress, strategies
+from lppa_jax.outcome import Outcome
+from lppa_jax.regions import LatentMap, Regions, append_index, make_regions, sample_in_box, to_latent
+from lppa_jax.splitting import (N_CUTS, SplitLog, apply_split, choose_cut, empty_log, score_candidates,
+                                split_candidates)
+from lppa_jax.world.config import DEFAULT, WorldConfig
+
+# Samples a child must own for its 7-parameter local linear fit to count (10 per parameter; see design).
+MIN_CHILD = 10 * fm.N_PARAMS
+# Split when a region owns more than this many interactions (see docs/design/learner.md).
+SPLIT_THRESHOLD = 4 * MIN_CHILD
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnerConfig:
+    """Static structure (hashable; changing it recompiles)."""
+
+    memory_size: int = 3000      # rows of the interaction memory: bootstrap + loop interactions
+    max_regions: int = 64        # region slots (initial regions + 2 per split)
+    capacity: int = 512          # members per region (≥ split threshold + 1 and ≥ the initial clusters)
+    gamma_len: int = 64          # γ history per region (≥ τ + ω + 1)
+    sample_attempts: int = 512   # rejection-sampling candidates per proposal
+    n_cuts: int = N_CUTS         # cut values per latent dimension
+    world: WorldConfig = DEFAULT  # the action space
+
+    @property
+    def max_splits(self) -> int:
+        return self.max_regions // 2
+
+    def validate(self) -> "LearnerConfig":
+        for name in ("memory_size", "max_regions", "capacity", "gamma_len", "sample_attempts", "n_cuts"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"learner config: {name}={getattr(self, name)} must be ≥ 1")
+        if self.max_regions < 2:
+            raise ValueError(f"learner config: max_regions={self.max_regions} must be ≥ 2")
+        return self
+
+
+@struct.dataclass
+class LearnerParams:
+    """Traced hyper-parameters (thesis defaults); may differ between vmapped runs."""
+
+    epsilon: jax.Array = 0.10                      # §6.3 ε-greedy
+    tau: jax.Array = progress.TAU                  # §6.3
+    omega: jax.Array = progress.OMEGA              # §6.3
+    pos_tol: jax.Array = fm.POS_TOL_M              # m
+    rot_tol: jax.Array = fm.ROT_TOL_RAD            # rad
+    ridge: jax.Array = fm.RIDGE
+    split_threshold: jax.Array = SPLIT_THRESHOLD   # split when owned interactions exceed this
+    min_child: jax.Array = MIN_CHILD               # degenerate-child guard
+    strategy: jax.Array = strategies.LPPA          # strategies.LPPA / RANDOM / VARIANCE
+
+    def as_arrays(self) -> "LearnerParams":
+        ints = {"tau", "omega", "split_threshold", "min_child", "strategy"}
+        return LearnerParams(**{f.name: jnp.asarray(getattr(self, f.name), jnp.int32 if f.name in ints else jnp.float32)
+                                for f in dataclasses.fields(self)})
+
+    def validate(self, config: LearnerConfig) -> "LearnerParams":
+        """ValueError naming the first out-of-range field (host-side, concrete values)."""
+        v = {f.name: np.asarray(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        checks = [
+            ("epsilon", np.all((v["epsilon"] >= 0) & (v["epsilon"] <= 1)), "in [0, 1]"),
+            ("tau", np.all(v["tau"] >= 1), "≥ 1"),
+            ("omega", np.all(v["omega"] >= 0), "≥ 0"),
+            ("tau", np.all(v["tau"] + v["omega"] + 1 <= config.gamma_len), f"with ω: τ + ω + 1 ≤ gamma_len={config.gamma_len}"),
+            ("pos_tol", np.all(v["pos_tol"] > 0), "> 0 m"),
+            ("rot_tol", np.all(v["rot_tol"] > 0), "> 0 rad"),
+            ("ridge", np.all(v["ridge"] > 0), "> 0"),
+            ("min_child", np.all(v["min_child"] >= 1), "≥ 1"),
+            ("split_threshold", np.all(v["split_threshold"] >= 2 * v["min_child"]), "≥ 2 · min_child"),
+            ("split_threshold", np.all(v["split_threshold"] < config.capacity), f"< capacity={config.capacity}"),
+            ("strategy", np.all(np.isin(v["strategy"], [0, 1, 2])), "0 (lppa), 1 (random) or 2 (variance)"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"learner params: {name}={v[name].tolist()!r} out of range; must be {allowed}")
+        return self
+
+
+@struct.dataclass
+class Memory:
+    """A run's interactions, row = time (bootstrap first)."""
+
+    actions: jax.Array   # (M, 5) float32
+    latent: jax.Array    # (M, 2) float32 latent image of the action
+    effect: jax.Array    # (M, 6) float32 physical units; 0 where invalid
+    valid: jax.Array     # (M,) bool (False also for rows not written yet)
+    scored: jax.Array    # (M,) bool: predicted before execution (loop interactions, not bootstrap)
+    correct: jax.Array   # (M,) bool: that prediction was within tolerance
+    region: jax.Array    # (M,) int32 region drawn for / initial cluster region; −1 none
+    family: jax.Array    # (M,) int32 family of that region; −1 none
+
+
+@struct.dataclass
+class LearnerState:
+    memory: Memory
+    regions: Regions
+    splits: SplitLog
+    latent_map: LatentMap
+    scaler: fm.FeatureScaler
+    params: LearnerParams
+    key: jax.Array           # () key for split candidates (folded with time)
+    t: jax.Array             # () int32 rows written (next row index)
+    n_invalid: jax.Array     # () int32 invalid interactions observed after bootstrap
+    n_fallback: jax.Array    # () int32 proposals whose action fell outside its region box
+    n_dropped: jax.Array     # () int32 observations beyond memory_size (not recorded)
+    config: LearnerConfig = struct.field(pytree_node=False, default=LearnerConfig())
+
+
+# ---------------------------------------------------------------------------------------------------
+# init (host)
+
+def init(config: LearnerConfig, boot, params: LearnerParams = LearnerParams(), key: jax.Array | None = None) -> LearnerState:
+    """Learner state from a ``bootstrap.BootstrapResult`` (host-side; values validated here)."""
+    config.validate()
+    params.validate(config)
+    n = len(boot.actions)
+    m = config.memory_size
+    if n > m:
+        raise ValueError(f"learner config: memory_size={m} smaller than the {n} bootstrap interactions")
+    if len(boot.region_family) > config.max_regions:
+        raise ValueError(f"learner config: max_regions={config.max_regions} < {len(boot.region_family)} initial regions")
+    key = jax.random.key(0) if key is None else key
+    latent_map = LatentMap(matrix=jnp.asarray(boot.matrix), offset=jnp.asarray(boot.offset))
+    pad = lambda x, fill, dtype: np.concatenate([np.asarray(x, dtype), np.full((m - n,) + np.shape(x)[1:], fill, dtype)])
+    actions = pad(boot.actions, 0.0, np.float32)
+    labels = np.asarray(boot.labels, np.int32)
+    fam = np.where(labels >= 0, np.asarray(boot.region_family)[np.maximum(labels, 0)], -1)
+    memory = Memory(
+        actions=jnp.asarray(actions),
+        latent=to_latent(latent_map, jnp.asarray(actions)),
+        effect=jnp.asarray(pad(boot.effects, 0.0, np.float32)),
+        valid=jnp.asarray(pad(boot.valid, False, bool)),
+        scored=jnp.zeros((m,), bool), correct=jnp.zeros((m,), bool),
+        region=jnp.asarray(pad(labels, -1, np.int32)), family=jnp.asarray(pad(fam, -1, np.int32)),
+    )
+    k = len(boot.region_family)
+    regions = make_regions(boot.lo, boot.hi, boot.region_family, [np.flatnonzero(labels == r) for r in range(k)],
+                           config.max_regions, config.capacity, config.gamma_len, born=n)
+    zero = jnp.zeros((), jnp.int32)
+    return LearnerState(
+        memory=memory, regions=regions, splits=empty_log(config.max_splits), latent_map=latent_map,
+        scaler=fm.FeatureScaler(mean=jnp.asarray(boot.feature_mean), std=jnp.asarray(boot.feature_std)),
+        params=params.as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
+        n_dropped=zero, config=config,
+    )
+
+
+# ---------------------------------------------------------------------------------------------------
+# models and learning progress
+
+def region_model(state: LearnerState, region: jax.Array) -> fm.LinearModel:
+    """Ridge model of one region, fitted on the interactions it owns."""
+    idx = state.regions.members[region]
+    mask = idx >= 0
+    rows = jnp.maximum(idx, 0)
+    design = fm.design_matrix(state.memory.actions[rows], state.scaler)
+    return fm.fit(design, state.memory.effect[rows], mask, state.params.ridge)
+
+
+def predict(state: LearnerState, action: jax.Array, region: jax.Array) -> jax.Array:
+    """(6,) the region's forward-model prediction of the effect of ``action`` (5,)."""
+    return fm.predict(region_model(state, region), fm.design_matrix(action, state.scaler))
+
+
+def region_lp(state: LearnerState) -> jax.Array:
+    """(R,) learning progress of every slot (0 for slots that are not leaves or have short histories)."""
+    idx = state.regions.gamma
+    values = jnp.where(idx >= 0, state.memory.correct[jnp.maximum(idx, 0)], False).astype(jnp.float32)
+    count = jnp.sum(idx >= 0, axis=-1)
+    lp = progress.learning_progress(values, state.params.tau, state.params.omega, count)
+    return jnp.where(state.regions.leaf, lp, 0.0)
+
+
+def family_lp(state: LearnerState) -> jax.Array:
+    """(2,) mean LP over the leaves of each family (push, grasp); 0 for a family without leaves."""
+    lp = region_lp(state)
+    fam = state.regions.family
+    out = []
+    for f in (0, 1):
+        m = state.regions.leaf & (fam == f)
+        out.append(jnp.sum(jnp.where(m, lp, 0.0)) / jnp.maximum(jnp.sum(m), 1))
+    return jnp.stack(out)
+
+
+# ---------------------------------------------------------------------------------------------------
+# ask
+
+def choose_region(state: LearnerState, key: jax.Array) -> jax.Array:
+    """ε-greedy (§6.3): a uniformly random leaf with probability ε (always for ``random``), else the leaf of
+    highest LP; ties broken uniformly at random."""
+    key_eps, key_any, key_tie = jax.random.split(key, 3)
+    leaf = state.regions.leaf
+    lp = jnp.where(leaf, region_lp(state), -jnp.inf)
+    any_leaf = jnp.argmax(jnp.where(leaf, jax.random.uniform(key_any, leaf.shape), -1.0))
+    best = leaf & (lp >= jnp.max(lp))
+    greedy = jnp.argmax(jnp.where(best, jax.random.uniform(key_tie, leaf.shape), -1.0))
+    explore = strategies.chooses_randomly(state.params.strategy) | (jax.random.uniform(key_eps) < state.params.epsilon)
+    return jnp.where(explore, any_leaf, greedy).astype(jnp.int32)
+
+
+def propose(state: LearnerState, key: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(action (5,), region ()): the next interaction of this run."""
+    key_region, key_action = jax.random.split(key)
+    region = choose_region(state, key_region)
+    action, _ = sample_in_box(key_action, state.regions.lo[region], state.regions.hi[region], state.latent_map,
+                              state.config.world, state.config.sample_attempts)
+    return action, region
+
+
+# ---------------------------------------------------------------------------------------------------
+# tell
+
+def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: Outcome) -> tuple[LearnerState, jax.Array]:
+    """Score the region's prediction (made from the state before this outcome), store the interaction,
+    and add it to the region when valid.  Returns the state and whether the region should now split."""
+    i = state.t
+    room = i < state.config.memory_size
+    valid = jnp.asarray(outcome.valid, bool) & room & state.regions.leaf[region]
+    effect = jnp.where(valid, jnp.asarray(outcome.effect, jnp.float32), 0.0)
+    predicted = predict(state, action, region)
+    correct = fm.is_correct(predicted, effect, state.params.pos_tol, state.params.rot_tol) & valid
+    z = to_latent(state.latent_map, action)
+    fam = state.regions.family[region]
+    mem = state.memory
+    w = lambda arr, v: arr.at[i].set(v, mode="drop")
+    memory = mem.replace(
+        actions=w(mem.actions, action), latent=w(mem.latent, z), effect=w(mem.effect, effect),
+        valid=w(mem.valid, valid), scored=w(mem.scored, valid), correct=w(mem.correct, correct),
+        region=w(mem.region, region), family=w(mem.family, fam),
+    )
+    reg = state.regions
+    add = lambda buf: jnp.where(valid, buf.at[region].set(append_index(buf[region], i)), buf)
+    regions = reg.replace(members=add(reg.members), gamma=add(reg.gamma),
+                          n_owned=reg.n_owned.at[region].add(valid.astype(jnp.int32)))
+    inside = jnp.all((z >= reg.lo[region]) & (z <= reg.hi[region]))
+    state = state.replace(
+        memory=memory, regions=regions, t=jnp.where(room, i + 1, i),
+        n_invalid=state.n_invalid + (room & ~jnp.asarray(outcome.valid, bool)).astype(jnp.int32),
+        n_fallback=state.n_fallback + (room & ~inside).astype(jnp.int32),
+        n_dropped=state.n_dropped + (~room).astype(jnp.int32),
+    )
+    need = valid & (regions.n_owned[region] > state.params.split_threshold) & (
+        regions.n_nodes + 2 <= state.config.max_regions)
+    return state, need
+
+
+def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """(dim, value, admissible) of the best of the 60 candidate cuts of ``region`` (one batched call)."""
+    idx = state.regions.members[region]
+    mask = idx >= 0
+    rows = jnp.maximum(idx, 0)
+    key = jax.random.fold_in(state.key, state.t)
+    dims, values = split_candidates(key, state.regions.lo[region], state.regions.hi[region], state.config.n_cuts)
+    scores = score_candidates(dims, values, state.memory.latent[rows],
+                              fm.design_matrix(state.memory.actions[rows], state.scaler),
+                              state.memory.effect[rows], mask, state.params.pos_tol, state.params.rot_tol,
+                              state.params.ridge)
+    best, ok = choose_cut(scores, state.params.min_child, strategies.splits_by_variance(state.params.strategy))
+    return dims[best], values[best], ok
+
+
+def split(state: LearnerState, region: jax.Array) -> LearnerState:
+    """Split ``region`` by its best admissible cut (unchanged state if there is none)."""
+    dim, value, ok = best_split(state, region)
+    regions, log = apply_split(state.regions, state.splits, region, dim, value, state.memory.latent, state.t - 1)
+    pick = lambda a, b: jnp.where(ok, a, b)
+    return state.replace(regions=jax.tree.map(pick, regions, state.regions),
+                         splits=jax.tree.map(pick, log, state.splits))
+
+
+def maybe_split(state: LearnerState, region: jax.Array, need: jax.Array) -> LearnerState:
+    return jax.lax.cond(need, split, lambda s, r: s, state, region)
+
+
+def observe(state: LearnerState, actions: jax.Array, region: jax.Array, outcome: Outcome) -> LearnerState:
+    """Tell the learner the outcome of ``propose``'s action: γ, memory, model data, and maybe a split."""
+    state, need = record(state, actions, region, outcome)
+    return maybe_split(state, region, need)

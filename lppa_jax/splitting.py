@@ -1,0 +1,155 @@
+"""Region partitioning (thesis §6.4, SPEC §5.5): 60 candidate cuts scored in one batched computation.
+
+When a region owns more interactions than the split threshold, 30 cut values are drawn uniformly inside
+its box in each of the 2 latent dimensions.  For each candidate the parent's interactions are divided by
+the cut, one ridge model is fitted per child on its share, and the pair is scored by the accuracy over all
+the parent's interactions, each predicted by its own child's model (on the data it was fitted to, §6.4).
+Ties in accuracy (it is a count) are broken by the lower mean squared scaled error.  The variance
+strategy instead minimises the size-weighted variance of the children's scaled effects (IAC).
+
+A candidate is admissible only if both children own at least ``min_child`` interactions (a fit on fewer
+samples than that is degenerate: with 7 parameters it would trivially fit its own data).  If no candidate
+is admissible the region is not split now; it is tried again, with fresh cuts, at its next interaction.
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from lppa_jax import forward_model as fm
+from lppa_jax.regions import Regions, keep_indices
+
+N_CUTS = 30  # §8.1.3: 30 cut values per latent dimension → 60 candidates
+
+
+@struct.dataclass
+class SplitLog:
+    """Record of every split of a run (Fig. 8.2/8.3), in order; rows ≥ n are unused (−1 / NaN)."""
+
+    t: jax.Array         # (S,) int32 memory time of the interaction that triggered the split
+    parent: jax.Array    # (S,) int32 parent slot
+    dim: jax.Array       # (S,) int32 latent dimension cut (0 or 1)
+    value: jax.Array     # (S,) float32 cut value (latent units)
+    family: jax.Array    # (S,) int32 family of the parent (regions.PUSH / GRASP)
+    children: jax.Array  # (S, 2) int32 slots of the low (< value) and high (≥ value) child
+    n: jax.Array         # () int32 splits recorded
+
+
+def empty_log(max_splits: int) -> SplitLog:
+    minus = jnp.full((max_splits,), -1, jnp.int32)
+    return SplitLog(t=minus, parent=minus, dim=minus, value=jnp.full((max_splits,), jnp.nan, jnp.float32),
+                    family=minus, children=jnp.full((max_splits, 2), -1, jnp.int32), n=jnp.zeros((), jnp.int32))
+
+
+@struct.dataclass
+class CandidateScores:
+    accuracy: jax.Array  # (K,) fraction of the parent's interactions predicted correctly by their child
+    error: jax.Array     # (K,) mean squared scaled prediction error (tie-break)
+    variance: jax.Array  # (K,) size-weighted variance of the children's scaled effects (IAC criterion)
+    n_low: jax.Array     # (K,) int32 interactions in the low child
+    n_high: jax.Array    # (K,) int32 interactions in the high child
+
+
+def split_candidates(key: jax.Array, lo: jax.Array, hi: jax.Array, n_cuts: int = N_CUTS) -> tuple[jax.Array, jax.Array]:
+    """(dims (2·n_cuts,), values (2·n_cuts,)): n_cuts values uniform in [lo_d, hi_d] for d = 0, then d = 1."""
+    u = jax.random.uniform(key, (2, n_cuts))
+    values = lo[:, None] + u * (hi - lo)[:, None]
+    dims = jnp.repeat(jnp.arange(2, dtype=jnp.int32), n_cuts)
+    return dims, values.reshape(-1)
+
+
+def score_candidate(
+    dim: jax.Array, value: jax.Array, latent: jax.Array, design: jax.Array, effects: jax.Array, mask: jax.Array,
+    pos_tol: jax.Array, rot_tol: jax.Array, ridge: jax.Array,
+) -> CandidateScores:
+    """Scores of one cut.  latent (C, 2), design (C, 7), effects (C, 6), mask (C,) over the parent's rows."""
+    high = latent[:, dim] >= value
+    w_low = mask & ~high
+    w_high = mask & high
+    model_low = fm.fit(design, effects, w_low, ridge)
+    model_high = fm.fit(design, effects, w_high, ridge)
+    pred = jnp.where(high[:, None], fm.predict(model_high, design), fm.predict(model_low, design))
+    n = jnp.maximum(jnp.sum(mask), 1).astype(jnp.float32)
+    correct = fm.is_correct(pred, effects, pos_tol, rot_tol) & mask
+    sq_err = jnp.sum(fm.scale_effect(pred - effects) ** 2, axis=-1)
+    scaled = fm.scale_effect(effects)
+
+    def child_sse(w):
+        cnt = jnp.maximum(jnp.sum(w), 1).astype(jnp.float32)
+        centre = jnp.sum(jnp.where(w[:, None], scaled, 0.0), 0) / cnt
+        return jnp.sum(jnp.where(w, jnp.sum((scaled - centre) ** 2, -1), 0.0))
+
+    return CandidateScores(
+        accuracy=jnp.sum(correct).astype(jnp.float32) / n,
+        error=jnp.sum(jnp.where(mask, sq_err, 0.0)) / n,
+        variance=(child_sse(w_low) + child_sse(w_high)) / n,
+        n_low=jnp.sum(w_low).astype(jnp.int32),
+        n_high=jnp.sum(w_high).astype(jnp.int32),
+    )
+
+
+def score_candidates(dims, values, latent, design, effects, mask, pos_tol, rot_tol, ridge) -> CandidateScores:
+    """All candidates at once (vmapped ``score_candidate``): one batched computation under jit."""
+    return jax.vmap(score_candidate, in_axes=(0, 0, None, None, None, None, None, None, None))(
+        dims, values, latent, design, effects, mask, pos_tol, rot_tol, ridge)
+
+
+def choose_cut(scores: CandidateScores, min_child: jax.Array, by_variance: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(index of the best admissible candidate, whether any is admissible).
+
+    LPPA: highest accuracy, ties to the lowest error.  Variance: lowest size-weighted variance.
+    """
+    ok = (scores.n_low >= min_child) & (scores.n_high >= min_child)
+    primary = jnp.where(by_variance, -scores.variance, scores.accuracy)
+    primary = jnp.where(ok, primary, -jnp.inf)
+    top = ok & (primary >= jnp.max(primary))
+    secondary = jnp.where(by_variance, -scores.variance, -scores.error)
+    best = jnp.argmax(jnp.where(top, secondary, -jnp.inf)).astype(jnp.int32)
+    return best, jnp.any(ok)
+
+
+def apply_split(
+    regions: Regions, log: SplitLog, region: jax.Array, dim: jax.Array, value: jax.Array,
+    memory_latent: jax.Array, t: jax.Array,
+) -> tuple[Regions, SplitLog]:
+    """Replace leaf ``region`` by two children cut at latent[dim] = value (low: <, high: ≥).
+
+    Children take the next two free slots, inherit the parent's family, the parent's interactions and its
+    γ history on their side of the cut (time order kept).  The caller checks there are two free slots.
+    """
+    a = regions.n_nodes
+    b = a + 1
+    lo, hi = regions.lo[region], regions.hi[region]
+    lo_high = lo.at[dim].set(value)
+    hi_low = hi.at[dim].set(value)
+
+    def sides(buffer):
+        z = memory_latent[jnp.maximum(buffer, 0), dim]
+        return keep_indices(buffer, z < value), keep_indices(buffer, z >= value)
+
+    mem_low, mem_high = sides(regions.members[region])
+    gam_low, gam_high = sides(regions.gamma[region])
+    owned_low = jnp.sum(mem_low >= 0).astype(jnp.int32)
+    owned_high = jnp.sum(mem_high >= 0).astype(jnp.int32)
+    fam = regions.family[region]
+    new = regions.replace(
+        lo=regions.lo.at[a].set(lo).at[b].set(lo_high),
+        hi=regions.hi.at[a].set(hi_low).at[b].set(hi),
+        leaf=regions.leaf.at[region].set(False).at[a].set(True).at[b].set(True),
+        used=regions.used.at[a].set(True).at[b].set(True),
+        family=regions.family.at[a].set(fam).at[b].set(fam),
+        parent=regions.parent.at[a].set(region).at[b].set(region),
+        born=regions.born.at[a].set(t).at[b].set(t),
+        members=regions.members.at[a].set(mem_low).at[b].set(mem_high),
+        n_owned=regions.n_owned.at[a].set(owned_low).at[b].set(owned_high),
+        gamma=regions.gamma.at[a].set(gam_low).at[b].set(gam_high),
+        n_nodes=regions.n_nodes + 2,
+    )
+    k = log.n
+    new_log = log.replace(
+        t=log.t.at[k].set(t), parent=log.parent.at[k].set(region), dim=log.dim.at[k].set(dim),
+        value=log.value.at[k].set(value), family=log.family.at[k].set(fam),
+        children=log.children.at[k].set(jnp.stack([a, b])), n=k + 1,
+    )
+    return new, new_log
