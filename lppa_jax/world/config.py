@@ -15,7 +15,7 @@ class WorldConfig:
     object_radius: float = 0.035          # m; the gripper (15.5 cm max opening) encloses it
     object_height: float = 0.12           # m
     object_mass: float = 0.3              # kg
-    object_xy: tuple[float, float] = (0.70, 0.0)  # m, in front of the robot base (base at origin, facing +x)
+    object_xy: tuple[float, float] = (0.65, 0.0)  # m, in front of the robot base (base at origin, facing +x)
     object_friction: float = 1.0          # rubber-padded fingertips on a plastic/cardboard cylinder
 
     # --- action sampling (§7.2) ------------------------------------------------------------------
@@ -26,23 +26,28 @@ class WorldConfig:
 
     # --- timing (SPEC §1 physics budget: ≤ ~1000 steps per interaction) ------------------------------
     timestep: float = 0.0025              # s
-    substeps: int = 14                    # physics steps per waypoint (control + reflex update rate)
+    substeps: int = 12                    # physics steps per control period (control + reflex update rate)
     segment_waypoints: tuple[int, int, int] = (20, 20, 20)  # home→approach, approach→centre, centre→final
-    settle_steps: int = 160               # steps after the last waypoint before the object pose is read
+    reflex_pause_periods: int = 20        # the arm holds still this long after the reflex fires so the
+                                          # fingers can close (SPEC §2 allows a short pause): 0.6 s
+    settle_periods: int = 8               # control periods after the last waypoint, holding the final
+                                          # target, before the object pose is read
 
     # --- arm control ------------------------------------------------------------------------------
-    arm_kp: float = 3000.0                # N·m/rad, position servo (arm gravity-compensated, see DESIGN)
-    arm_damping: float = 120.0            # N·m·s/rad joint damping
+    arm_kp: float = 2500.0                # N·m/rad, position servo of base, shoulder, elbow (gravity-compensated)
+    arm_damping: float = 60.0             # N·m·s/rad joint damping
     arm_force_limit: float = 330.0        # N·m (UR10 base/shoulder joint torque class)
+    wrist_kp: float = 250.0               # N·m/rad, wrist servos
+    wrist_damping: float = 4.0            # N·m·s/rad
 
     # --- gripper (Robotiq 3-Finger datasheet: stroke 155 mm, 22–110 mm/s, grip 15–60 N) --------------
     finger_close_speed: float = 1.0       # rad/s of the proximal joint ≈ 110 mm/s at the fingertip
-    finger_kp: float = 20.0               # N·m/rad
-    finger_damping: float = 0.5
+    finger_kp: float = 15.0               # N·m/rad
+    finger_damping: float = 0.3
     finger_force_limit: float = 3.0       # N·m per joint ≈ 60 N at a 5 cm lever
 
     # --- inverse kinematics -------------------------------------------------------------------------
-    ik_iterations: int = 60
+    ik_iterations: int = 30
     ik_tolerance: float = 1e-3            # m; larger residual ⇒ target unreachable (valid=False)
 
     @property
@@ -55,7 +60,12 @@ class WorldConfig:
 
     @property
     def steps_per_interaction(self) -> int:
-        return self.n_waypoints * self.substeps + self.settle_steps
+        return self.n_periods * self.substeps
+
+    @property
+    def n_periods(self) -> int:
+        """Control periods per interaction: 60 waypoints, the reflex pause (if used), the settle."""
+        return self.n_waypoints + self.reflex_pause_periods + self.settle_periods
 
     def validate(self) -> "WorldConfig":
         """Raise ValueError naming the first out-of-range field; returns self."""
@@ -66,7 +76,8 @@ class WorldConfig:
             ("approach_radius", 0.05 <= self.approach_radius <= 0.6, "in [0.05, 0.6] m"),
             ("timestep", 1e-4 <= self.timestep <= 0.005, "in [0.0001, 0.005] s"),
             ("substeps", 1 <= self.substeps <= 100, "in [1, 100]"),
-            ("settle_steps", 0 <= self.settle_steps <= 2000, "in [0, 2000]"),
+            ("settle_periods", 0 <= self.settle_periods <= 200, "in [0, 200]"),
+            ("reflex_pause_periods", 0 <= self.reflex_pause_periods <= 200, "in [0, 200]"),
             ("segment_waypoints", len(self.segment_waypoints) == 3 and min(self.segment_waypoints) >= 1
              and sum(self.segment_waypoints) == 60, "three positive counts summing to 60 (§7.2)"),
             ("finger_close_speed", 0.05 <= self.finger_close_speed <= 20, "in [0.05, 20] rad/s"),

@@ -1,0 +1,113 @@
+"""From an action to the joint-space plan the controller follows (§7.1–§7.2, SPEC §2).
+
+home → approach position → object centre → final position: IK for the three task-space waypoints, then a
+C¹ piecewise cubic Bezier spline in joint space that passes through all four configurations, sampled at
+60 waypoints.  Pure JAX, written for one action; vmap at the call site.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from lppa_jax.world import kinematics
+from lppa_jax.world.action import APERTURE_MAX, task_waypoints
+from lppa_jax.world.config import WorldConfig
+
+# Home configuration (Fig. 6.2): the hand 35 cm in front of the base, 40 cm above the table, palm facing
+# the object (+x), elbow up.  Obtained once by IK; tests check FK(HOME_Q) against that pose.
+HOME_Q = (2.5987, -1.3837, 2.1168, 2.1410, 1.4931, 0.8100)
+HOME_TOOL_POSITION = (0.35, 0.0, 0.40)
+
+# Further IK seeds tried when the previous waypoint's configuration does not converge (other wrist/elbow
+# branches near the workspace).  The reachable solution nearest the previous configuration wins.
+IK_SEEDS = (
+    HOME_Q,
+    (2.8310, -1.5450, 1.9460, -0.4010, -1.8360, -3.1100),
+    (2.4430, -2.5160, 2.8310, -1.2170, 1.2860, -2.6830),
+    (0.6470, -1.7530, -2.2000, 0.9470, -1.3530, -0.3130),
+)
+
+# Finger pre-shape (§7.2, Fig. 7.1 e–g): aperture 0 = fully open, 5 = fully closed (basic mode).
+# Joint order per finger: proximal, middle, distal; fingers a (single), b, c (pair).
+FINGER_OPEN = (-0.25, 0.0, 0.0)
+FINGER_CLOSED = (1.25, 1.5, 1.0)
+N_FINGER_JOINTS = 9
+
+
+class Plan(NamedTuple):
+    arm: jax.Array          # (60, 6) joint targets, one per waypoint
+    fingers: jax.Array      # (9,) pre-shape finger targets for the aperture ϑ
+    knots: jax.Array        # (4, 6) home, approach, centre, final configurations
+    ik_error: jax.Array     # (3,) position residual (m) of the approach, centre, final IK
+    reachable: jax.Array    # () bool: all three IK targets reached within tolerance
+
+
+def finger_targets(aperture: jax.Array) -> jax.Array:
+    """(9,) pre-shape joint targets for aperture ϑ ∈ [0, 5].
+
+    Like the Robotiq's underactuated linkage, the proximal phalanx closes first (linearly over the whole
+    range) while the middle and distal phalanges stay extended until half-way, then curl to closed.
+    """
+    s = jnp.clip(aperture / APERTURE_MAX, 0.0, 1.0)
+    open_, closed = jnp.asarray(FINGER_OPEN), jnp.asarray(FINGER_CLOSED)
+    progress = jnp.stack([s, jnp.clip(2 * s - 1, 0.0, 1.0), jnp.clip(2 * s - 1, 0.0, 1.0)])
+    return jnp.tile(open_ + progress * (closed - open_), 3)
+
+
+def _solve_from_seeds(q_prev, position, rotation, config: WorldConfig):
+    seeds = jnp.concatenate([q_prev[None], jnp.asarray(IK_SEEDS, dtype=q_prev.dtype)], axis=0)
+    results = jax.vmap(
+        lambda s: kinematics.solve_ik(s, position, rotation, config.ik_iterations, tolerance=config.ik_tolerance)
+    )(seeds)
+    distance = jnp.linalg.norm(results.q - q_prev, axis=-1)
+    # Reachable first, nearest to the previous configuration among those; else the smallest residual.
+    score = jnp.where(results.reachable, distance, 1e3 + results.position_error)
+    best = jnp.argmin(score)
+    return jax.tree.map(lambda x: x[best], results)
+
+
+def bezier_spline(knots: jax.Array, segment_waypoints: tuple[int, ...]) -> jax.Array:
+    """C¹ piecewise cubic Bezier through the four knots home, approach, centre, final (4, D).
+
+    Velocities (per waypoint) at the knots: zero at home and at the final position (the reach starts and
+    ends at rest); at the approach knot, pointing at the centre knot, so that the hand arrives at the
+    approach position already moving toward the object (a reach, not a swoop over it); at the centre, the
+    Catmull-Rom tangent (q_final − q_approach) / (n₂ + n₃), because approach, centre and final lie on one
+    line through the object.  Each segment's two inner control points are its end knots moved by a third
+    of the segment duration times those velocities, so velocity is continuous at every knot.  Segment s is
+    sampled at u = 1/n_s, …, 1: the approach, centre and final configurations are waypoints 19, 39 and 59.
+    """
+    n = segment_waypoints
+    velocity = jnp.stack([
+        jnp.zeros_like(knots[0]),
+        (knots[2] - knots[1]) / n[1],
+        (knots[3] - knots[1]) / (n[1] + n[2]),
+        jnp.zeros_like(knots[0]),
+    ])
+    samples = []
+    for s, count in enumerate(segment_waypoints):
+        p0, p3 = knots[s], knots[s + 1]
+        p1 = p0 + velocity[s] * count / 3.0
+        p2 = p3 - velocity[s + 1] * count / 3.0
+        u = (jnp.arange(1, count + 1, dtype=knots.dtype) / count)[:, None]
+        samples.append((1 - u) ** 3 * p0 + 3 * (1 - u) ** 2 * u * p1 + 3 * (1 - u) * u**2 * p2 + u**3 * p3)
+    return jnp.concatenate(samples, axis=0)
+
+
+def plan_reach(action: jax.Array, config: WorldConfig) -> Plan:
+    """One action (5,) → joint plan.  Orientation (θ) is held through all three task waypoints."""
+    rotation = kinematics.tool_rotation(action[3])
+    targets = task_waypoints(action, config)
+    q = jnp.asarray(HOME_Q, dtype=action.dtype)
+    knots, errors, ok = [q], [], jnp.asarray(True)
+    for j in range(3):
+        res = _solve_from_seeds(q, targets[j], rotation, config)
+        q = res.q
+        knots.append(q)
+        errors.append(res.position_error)
+        ok = ok & res.reachable
+    knots = jnp.stack(knots)
+    arm = bezier_spline(knots, config.segment_waypoints)
+    return Plan(arm, finger_targets(action[4]), knots, jnp.stack(errors), ok)
