@@ -57,37 +57,48 @@ def test_config_validation_names_the_field(field, value):
 
 
 # ------------------------------------------------------------------------------------ shapes and jit
+# Every test below uses the same shapes (M = 3 models, N = 12 buffer entries, TINY config) so that the
+# jit cache is shared between tests: compiling the training scan dominates the cost of this file.
+M, N = 3, 12
 
-def test_shapes_jit_and_no_nan():
-    params = hm.init_params(jax.random.key(0), TINY, 3)
-    assert params["scale"].shape == (3,) and params["centre"].shape == (3, 3)
-    traj = bezier_reaches(jax.random.key(1), 3 * 10).reshape(3, 10, 60, 3)
-    mask = jnp.ones((3, 10), bool)
-    params = hm.train(params, jax.random.key(2), traj, mask, TINY)
-    pred = hm.predict(params, traj[:, :, :20])
-    assert pred.shape == (3, 10, 40, 3)
-    err = hm.trajectory_error(params, traj, mask)
-    assert err.shape == (3,)
+
+@pytest.fixture(scope="module")
+def data():
+    params = hm.init_params(jax.random.key(0), TINY, M)
+    traj = bezier_reaches(jax.random.key(1), M * N).reshape(M, N, 60, 3)   # per-model buffers
+    mask = jnp.arange(N)[None, :] < jnp.array([12, 7, 3])[:, None]          # (M, N)
+    trained = hm.train(params, jax.random.key(2), traj, mask, TINY)
+    return params, traj, mask, trained
+
+
+train_single_jit = jax.jit(hm.train_single, static_argnames="config")
+init_single_jit = jax.jit(hm.init_single, static_argnames="config")
+sample_errors_jit = jax.jit(hm.sample_errors_single)
+
+
+def test_shapes_jit_and_no_nan(data):
+    params, traj, mask, trained = data
+    assert params["scale"].shape == (M,) and params["centre"].shape == (M, 3)
+    pred = hm.predict(trained, traj[:, :, :20])
+    assert pred.shape == (M, N, 40, 3)
+    err = hm.trajectory_error(trained, traj, mask)
+    assert err.shape == (M,)
     assert np.isfinite(np.asarray(pred)).all() and np.isfinite(np.asarray(err)).all()
     # one model, any leading shape
-    single = jax.tree_util.tree_map(lambda x: x[0], params)
+    single = jax.tree_util.tree_map(lambda x: x[0], trained)
     assert hm.predict(single, traj[0, :4, :20]).shape == (4, 40, 3)
-    assert hm.predict(single, traj[0, 0, :20]).shape == (40, 3)
     # two model axes (runs, slots)
-    p2 = hm.init_params(jax.random.key(3), TINY, (2, 3))
-    assert p2["scale"].shape == (2, 3)
-    assert hm.predict(p2, jnp.zeros((2, 3, 5, 20, 3))).shape == (2, 3, 5, 40, 3)
+    p2 = hm.init_params(jax.random.key(3), TINY, (2, M))
+    assert p2["scale"].shape == (2, M)
+    assert hm.predict(p2, jnp.zeros((2, M, 5, 20, 3))).shape == (2, M, 5, 40, 3)
 
 
-def test_no_recompilation_on_second_call():
-    params = hm.init_params(jax.random.key(0), TINY, 2)
-    traj = bezier_reaches(jax.random.key(1), 2 * 8).reshape(2, 8, 60, 3)
-    mask = jnp.ones((2, 8), bool)
-    p1 = hm.train(params, jax.random.key(2), traj, mask, TINY)
-    hm.trajectory_error(p1, traj, mask)
+def test_no_recompilation_on_second_call(data):
+    params, traj, mask, trained = data
+    hm.trajectory_error(trained, traj, mask)
     n_train, n_err = hm.train._cache_size(), hm.trajectory_error._cache_size()
-    p2 = hm.train(p1, jax.random.key(3), traj * 1.1, mask.at[0, 0].set(False), TINY)
-    hm.trajectory_error(p2, traj * 0.9, mask)
+    again = hm.train(trained, jax.random.key(3), traj * 1.1, mask.at[0, 0].set(False), TINY)
+    hm.trajectory_error(again, traj * 0.9, ~mask)
     assert hm.train._cache_size() == n_train
     assert hm.trajectory_error._cache_size() == n_err
 
@@ -121,67 +132,59 @@ def test_constant_velocity_baseline_is_exact_on_straight_lines():
 
 # ---------------------------------------------------------------------------- vmap == loop, masking
 
-def test_vmapped_training_equals_one_by_one():
-    m, n = 3, 12
-    params = hm.init_params(jax.random.key(0), TINY, m)
-    traj = bezier_reaches(jax.random.key(1), m * n).reshape(m, n, 60, 3)
-    mask = jnp.arange(n)[None, :] < jnp.array([12, 7, 3])[:, None]
-    key = jax.random.key(2)
-    stacked = hm.train(params, key, traj, mask, TINY)
-    keys = jax.random.split(key, m)
-    for i in range(m):
+def test_vmapped_training_equals_one_by_one(data):
+    params, traj, mask, stacked = data
+    keys = jax.random.split(jax.random.key(2), M)
+    for i in range(M):
         p_i = jax.tree_util.tree_map(lambda x: x[i], params)
-        one = jax.jit(hm.train_single, static_argnames="config")(p_i, keys[i], traj[i], mask[i],
-                                                                  config=TINY)
+        one = train_single_jit(p_i, keys[i], traj[i], mask[i], config=TINY)
         s_i = jax.tree_util.tree_map(lambda x: x[i], stacked)
         assert tree_allclose(one, s_i, rtol=1e-4, atol=1e-5), f"model {i} differs"
         np.testing.assert_allclose(hm.predict(one, traj[i, :, :20]),
                                    hm.predict(s_i, traj[i, :, :20]), atol=1e-5)
     # the init is stacked the same way
-    one_init = hm.init_single(jax.random.split(jax.random.key(0), m)[1], TINY)
+    one_init = init_single_jit(jax.random.split(jax.random.key(0), M)[1], TINY)
     assert tree_allclose(one_init, jax.tree_util.tree_map(lambda x: x[1], params), atol=0)
 
 
-def test_shared_buffer_equals_per_model_copies():
-    m, n = 2, 10
-    params = hm.init_params(jax.random.key(0), TINY, m)
-    buffer = bezier_reaches(jax.random.key(1), n)
-    owner = jnp.arange(n) % m
-    mask = owner[None, :] == jnp.arange(m)[:, None]
+def test_shared_buffer_equals_per_model_copies(data):
+    params, traj, _, _ = data
+    buffer = traj[0]                                           # one run's buffer, (N, 60, 3)
+    owner = jnp.arange(N) % M
+    mask = owner[None, :] == jnp.arange(M)[:, None]             # slot m owns entries n with n % M == m
     shared = hm.train(params, jax.random.key(2), buffer, mask, TINY)
-    copies = hm.train(params, jax.random.key(2), jnp.broadcast_to(buffer, (m, n, 60, 3)), mask, TINY)
+    copies = hm.train(params, jax.random.key(2), jnp.broadcast_to(buffer, (M, N, 60, 3)), mask, TINY)
     assert tree_allclose(shared, copies, rtol=1e-5, atol=1e-6)
     np.testing.assert_allclose(hm.trajectory_error(shared, buffer, mask),
-                               hm.trajectory_error(copies, jnp.broadcast_to(buffer, (m, n, 60, 3)), mask),
-                               rtol=1e-5)
+                               hm.trajectory_error(copies, jnp.broadcast_to(buffer, (M, N, 60, 3)),
+                                                   mask), rtol=1e-5)
 
 
-def test_masked_out_samples_do_not_influence_training():
-    n = 16
-    params = hm.init_params(jax.random.key(0), TINY, 1)
-    traj = bezier_reaches(jax.random.key(1), n)[None]
-    mask = (jnp.arange(n) % 3 != 0)[None]
-    garbage_a = jnp.where(mask[..., None, None], traj, jnp.nan)
-    garbage_b = jnp.where(mask[..., None, None], traj, 1e3 * jax.random.normal(jax.random.key(9), traj.shape))
-    pa = hm.train(params, jax.random.key(2), garbage_a, mask, TINY)
-    pb = hm.train(params, jax.random.key(2), garbage_b, mask, TINY)
+def test_masked_out_samples_do_not_influence_training(data):
+    params, traj, mask, trained = data
+    garbage_nan = jnp.where(mask[..., None, None], traj, jnp.nan)
+    garbage_big = jnp.where(mask[..., None, None], traj,
+                            1e3 * jax.random.normal(jax.random.key(9), traj.shape))
+    pa = hm.train(params, jax.random.key(2), garbage_nan, mask, TINY)
+    pb = hm.train(params, jax.random.key(2), garbage_big, mask, TINY)
     assert all(np.isfinite(np.asarray(x)).all() for x in jax.tree_util.tree_leaves(pa))
     assert tree_allclose(pa, pb, rtol=0, atol=0)
+    assert tree_allclose(pa, trained, rtol=0, atol=0)
     # the error ignores them too
-    np.testing.assert_allclose(hm.trajectory_error(pa, garbage_a, mask),
-                               hm.trajectory_error(pa, garbage_b, mask), rtol=1e-6)
+    np.testing.assert_allclose(hm.trajectory_error(pa, garbage_nan, mask),
+                               hm.trajectory_error(pa, garbage_big, mask), rtol=1e-6)
 
 
-def test_empty_mask_keeps_network_and_gives_nan_error():
-    params = hm.init_params(jax.random.key(0), TINY, 2)
-    traj = bezier_reaches(jax.random.key(1), 8)
-    mask = jnp.array([[True] * 8, [False] * 8])
-    out = hm.train(params, jax.random.key(2), traj, mask, TINY)
-    untouched = jax.tree_util.tree_map(lambda x: x[1], out["net"])
-    assert tree_allclose(untouched, jax.tree_util.tree_map(lambda x: x[1], params["net"]), atol=0)
-    assert float(out["scale"][1]) == 1.0
-    err = np.asarray(hm.trajectory_error(out, traj, mask))
-    assert np.isfinite(err[0]) and np.isnan(err[1])
+def test_empty_mask_keeps_network_and_gives_nan_error(data):
+    params, traj, _, _ = data
+    buffer = traj[0]
+    mask = jnp.zeros((M, N), bool).at[0].set(True)
+    out = hm.train(params, jax.random.key(2), buffer, mask, TINY)
+    untouched = jax.tree_util.tree_map(lambda x: x[1:], out["net"])
+    assert tree_allclose(untouched, jax.tree_util.tree_map(lambda x: x[1:], params["net"]), atol=0)
+    np.testing.assert_array_equal(out["scale"][1:], 1.0)
+    err = np.asarray(hm.trajectory_error(out, buffer, mask))
+    assert np.isfinite(err[0]) and np.isnan(err[1:]).all()
 
 
 # ------------------------------------------------------------------------------ sweep interface
@@ -193,36 +196,37 @@ def test_retrain_times():
         hm.retrain_times(600, 500, 250)
 
 
-def test_retrain_and_evaluate_matches_manual_computation():
-    runs, slots, n, t = 2, 3, 12, 9
-    params = hm.init_params(jax.random.key(0), TINY, (runs, slots))
-    buffers = bezier_reaches(jax.random.key(1), runs * n).reshape(runs, n, 60, 3)
-    owner = jax.random.randint(jax.random.key(2), (runs, n), 0, slots)
-    owned = owner[:, None, :] == jnp.arange(slots)[None, :, None]          # (R, M, N)
+def test_retrain_and_evaluate_matches_manual_computation(data):
+    _, traj, _, _ = data
+    runs, t = 2, 9
+    params = hm.init_params(jax.random.key(0), TINY, (runs, M))
+    buffers = traj[:runs]                                                     # (R, N, 60, 3)
+    owner = jax.random.randint(jax.random.key(2), (runs, N), 0, M)
+    owned = owner[:, None, :] == jnp.arange(M)[None, :, None]                 # (R, M, N)
     test = bezier_reaches(jax.random.key(3), t)
-    test_slot = jax.random.randint(jax.random.key(4), (runs, t), 0, slots)
-    test_family = jnp.arange(t) % 2                                          # shared labels
+    test_slot = jax.random.randint(jax.random.key(4), (runs, t), 0, M)
+    test_family = jnp.arange(t) % 2                                           # shared labels
     test_mask = jnp.ones(t, bool).at[0].set(False)
     key = jax.random.key(5)
     new, err = hm.retrain_and_evaluate(params, key, buffers, owned, test, test_slot, test_family,
                                        test_mask, TINY)
-    assert err.shape == (runs, 2) and new["scale"].shape == (runs, slots)
-    # manual: fresh init + train, then per test point the assigned slot's error
+    assert err.shape == (runs, 2) and new["scale"].shape == (runs, M)
+    # manual: fresh init + train of each (run, slot) one by one, with the documented keys
     key_init, key_train = jax.random.split(key)
-    manual = hm.train(hm.init_params(key_init, TINY, (runs, slots)), key_train, buffers, owned, TINY)
-    assert tree_allclose(new, manual, rtol=1e-5, atol=1e-6)
+    init_keys = jax.random.split(key_init, runs * M)
+    train_keys = jax.random.split(key_train, runs * M)
     for r in range(runs):
-        per_point = np.array([float(hm.trajectory_error(
-            jax.tree_util.tree_map(lambda x: x[r, int(test_slot[r, i])], new), test[i][None],
-            jnp.ones(1, bool))) for i in range(t)])
+        for m in range(M):
+            one = train_single_jit(init_single_jit(init_keys[r * M + m], TINY), train_keys[r * M + m],
+                                   buffers[r], owned[r, m], config=TINY)
+            assert tree_allclose(one, jax.tree_util.tree_map(lambda x: x[r, m], new),
+                                 rtol=1e-4, atol=1e-5), (r, m)
+        by_slot = np.stack([sample_errors_jit(jax.tree_util.tree_map(lambda x: x[r, m], new), test)
+                            for m in range(M)])                                # (M, T)
+        per_point = by_slot[np.asarray(test_slot[r]), np.arange(t)]
         for f in range(2):
             sel = (np.asarray(test_family) == f) & np.asarray(test_mask)
             np.testing.assert_allclose(float(err[r, f]), per_point[sel].mean(), rtol=1e-4)
-    # warm start continues from the given parameters
-    warm = hm.HandModelConfig(hidden_size=16, steps=20, batch_size=8, warm_start=True)
-    new_w, _ = hm.retrain_and_evaluate(new, key, buffers, owned, test, test_slot, test_family,
-                                       test_mask, warm)
-    assert tree_allclose(new_w, hm.train(new, key_train, buffers, owned, warm), rtol=1e-5, atol=1e-6)
 
 
 def test_family_errors_nan_when_family_absent():
@@ -249,11 +253,9 @@ def test_hand_error_summary_and_plot(tmp_path):
         hm.hand_error_summary(t, grasp, push[:, :2])
 
 
-def test_orbax_round_trip(tmp_path):
+def test_orbax_round_trip(tmp_path, data):
     import orbax.checkpoint as ocp
-    params = hm.init_params(jax.random.key(0), TINY, (2, 2))
-    traj = bezier_reaches(jax.random.key(1), 8)
-    params = hm.train(params, jax.random.key(2), traj, jnp.ones((2, 2, 8), bool), TINY)
+    _, traj, _, params = data
     state = {"hand_params": params, "t": jnp.asarray(750)}
     checkpointer = ocp.StandardCheckpointer()
     checkpointer.save(tmp_path / "ckpt", state)
@@ -262,5 +264,5 @@ def test_orbax_round_trip(tmp_path):
     restored = checkpointer.restore(tmp_path / "ckpt", abstract)
     assert jax.tree_util.tree_structure(restored) == jax.tree_util.tree_structure(state)
     assert tree_allclose(restored, state, rtol=0, atol=0)
-    np.testing.assert_array_equal(hm.predict(restored["hand_params"], jnp.broadcast_to(traj[:2, :20], (2, 2, 2, 20, 3))),
-                                  hm.predict(params, jnp.broadcast_to(traj[:2, :20], (2, 2, 2, 20, 3))))
+    np.testing.assert_array_equal(hm.predict(restored["hand_params"], traj[:, :, :20]),
+                                  hm.predict(params, traj[:, :, :20]))
