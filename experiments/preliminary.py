@@ -126,7 +126,7 @@ def run(key: jax.Array, config: ExperimentConfig, out: str, backend: str, seed: 
         return x[idx].reshape(-1, *x.shape[2:])
 
     # next-point LSTM
-    next_trainer = nets.make_trainer(4, nc, output_scale=1.0 / (tc.n_points - 1))
+    next_trainer = nets.make_trainer(6, nc, output_scale=1.0 / (tc.n_points - 1))
     next_epoch = jax.jit(next_trainer.epoch)
     params, opt_state = next_trainer.init(key_next)
     xs, ls, ys = flat(step_features, train_idx), flat(last, train_idx), flat(next_points, train_idx)
@@ -148,7 +148,7 @@ def run(key: jax.Array, config: ExperimentConfig, out: str, backend: str, seed: 
     labels = jax.vmap(nets.noisy_targets, in_axes=(0, None, None, 0))(
         jax.random.split(key_noise, n_stages), data.target, data.posture, std)  # (stages, n, 2)
     window_labels = jnp.broadcast_to(labels[:, :, None], (n_stages, tc.n_trajectories, w, 2))
-    target_trainer = nets.make_trainer(6, nc)
+    target_trainer = nets.make_trainer(8, nc)
     init_all = jax.jit(jax.vmap(target_trainer.init))
     epoch_all = jax.jit(jax.vmap(target_trainer.epoch, in_axes=(0, 0, 0, None, None, 0)))
     params, opt_state = init_all(jax.random.split(key_target, n_stages))

@@ -81,14 +81,19 @@ def check_schedule(label_std) -> bool:
 
 
 def window_features(windows: jax.Array, n_points: int) -> jax.Array:
-    """Per-step LSTM inputs of windows (..., T, 2): centred position and velocity in points per reach.
+    """Per-step LSTM inputs of windows (..., T, 2): centred position, velocity and acceleration.
 
-    velocity = (p_t - p_{t-1}) * (n_points - 1), so a straight reach of length d has |velocity| = d; the first
-    step repeats the second step's velocity.  Returns (..., T, 4).
+    velocity = (p_t - p_{t-1}) * (n_points - 1), so a straight reach of length d has |velocity| = d;
+    acceleration = (p_{t+1} - 2 p_t + p_{t-1}) * (n_points - 1)^2 / 2, which is a * chord-normal for the
+    parabola of `trajectories.parabola`, i.e. of order 1.  Without it the bend shows only as a 1/49 change in
+    velocity per step and the target LSTM barely learns (test error 0.107 vs 0.027 units in a 640-reach
+    probe, see docs/design/preliminary.md).  Edge steps repeat their neighbour's value.  Returns (..., T, 6).
     """
     step = jnp.diff(windows, axis=-2) * (n_points - 1)
     velocity = jnp.concatenate([step[..., :1, :], step], axis=-2)
-    return jnp.concatenate([windows - 0.5, velocity], axis=-1)
+    bend = jnp.diff(windows, n=2, axis=-2) * (n_points - 1) ** 2 / 2
+    acceleration = jnp.concatenate([bend[..., :1, :], bend, bend[..., -1:, :]], axis=-2)
+    return jnp.concatenate([windows - 0.5, velocity, acceleration], axis=-1)
 
 
 def with_posture(features: jax.Array, posture_features: jax.Array) -> jax.Array:

@@ -7,7 +7,8 @@ The thesis's image set (Sebastian Marcel's hand postures, 500 training and 100 t
 * grasp posture: fingers curled around (flexed towards each other), palm and its pads facing the camera;
 * push posture: fingers nearly straight, the back of the hand facing the camera;
 
-each under a random viewpoint (azimuth, elevation, distance, look-at jitter), random lighting (direction and
+each under a random viewpoint (azimuth within ±40° of a canonical view, elevation 40–85° onto the palm
+or the back, distance, look-at jitter), random lighting (direction and
 intensity of a directional key light, head-light ambient) and random shading of the links, at 112x112
 (= 4 x 28) and block-averaged to 28x28x3.  Where no OpenGL context can be made, `render_posture_images`
 falls back to `procedural_image`, a documented 2-D substitute drawn with signed distances in JAX, and says
@@ -50,6 +51,7 @@ class PostureConfig:
     ae_batch_size: int = 50
     ae_learning_rate: float = 2e-3
     tsne_perplexity: float = 30.0
+    azimuth_range: float = 40.0  # camera azimuth within +- this many degrees of the canonical view
     tsne_max_iter: int = 1000  # scikit-learn's default; >= 250
 
     def __post_init__(self):
@@ -101,9 +103,11 @@ def render_mujoco_images(key: jax.Array, labels: np.ndarray, config: PostureConf
             data.qpos[:] = _finger_angles(rng, int(posture))
             mujoco.mj_kinematics(model, data)
             # viewpoint: the palm side (+z) is seen from above for grasp, the back from below for push
-            elevation = rng.uniform(25.0, 85.0)
+            # (the hand stays roughly upright in the image, as the thesis's photographed hands do: a full
+            # 360-degree azimuth makes the in-plane rotation, not the posture, the largest image variation)
+            elevation = rng.uniform(40.0, 85.0)
             camera.elevation = -elevation if posture == GRASP else elevation
-            camera.azimuth = rng.uniform(0.0, 360.0)
+            camera.azimuth = 90.0 + rng.uniform(-config.azimuth_range, config.azimuth_range)
             camera.distance = rng.uniform(0.28, 0.42)
             camera.lookat[:] = np.array([0.0, 0.0, 0.04]) + rng.normal(0.0, 0.012, 3)
             # lighting: a random directional key light and head-light level
