@@ -15,18 +15,19 @@ from lppa_jax.world import kinematics
 from lppa_jax.world.action import APERTURE_MAX, task_waypoints
 from lppa_jax.world.config import WorldConfig
 
-# Home configuration (Fig. 6.2): the hand 35 cm in front of the base, 40 cm above the table, palm facing
-# the object (+x), elbow up.  Obtained once by IK; tests check FK(HOME_Q) against that pose.
-HOME_Q = (2.5987, -1.3837, 2.1168, 2.1410, 1.4931, 0.8100)
-HOME_TOOL_POSITION = (0.35, 0.0, 0.40)
+# Home configuration (Fig. 6.2): the hand 45 cm in front of the base and 40 cm above the table, palm
+# facing the object (+x), elbow up and behind the shoulder, wrist above the hand.  One of the 8 IK
+# solutions of that pose; tests check FK(HOME_Q) against it.
+HOME_Q = (2.3603, -2.2883, 2.4157, -0.1274, 0.7895, 0.0)
+HOME_TOOL_POSITION = (0.45, 0.0, 0.40)
 
-# Further IK seeds tried when the previous waypoint's configuration does not converge (other wrist/elbow
-# branches near the workspace).  The reachable solution nearest the previous configuration wins.
+# Further IK seeds tried besides the previous waypoint's configuration: other elbow/wrist branches of
+# the home pose.  The reachable solution nearest the previous configuration wins.
 IK_SEEDS = (
     HOME_Q,
-    (2.8310, -1.5450, 1.9460, -0.4010, -1.8360, -3.1100),
-    (2.4430, -2.5160, 2.8310, -1.2170, 1.2860, -2.6830),
-    (0.6470, -1.7530, -2.2000, 0.9470, -1.3530, -0.3130),
+    (2.3603, -1.9678, 2.7600, 2.3495, -0.7895, 3.1416),
+    (0.7813, -3.0929, 2.4157, 0.6773, -0.7895, 0.0),
+    (0.7813, -0.8533, -2.4157, -3.0142, -0.7895, 0.0),
 )
 
 # Finger pre-shape (§7.2, Fig. 7.1 e–g): aperture 0 = fully open, 5 = fully closed (basic mode).

@@ -1,0 +1,129 @@
+"""Effect statistics of uniformly random reach actions (thesis §7.2, Fig. 7.2).
+
+    python -m experiments.world --n 500 [--seed 0] [--backend auto] [--json FILE] [--plot FILE]
+
+Samples actions uniformly (SPEC §2), executes them, and prints the fractions of grasp (object lifted and
+held at the end), push (moved on the table, toppled or rolled), miss (no contact) and invalid
+(IK failure or unstable physics), IK residuals, and saves a Fig. 7.2-style plot of object displacement.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(prog="python -m experiments.world", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--n", type=int, default=500, help="number of uniform interactions (default 500, §8.1.1)")
+    p.add_argument("--seed", type=int, default=0, help="PRNG seed for the actions (default 0)")
+    p.add_argument("--backend", default="auto", choices=("auto", "mjx", "mujoco"),
+                   help="physics engine (default auto: the faster one for this batch on this machine)")
+    p.add_argument("--json", type=Path, default=None, help="also write the statistics to this JSON file")
+    p.add_argument("--plot", type=Path, default=Path("world_effects.png"),
+                   help="Fig. 7.2-style displacement plot (default world_effects.png)")
+    args = p.parse_args(argv)
+    if not 1 <= args.n <= 1_000_000:
+        p.error(f"--n must be in [1, 1000000], got {args.n}")
+    if args.seed < 0:
+        p.error(f"--seed must be ≥ 0, got {args.seed}")
+    for path in (args.json, args.plot):
+        if path is not None and not path.resolve().parent.is_dir():
+            p.error(f"directory for {path} does not exist")
+    return args
+
+
+def effect_statistics(outcome, plans) -> dict:
+    import numpy as np
+
+    from lppa_jax.outcome import CATEGORY_NAMES, categorize
+    from lppa_jax.world.execute import ik_statistics
+
+    cat = np.asarray(categorize(outcome))
+    counts = np.bincount(cat, minlength=len(CATEGORY_NAMES))
+    effect = np.asarray(outcome.effect)
+    valid = np.asarray(outcome.valid)
+    push = cat == 1
+    stats = {
+        "n": int(cat.size),
+        **{f"{name}_fraction": float(c / cat.size) for name, c in zip(CATEGORY_NAMES, counts)},
+        "grasp_to_push_ratio": float(counts[2] / max(counts[1], 1)),
+        "contact_fraction": float(np.mean(np.asarray(outcome.contact))),
+        "toppled_fraction_of_push": float(np.mean(np.abs(effect[push, 2]) > 0.01)) if push.any() else 0.0,
+        "push_displacement_m": {
+            "median": float(np.median(np.linalg.norm(effect[push, :2], axis=1))) if push.any() else 0.0,
+            "p90": float(np.percentile(np.linalg.norm(effect[push, :2], axis=1), 90)) if push.any() else 0.0,
+        },
+        "grasp_lift_m_median": float(np.median(np.asarray(outcome.lifted)[cat == 2])) if counts[2] else 0.0,
+        "ik": ik_statistics(plans),
+        "nan_in_valid": bool(np.any(~np.isfinite(effect[valid]))),
+    }
+    return stats
+
+
+def plot_effects(outcome, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from lppa_jax.outcome import CATEGORY_NAMES, categorize
+
+    cat = np.asarray(categorize(outcome))
+    d = np.asarray(outcome.effect)[:, :3]
+    colors = {1: "tab:red", 2: "tab:green", 0: "tab:gray"}
+    fig = plt.figure(figsize=(10, 4.2))
+    ax = fig.add_subplot(1, 2, 1, projection="3d")
+    for c, col in colors.items():
+        m = cat == c
+        ax.scatter(d[m, 0], d[m, 1], d[m, 2], s=6, c=col, label=f"{CATEGORY_NAMES[c]} ({m.sum()})")
+    ax.set_xlabel("Δx (m)"), ax.set_ylabel("Δy (m)"), ax.set_zlabel("Δz (m)")
+    ax.set_title("object displacement (Fig. 7.2)")
+    ax.legend(loc="upper left", fontsize=7)
+    ax2 = fig.add_subplot(1, 2, 2)
+    for c, col in colors.items():
+        m = cat == c
+        ax2.scatter(np.linalg.norm(d[m, :2], axis=1), d[m, 2], s=6, c=col)
+    ax2.set_xlabel("horizontal displacement (m)"), ax2.set_ylabel("Δz (m)")
+    ax2.set_title("lifted (grasp) vs on the table (push)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    import jax
+
+    from lppa_jax.world import choose_backend, execute_with_plans, sample_actions
+
+    actions = sample_actions(jax.random.key(args.seed), args.n)
+    backend = choose_backend(args.n, args.backend)
+    print(f"executing {args.n} uniform reach actions on {backend} ({jax.default_backend()}) ...", flush=True)
+    t0 = time.perf_counter()
+    outcome, plans = execute_with_plans(actions, backend)
+    wall = time.perf_counter() - t0
+    stats = effect_statistics(outcome, plans)
+    stats.update(seed=args.seed, backend=backend, wall_s=wall)
+    print(f"  grasp {stats['grasp_fraction']:.3f}  push {stats['push_fraction']:.3f}  "
+          f"miss {stats['miss_fraction']:.3f}  invalid {stats['invalid_fraction']:.3f}   "
+          f"(grasp:push = {stats['grasp_to_push_ratio']:.3f}; thesis ≈ 0.5)")
+    ik = stats["ik"]
+    print(f"  IK reachable {ik['reachable_fraction']:.3f}; residual median/p99 (mm): " + ", ".join(
+        f"{k} {v['median'] * 1e3:.3f}/{v['p99'] * 1e3:.3f}" for k, v in ik["residual_m"].items()))
+    print(f"  pushes toppled: {stats['toppled_fraction_of_push']:.2f}; push displacement median "
+          f"{stats['push_displacement_m']['median']:.3f} m; wall {wall:.1f} s")
+    plot_effects(outcome, args.plot)
+    print(f"  plot: {args.plot}")
+    if args.json:
+        args.json.write_text(json.dumps(stats, indent=2))
+        print(f"  json: {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""MJX: the same interaction as pure JAX (``jit`` + ``vmap``), the GPU path for wide batches.
+
+``make_simulate(config)`` returns a pure function of one interaction's plan; vmapping it over a batch
+and jitting is left to the caller (``execute`` does it; a fused sweep can call it inside its own scan).
+"""
+from __future__ import annotations
+
+import functools
+import importlib.util
+
+import jax
+import jax.numpy as jnp
+import mujoco
+from mujoco import mjx
+
+from lppa_jax.world import control
+from lppa_jax.world.config import WorldConfig
+from lppa_jax.world.scene import GRIPPER_GEOMS, ROBOT_GEOMS, build_scene
+
+
+def warp_available() -> bool:
+    return importlib.util.find_spec("warp") is not None and jax.default_backend() == "gpu"
+
+
+def _contacts(d):
+    impl = getattr(d, "_impl", None)
+    contact = getattr(impl, "contact", None) if impl is not None else None
+    return contact if contact is not None else d.contact
+
+
+@functools.lru_cache(maxsize=8)
+def make_simulate(config: WorldConfig, impl: str | None = None):
+    """Pure ``simulate(arm (60, 6), pre_shape (9,)) -> dict`` for one interaction on MJX."""
+    scene = build_scene(config)
+    mx = mjx.put_model(scene.model, impl=impl)
+    grip_np, robot_np = control.contact_matrices(scene.model, GRIPPER_GEOMS, ROBOT_GEOMS)
+    grip_table, robot_table = jnp.asarray(grip_np), jnp.asarray(robot_np)
+    data = mujoco.MjData(scene.model)
+    data.qpos[:] = scene.qpos0
+    d0 = mjx.put_data(scene.model, data, impl=impl)
+    d0 = mjx.forward(mx, d0)
+    n_wp, tool = config.n_waypoints, scene.tool_site
+
+    def simulate(arm: jax.Array, pre_shape: jax.Array) -> dict[str, jax.Array]:
+        dtype = d0.qpos.dtype
+        arm = arm.astype(dtype)
+        pre_shape = pre_shape.astype(dtype)
+        state = control.initial_period_state(jnp, dtype)
+        d = d0.replace(ctrl=d0.ctrl.at[:6].set(arm[0]))
+
+        def period(carry, i):
+            d, state, hand = carry
+            c = _contacts(d)
+            grip = control.touching(jnp, grip_table, c.geom, c.dist)
+            robot = control.touching(jnp, robot_table, c.geom, c.dist)
+            state, target, record = control.period_control(jnp, i, state, arm, pre_shape, grip, robot, config)
+            d = d.replace(ctrl=jnp.concatenate([target, state.fingers]))
+            d = jax.lax.fori_loop(0, config.substeps, lambda _, dd: mjx.step(mx, dd), d)
+            slot = jnp.maximum(record, 0)
+            hand = hand.at[slot].set(jnp.where(record >= 0, d.site_xpos[tool], hand[slot]))
+            return (d, state, hand), None
+
+        hand0 = jnp.zeros((n_wp, 3), dtype)
+        (d, state, hand), _ = jax.lax.scan(period, (d, state, hand0), jnp.arange(config.n_periods))
+        obj0 = jnp.asarray(scene.qpos0[scene.object_qpos], dtype)
+        ok = control.stable(jnp, d.qpos, d.qvel, obj0, scene.object_qpos)
+        return {
+            "object_qpos": d.qpos[scene.object_qpos],
+            "hand": hand,
+            "contact": state.contact,
+            "contact_time": state.contact_time.astype(jnp.int32),
+            "stable": ok,
+        }
+
+    return simulate
+
+
+@functools.lru_cache(maxsize=8)
+def batched_simulate(config: WorldConfig, impl: str | None = None):
+    """jit(vmap(simulate)) over a batch of plans."""
+    return jax.jit(jax.vmap(make_simulate(config, impl)))

@@ -1,0 +1,130 @@
+"""``execute(actions, backend=...)``: one interface over the two physics engines (SPEC §10)."""
+from __future__ import annotations
+
+import functools
+import json
+import os
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from lppa_jax.outcome import Outcome
+from lppa_jax.world import control, trajectory
+from lppa_jax.world.action import ACTION_DIM, in_action_space
+from lppa_jax.world.config import DEFAULT, WorldConfig
+from lppa_jax.world.scene import build_scene
+
+BACKENDS = ("auto", "mjx", "mujoco")
+# Where `python -m experiments.bench world --calibrate` stores the measured MJX/C-engine crossover.
+CALIBRATION_FILE = Path(os.environ.get("LPPA_CACHE", Path.home() / ".cache" / "lppa_jax")) / "engine_crossover.json"
+# Used when no calibration exists for this machine: the batch width above which MJX beat the host's C
+# engine in SPEC §11's measurements (Warp backend ≈ 1024; tuned JAX backend ≈ 4096).
+DEFAULT_CROSSOVER = {"warp": 1024, "jax": 4096}
+
+
+@functools.lru_cache(maxsize=8)
+def _plan_batch(config: WorldConfig):
+    return jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
+
+
+@functools.lru_cache(maxsize=8)
+def _c_engine(config: WorldConfig):
+    from lppa_jax.world.engine_mujoco import CEngine
+
+    return CEngine(config)
+
+
+def machine_key() -> str:
+    dev = jax.devices()[0]
+    return f"{dev.platform}:{getattr(dev, 'device_kind', '?')}:cpus={os.cpu_count()}"
+
+
+def mjx_crossover() -> int:
+    """Smallest batch width at which MJX is faster than the C engine on this machine."""
+    from lppa_jax.world.engine_mjx import warp_available
+
+    impl = "warp" if warp_available() else "jax"
+    try:
+        table = json.loads(CALIBRATION_FILE.read_text())
+        return int(table[machine_key()][impl])
+    except (OSError, ValueError, KeyError, TypeError):
+        return DEFAULT_CROSSOVER[impl]
+
+
+def choose_backend(batch: int, backend: str = "auto") -> str:
+    """Resolve ``auto``: the C engine on a CPU-only machine (MJX there is ~100× slower), else whichever
+    engine was measured faster at this batch width on this machine."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend={backend!r} unknown; choose one of {', '.join(BACKENDS)}")
+    if backend != "auto":
+        return backend
+    if jax.default_backend() == "cpu":
+        return "mujoco"
+    return "mjx" if batch >= mjx_crossover() else "mujoco"
+
+
+def check_actions(actions, config: WorldConfig = DEFAULT) -> np.ndarray:
+    a = np.asarray(actions, dtype=np.float32)
+    if a.ndim != 2 or a.shape[1] != ACTION_DIM:
+        raise ValueError(f"actions must have shape (n, {ACTION_DIM}) = (x, y, z, θ, ϑ); got {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError("actions contain NaN or inf")
+    if not bool(np.all(in_action_space(jnp.asarray(a), config))):
+        bad = int(np.argmin(np.asarray(in_action_space(jnp.asarray(a), config))))
+        raise ValueError(f"action {bad} = {a[bad].tolist()} lies outside the §7.2 action space "
+                         f"(approach radius {config.approach_radius} m, height band, θ ∈ [−π, π], ϑ ∈ [0, 5])")
+    return a
+
+
+def finalize(xp, raw: dict, reachable, config: WorldConfig) -> Outcome:
+    """Engine output → Outcome (same arithmetic for both engines)."""
+    scene = build_scene(config)
+    obj0 = xp.asarray(scene.qpos0[scene.object_qpos], dtype=raw["object_qpos"].dtype)
+    effect = control.object_effect(xp, obj0, raw["object_qpos"])
+    valid = raw["stable"] & reachable & xp.all(xp.isfinite(effect), axis=-1)
+    effect = xp.where(valid[..., None], effect, 0.0)
+    hand = xp.where(valid[..., None, None], raw["hand"], 0.0)
+    lifted = xp.where(valid, raw["object_qpos"][..., 2] - obj0[2], 0.0)
+    return Outcome(effect=effect, hand=hand, contact=raw["contact"], contact_time=raw["contact_time"],
+                   valid=valid, lifted=lifted)
+
+
+def execute(actions, backend: str = "auto", config: WorldConfig = DEFAULT) -> Outcome:
+    """Execute a batch of reach actions (n, 5) in the simulated world and return their Outcome.
+
+    backend: ``"mujoco"`` (C engine, host threads), ``"mjx"`` (JAX, jit + vmap), or ``"auto"``.
+    Arrays come back as float32 / bool / int32 JAX arrays with the batch axis first.
+    """
+    return execute_with_plans(actions, backend, config)[0]
+
+
+def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEFAULT):
+    """``execute`` that also returns the joint plans (IK residuals, reachability) it ran."""
+    a = check_actions(actions, config)
+    engine = choose_backend(a.shape[0], backend)
+    plans = _plan_batch(config)(jnp.asarray(a))
+    if engine == "mujoco":
+        raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
+        out = finalize(np, raw, np.asarray(plans.reachable), config)
+    else:
+        from lppa_jax.world.engine_mjx import batched_simulate, warp_available
+
+        raw = batched_simulate(config, "warp" if warp_available() else None)(plans.arm, plans.fingers)
+        out = finalize(jnp, raw, plans.reachable, config)
+    return Outcome(
+        effect=jnp.asarray(out.effect, jnp.float32), hand=jnp.asarray(out.hand, jnp.float32),
+        contact=jnp.asarray(out.contact, bool), contact_time=jnp.asarray(out.contact_time, jnp.int32),
+        valid=jnp.asarray(out.valid, bool), lifted=jnp.asarray(out.lifted, jnp.float32),
+    ), plans
+
+
+def ik_statistics(plans) -> dict:
+    err = np.asarray(plans.ik_error)
+    return {
+        "reachable_fraction": float(np.mean(np.asarray(plans.reachable))),
+        "residual_m": {name: {"median": float(np.median(err[:, j])), "p99": float(np.percentile(err[:, j], 99)),
+                              "max": float(err[:, j].max())}
+                       for j, name in enumerate(("approach", "centre", "final"))},
+    }

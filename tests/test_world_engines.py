@@ -1,0 +1,91 @@
+"""The simulated world end to end: outcome contract, a real grasp, no silent NaN, MJX ↔ C parity."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from lppa_jax.outcome import GRASP, INVALID, categorize
+from lppa_jax.world import DEFAULT, choose_backend, execute, sample_actions
+
+
+def aligned_actions(azimuths, aperture=0.0, offset=0.0, height=0.075):
+    """Actions whose palm faces the direction of motion (the grasps of §8.1.5) from given azimuths."""
+    cx, cy, cz = DEFAULT.object_center
+    rows = []
+    for az in azimuths:
+        p = np.array([cx + DEFAULT.approach_radius * np.cos(az), cy + DEFAULT.approach_radius * np.sin(az), height])
+        v = np.array([cx, cy, cz]) - p
+        theta = (np.arctan2(v[1], v[0]) + offset + np.pi) % (2 * np.pi) - np.pi
+        rows.append([*v, theta, aperture])
+    return jnp.asarray(rows, jnp.float32)
+
+
+def test_outcome_contract():
+    a = sample_actions(jax.random.key(0), 3)
+    out = execute(a, backend="mujoco")
+    assert out.effect.shape == (3, 6) and out.effect.dtype == jnp.float32
+    assert out.hand.shape == (3, 60, 3) and out.hand.dtype == jnp.float32
+    assert out.contact.shape == (3,) and out.contact.dtype == jnp.bool_
+    assert out.contact_time.shape == (3,) and out.contact_time.dtype == jnp.int32
+    assert out.valid.shape == (3,) and out.valid.dtype == jnp.bool_
+    assert bool(jnp.all(jnp.isfinite(out.effect)))
+
+
+def test_aligned_open_hand_grasps_and_holds_through_the_lift():
+    out = execute(aligned_actions([-1.5, 2.0]), backend="mujoco")
+    assert np.asarray(categorize(out)).tolist() == [GRASP, GRASP]
+    # Held at the end: lifted by most of the final rise, and the hand's last position is just above it.
+    assert float(jnp.min(out.lifted)) > 0.1
+    hand_end = np.asarray(out.hand[:, -1])
+    obj_end = np.asarray(DEFAULT.object_center) + np.asarray(out.effect[:, :3])
+    assert np.linalg.norm(hand_end - obj_end, axis=-1).max() < 0.06
+
+
+def test_pre_closed_hand_pushes():
+    out = execute(aligned_actions([-1.5], aperture=5.0), backend="mujoco")
+    assert int(categorize(out)[0]) == 1
+    assert bool(out.contact[0]) and float(jnp.linalg.norm(out.effect[0, :3])) > 0.02
+
+
+def test_500_uniform_interactions_have_no_silent_nan():
+    a = sample_actions(jax.random.key(7), 500)
+    out = execute(a, backend="mujoco")
+    assert bool(jnp.all(jnp.isfinite(out.effect))) and bool(jnp.all(jnp.isfinite(out.hand)))
+    cat = np.asarray(categorize(out))
+    # Every interaction is valid or flagged; flagged ones are few (IK failures at the edge of reach).
+    assert np.all((cat == INVALID) == ~np.asarray(out.valid))
+    assert np.mean(cat == INVALID) < 0.1
+    assert np.asarray(out.effect)[~np.asarray(out.valid)].tolist() == [[0.0] * 6] * int((~out.valid).sum())
+
+
+def test_execute_rejects_bad_actions():
+    with pytest.raises(ValueError, match="shape"):
+        execute(np.zeros((3, 4)))
+    with pytest.raises(ValueError, match="NaN"):
+        execute(np.full((1, 5), np.nan))
+    with pytest.raises(ValueError, match="outside"):
+        execute(np.asarray([[0.3, 0.0, 0.0, 0.0, 9.0]]))
+    with pytest.raises(ValueError, match="backend"):
+        choose_backend(4, "bullet")
+
+
+def test_auto_uses_the_c_engine_on_a_cpu():
+    assert choose_backend(1) == "mujoco" and choose_backend(100_000) == "mujoco"
+
+
+@pytest.mark.slow
+def test_mjx_and_c_engine_agree():
+    """Parity on the same actions: category for ≥ 90%, grasp end positions within 1 cm."""
+    a = jnp.concatenate([aligned_actions([-1.5, 2.0, 0.5]), sample_actions(jax.random.key(11), 7)])
+    c = execute(a, backend="mujoco")
+    m = execute(a, backend="mjx")
+    cat_c, cat_m = np.asarray(categorize(c)), np.asarray(categorize(m))
+    assert np.mean(cat_c == cat_m) >= 0.9
+    both = (cat_c == GRASP) & (cat_m == GRASP)
+    assert both.sum() >= 2
+    diff = np.linalg.norm(np.asarray(c.effect[:, :3]) - np.asarray(m.effect[:, :3]), axis=-1)
+    assert diff[both].max() < 0.01
+    # The hand follows the same plan in both engines until the object is touched.
+    first = int(min(np.asarray(c.contact_time).min(), 19))
+    assert np.abs(np.asarray(c.hand[:, :first]) - np.asarray(m.hand[:, :first])).max() < 0.01
+    np.testing.assert_array_equal(np.asarray(c.contact), np.asarray(m.contact))
