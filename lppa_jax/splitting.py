@@ -59,40 +59,57 @@ def split_candidates(key: jax.Array, lo: jax.Array, hi: jax.Array, n_cuts: int =
     return dims, values.reshape(-1)
 
 
-def score_candidate(
-    dim: jax.Array, value: jax.Array, latent: jax.Array, design: jax.Array, effects: jax.Array, mask: jax.Array,
-    pos_tol: jax.Array, rot_tol: jax.Array, ridge: jax.Array,
-) -> CandidateScores:
-    """Scores of one cut.  latent (C, 2), design (C, 7), effects (C, 6), mask (C,) over the parent's rows."""
-    high = latent[:, dim] >= value
-    w_low = mask & ~high
-    w_high = mask & high
-    model_low = fm.fit(design, effects, w_low, ridge)
-    model_high = fm.fit(design, effects, w_high, ridge)
-    pred = jnp.where(high[:, None], fm.predict(model_high, design), fm.predict(model_low, design))
-    n = jnp.maximum(jnp.sum(mask), 1).astype(jnp.float32)
-    correct = fm.is_correct(pred, effects, pos_tol, rot_tol) & mask
-    sq_err = jnp.sum(fm.scale_effect(pred - effects) ** 2, axis=-1)
-    scaled = fm.scale_effect(effects)
+def score_candidates(dims, values, latent, design, effects, mask, pos_tol, rot_tol, ridge) -> CandidateScores:
+    """Scores of all K candidate cuts in one batched computation.
 
-    def child_sse(w):
-        cnt = jnp.maximum(jnp.sum(w), 1).astype(jnp.float32)
-        centre = jnp.sum(jnp.where(w[:, None], scaled, 0.0), 0) / cnt
-        return jnp.sum(jnp.where(w, jnp.sum((scaled - centre) ** 2, -1), 0.0))
+    dims, values (K,); latent (C, 2), design (C, 7), effects (C, 6), mask (C,) over the parent's rows.
+    The 2K children's Gram matrices are one matrix product of the (K·2, C) child weights with the C
+    per-row outer products, the 2K solves are an unrolled Cholesky over the batch, and all predictions
+    are one product of the design with the 2K weight matrices.
+    """
+    n_rows, n_par = design.shape
+    n_out = effects.shape[-1]
+    x = jnp.where(mask[:, None], design, 0.0)
+    y = jnp.where(mask[:, None], effects, 0.0)
+    high = latent[:, dims].T >= values[:, None]                          # (K, C)
+    w_low = mask[None] & ~high
+    w_high = mask[None] & high
+    weights = jnp.concatenate([w_low, w_high], 0).astype(jnp.float32)    # (2K, C)
+    xx = (x[:, :, None] * x[:, None, :]).reshape(n_rows, n_par * n_par)
+    xy = (x[:, :, None] * y[:, None, :]).reshape(n_rows, n_par * n_out)
+    penalty = jnp.concatenate([jnp.full((n_par - 1,), 1.0), jnp.full((1,), 1e-4)]) * ridge
+    gram = (weights @ xx).reshape(-1, n_par, n_par) + jnp.diag(penalty)
+    rhs = (weights @ xy).reshape(-1, n_par, n_out)
+    coef = jax.vmap(fm.spd_solve)(gram, rhs)                             # (2K, 7, 6)
+    pred_all = jnp.einsum("ci,bie->bce", x, coef)                        # (2K, C, 6)
+    k = dims.shape[0]
+    pred = jnp.where(high[..., None], pred_all[k:], pred_all[:k])        # (K, C, 6)
+    n = jnp.maximum(jnp.sum(mask), 1).astype(jnp.float32)
+    correct = fm.is_correct(pred, effects[None], pos_tol, rot_tol) & mask[None]
+    sq_err = jnp.sum(fm.scale_effect(pred - effects[None]) ** 2, axis=-1)
+    scaled = fm.scale_effect(y)                                          # (C, 6)
+
+    def child_sse(w):                                                    # w (K, C) bool
+        wf = w.astype(jnp.float32)
+        cnt = jnp.maximum(jnp.sum(wf, -1), 1.0)
+        s1 = wf @ scaled                                                 # (K, 6)
+        s2 = wf @ jnp.sum(scaled**2, -1)                                 # (K,)
+        return s2 - jnp.sum(s1**2, -1) / cnt
 
     return CandidateScores(
-        accuracy=jnp.sum(correct).astype(jnp.float32) / n,
-        error=jnp.sum(jnp.where(mask, sq_err, 0.0)) / n,
+        accuracy=jnp.sum(correct, -1).astype(jnp.float32) / n,
+        error=jnp.sum(jnp.where(mask[None], sq_err, 0.0), -1) / n,
         variance=(child_sse(w_low) + child_sse(w_high)) / n,
-        n_low=jnp.sum(w_low).astype(jnp.int32),
-        n_high=jnp.sum(w_high).astype(jnp.int32),
+        n_low=jnp.sum(w_low, -1).astype(jnp.int32),
+        n_high=jnp.sum(w_high, -1).astype(jnp.int32),
     )
 
 
-def score_candidates(dims, values, latent, design, effects, mask, pos_tol, rot_tol, ridge) -> CandidateScores:
-    """All candidates at once (vmapped ``score_candidate``): one batched computation under jit."""
-    return jax.vmap(score_candidate, in_axes=(0, 0, None, None, None, None, None, None, None))(
-        dims, values, latent, design, effects, mask, pos_tol, rot_tol, ridge)
+def score_candidate(dim, value, latent, design, effects, mask, pos_tol, rot_tol, ridge) -> CandidateScores:
+    """Scores of one cut (the batched computation with K = 1; scalar fields)."""
+    out = score_candidates(jnp.asarray(dim)[None], jnp.asarray(value)[None], latent, design, effects, mask,
+                           pos_tol, rot_tol, ridge)
+    return jax.tree.map(lambda a: a[0], out)
 
 
 def choose_cut(scores: CandidateScores, min_child: jax.Array, by_variance: jax.Array) -> tuple[jax.Array, jax.Array]:

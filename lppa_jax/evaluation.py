@@ -1,0 +1,45 @@
+"""Generalisation error (Fig. 8.8, SPEC §7): one fixed held-out set, shared by all runs and strategies.
+
+Each test interaction is predicted by the leaf whose box contains its latent image (the nearest leaf box
+where none does, ``regions.assign``), with that leaf's ridge model.  The error of one test point is the
+Euclidean norm of the prediction error in scaled units (Δposition / 2 cm, Δorientation / 0.25 rad, as
+in bootstrapping): 1.0 = one tolerance.  The run's error is the mean over the valid test points.
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from lppa_jax import forward_model as fm
+from lppa_jax.learner import LearnerState, region_model
+from lppa_jax.regions import assign, to_latent
+from lppa_jax.world.action import sample_actions
+
+
+@struct.dataclass
+class TestSet:
+    actions: jax.Array  # (T, 5) float32
+    effect: jax.Array   # (T, 6) float32, 0 where invalid
+    valid: jax.Array    # (T,) bool
+
+
+def make_test_set(key: jax.Array, n: int, execute) -> TestSet:
+    """n uniform actions and their outcomes; ``execute(actions) -> Outcome`` is any world (host or JAX)."""
+    actions = sample_actions(key, n)
+    out = execute(actions)
+    valid = jnp.asarray(np.asarray(out.valid), bool)
+    effect = jnp.where(valid[:, None], jnp.nan_to_num(jnp.asarray(np.asarray(out.effect), jnp.float32)), 0.0)
+    return TestSet(actions=jnp.asarray(actions, jnp.float32), effect=effect, valid=valid)
+
+
+def test_error(state: LearnerState, test: TestSet) -> jax.Array:
+    """() mean scaled prediction error of one run on the test set."""
+    slots = jnp.arange(state.regions.max_regions)
+    models = jax.vmap(lambda r: region_model(state, r))(slots)                 # (R, 7, 6)
+    leaf = jax.vmap(lambda z: assign(state.regions, z))(to_latent(state.latent_map, test.actions))
+    design = fm.design_matrix(test.actions, state.scaler)                      # (T, 7)
+    pred = jnp.einsum("tf,tfe->te", design, models.weights[leaf])
+    err = jnp.linalg.norm(fm.scale_effect(pred - test.effect), axis=-1)
+    return jnp.sum(jnp.where(test.valid, err, 0.0)) / jnp.maximum(jnp.sum(test.valid), 1)

@@ -1,0 +1,58 @@
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from lppa_jax import forward_model as fm
+from lppa_jax.world.action import action_features, sample_actions
+
+
+def _scaler(actions):
+    f = np.asarray(action_features(actions))
+    return fm.FeatureScaler(jnp.asarray(f.mean(0)), jnp.asarray(f.std(0)))
+
+
+def test_fit_recovers_linear_map_and_ignores_masked_rows():
+    actions = sample_actions(jax.random.key(0), 200)
+    sc = _scaler(actions)
+    x = fm.design_matrix(actions, sc)
+    true_w = jax.random.normal(jax.random.key(1), (7, 6)) * 0.05
+    y = x @ true_w
+    mask = jnp.arange(200) < 150
+    y_bad = jnp.where(mask[:, None], y, jnp.nan)  # masked rows hold NaN
+    model = fm.fit(x, y_bad, mask, ridge=1e-6)
+    assert np.all(np.isfinite(model.weights))
+    np.testing.assert_allclose(model.weights, true_w, atol=1e-3)
+    assert bool(jnp.all(fm.is_correct(fm.predict(model, x), y)))
+
+
+def test_empty_fit_predicts_zero():
+    x = jnp.ones((5, 7))
+    model = fm.fit(x, jnp.full((5, 6), jnp.nan), jnp.zeros(5))
+    np.testing.assert_allclose(fm.predict(model, x), 0.0, atol=1e-6)
+
+
+def test_tolerance_is_physical():
+    eff = jnp.zeros(6)
+    assert bool(fm.is_correct(eff.at[0].set(0.019), eff))       # 1.9 cm: correct
+    assert not bool(fm.is_correct(eff.at[0].set(0.021), eff))   # 2.1 cm: wrong
+    assert not bool(fm.is_correct(eff.at[4].set(0.26), eff))    # 0.26 rad: wrong
+    np.testing.assert_allclose(fm.scale_effect(jnp.asarray([0.02, 0, 0, 0.25, 0, 0])), [1, 0, 0, 1, 0, 0])
+
+
+def test_spd_solve_matches_numpy():
+    m = np.random.default_rng(0).normal(size=(40, 7))
+    a = m.T @ m + np.eye(7)
+    b = np.random.default_rng(1).normal(size=(7, 6))
+    np.testing.assert_allclose(fm.spd_solve(jnp.asarray(a, jnp.float32), jnp.asarray(b, jnp.float32)),
+                               np.linalg.solve(a, b), rtol=1e-4, atol=1e-5)
+
+
+def test_jit_vmap():
+    actions = sample_actions(jax.random.key(0), 4 * 30).reshape(4, 30, 5)
+    sc = _scaler(actions.reshape(-1, 5))
+    x = jax.vmap(lambda a: fm.design_matrix(a, sc))(actions)
+    y = jnp.sin(x[..., :6])
+    w = jnp.ones((4, 30))
+    batched = jax.jit(jax.vmap(fm.fit))(x, y, w, jnp.ones(4))
+    for i in range(4):
+        np.testing.assert_allclose(batched.weights[i], fm.fit(x[i], y[i], w[i]).weights, atol=1e-5)
