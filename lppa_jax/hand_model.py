@@ -21,7 +21,7 @@ Design (docs/design/hand_model.md has the reasoning):
   ``lax.scan``.  Stacks of models train in one ``jax.vmap``; masked-out entries never influence the
   result (they are zeroed before use and never drawn).
 
-Families are indexed ``GRASP_FAMILY = 0``, ``PUSH_FAMILY = 1`` in every array this module returns.
+Family axes follow ``lppa_jax.regions``: index ``regions.PUSH`` (0) is push, ``regions.GRASP`` (1) is grasp.
 """
 from __future__ import annotations
 
@@ -38,13 +38,13 @@ import optax
 from flax import nnx
 
 from lppa_jax.outcome import N_WAYPOINTS
+from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH  # noqa: F401  (re-exported)
 
 N_OBSERVED = 20                          # §8.3: "Given the initial 20 steps of the trajectory"
 N_PREDICTED = N_WAYPOINTS - N_OBSERVED   # 40
 N_FEATURES = 6                           # (p − anchor)/scale and (p − centre)/scale
 
-GRASP_FAMILY, PUSH_FAMILY = 0, 1
-FAMILY_NAMES = ("grasp", "push")
+GRASP_FAMILY, PUSH_FAMILY = GRASP, PUSH   # family indices of every (…, 2) array here (regions' labels)
 
 Params = dict[str, Any]  # {"net": nested dict of arrays, "centre": (*B, 3), "scale": (*B,)}
 
@@ -332,6 +332,22 @@ def retrain_times(n_bootstrap: int, n_interactions: int, interval: int) -> np.nd
     return np.asarray(t, dtype=np.int64)
 
 
+def owned_mask(members: jax.Array, valid: jax.Array, slot_active: jax.Array | None = None) -> jax.Array:
+    """Which memory rows each region slot owns: members (M, C) int memory indices (−1 empty, as in
+    ``regions.Regions.members``), valid (N,) bool (``learner.Memory.valid``) -> (M, N) bool.
+
+    ``slot_active`` (M,) bool (e.g. ``regions.leaf``) clears the rows of other slots.  One run; vmap
+    over runs.
+    """
+    n_slots, n_rows = members.shape[0], valid.shape[0]
+    rows = jnp.where(members >= 0, members, n_rows)            # empty -> out of range, dropped
+    mask = jnp.zeros((n_slots, n_rows), bool).at[jnp.arange(n_slots)[:, None], rows].set(True, mode="drop")
+    mask = mask & valid[None, :].astype(bool)
+    if slot_active is not None:
+        mask = mask & slot_active[:, None].astype(bool)
+    return mask
+
+
 def family_errors(errors: jax.Array, family: jax.Array, mask: jax.Array,
                   n_families: int = 2) -> jax.Array:
     """Mean of per-sample errors (..., T) per family label (..., T) int -> (..., n_families); NaN if none."""
@@ -359,10 +375,11 @@ def retrain_and_evaluate(params: Params, key: jax.Array, owned_trajectories: jax
     owned_mask: (R, M, N) bool — entry n is owned by slot m of run r and is valid and already seen.
     test_trajectories: (T, 60, 3) held-out set shared by all runs, or (R, T, 60, 3).
     test_slot: (T,) or (R, T) int — model slot that predicts each test trajectory in each run.
-    test_family: (T,) or (R, T) int — GRASP_FAMILY (0) / PUSH_FAMILY (1) label of each test point.
+    test_family: (T,) or (R, T) int — regions.PUSH (0) / regions.GRASP (1) label of each test point
+        (best: ``regions.family[test_slot]``, the family of the leaf that predicts it).
     test_mask: (T,) or (R, T) bool — which test points count.
-    Returns (new params (R, M, ...), held-out error (R, n_families) in metres, NaN for a family with
-    no test points).
+    Returns (new params (R, M, ...), held-out error (R, n_families) in metres — ``[:, PUSH]``,
+    ``[:, GRASP]`` — NaN for a family with no test points).
     """
     shape = _batch_shape(params)
     if len(shape) != 2:
@@ -391,8 +408,8 @@ def hand_error_summary(t, grasp, push) -> dict:
     """The ``hand_error`` entry of summary.json (SPEC §10) for one strategy.
 
     t: (P,) retraining points; grasp, push: (S, P) held-out error (m) per seed and point (e.g.
-    ``errors[..., GRASP_FAMILY]`` from ``retrain_and_evaluate`` stacked over points).  Means and
-    standard deviations are over seeds, ignoring NaN; NaN becomes null.
+    ``errors[..., GRASP]`` and ``errors[..., PUSH]`` of ``retrain_and_evaluate``, stacked over points).
+    Means and standard deviations are over seeds, ignoring NaN; NaN becomes null.
     """
     t = np.asarray(t)
     grasp = np.atleast_2d(np.asarray(grasp, dtype=np.float64))

@@ -205,7 +205,7 @@ def test_retrain_and_evaluate_matches_manual_computation(data):
     owned = owner[:, None, :] == jnp.arange(M)[None, :, None]                 # (R, M, N)
     test = bezier_reaches(jax.random.key(3), t)
     test_slot = jax.random.randint(jax.random.key(4), (runs, t), 0, M)
-    test_family = jnp.arange(t) % 2                                           # shared labels
+    test_family = jnp.arange(t) % 2                    # shared labels: regions.PUSH 0 / GRASP 1
     test_mask = jnp.ones(t, bool).at[0].set(False)
     key = jax.random.key(5)
     new, err = hm.retrain_and_evaluate(params, key, buffers, owned, test, test_slot, test_family,
@@ -227,6 +227,17 @@ def test_retrain_and_evaluate_matches_manual_computation(data):
         for f in range(2):
             sel = (np.asarray(test_family) == f) & np.asarray(test_mask)
             np.testing.assert_allclose(float(err[r, f]), per_point[sel].mean(), rtol=1e-4)
+
+
+def test_owned_mask_from_region_members():
+    members = jnp.array([[-1, -1, 0, 3], [-1, -1, -1, 2], [-1, -1, -1, -1]])
+    valid = jnp.array([True, True, True, False, True])
+    mask = hm.owned_mask(members, valid)
+    expected = np.zeros((3, 5), bool)
+    expected[0, 0] = expected[1, 2] = True                   # row 3 is invalid
+    np.testing.assert_array_equal(mask, expected)
+    np.testing.assert_array_equal(hm.owned_mask(members, valid, jnp.array([False, True, True])),
+                                  expected & np.array([False, True, True])[:, None])
 
 
 def test_family_errors_nan_when_family_absent():
