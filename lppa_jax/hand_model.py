@@ -17,7 +17,7 @@ Design (docs/design/hand_model.md has the reasoning):
   number of leading model axes (models per run, runs) on every leaf.  It drops into the orbax-
   checkpointed experiment state unchanged.
 * **Training** is a pure function of (params, key, trajectories, mask): ``config.steps`` Adam steps on
-  minibatches drawn (with replacement) from the valid entries of a fixed-size masked buffer, inside a
+  minibatches drawn uniformly (with replacement) from the valid entries of a fixed-size masked buffer, inside a
   ``lax.scan``.  Stacks of models train in one ``jax.vmap``; masked-out entries never influence the
   result (they are zeroed before use and never drawn).
 
@@ -178,8 +178,12 @@ def train_single(params: Params, key: jax.Array, trajectories: jax.Array, mask: 
     targets = (trajectories[:, N_OBSERVED:] - anchor) / scale                 # (N, 40, 3)
     graphdef = _graphdef(config.hidden_size)
     optimizer = _optimizer(config)
-    logits = jnp.where(mask, 0.0, -jnp.inf)
-    logits = jnp.where(mask.any(), logits, 0.0)   # empty buffer: draw anything, weight it 0
+    # Uniform draws over the valid entries by inverting their cumulative count: O(B log N) per step
+    # (a categorical over N logits would cost B × N random numbers).  Masked entries have zero width,
+    # so they are never drawn; with an empty buffer the (clipped) index has weight 0.
+    cumulative = jnp.cumsum(mask.astype(jnp.float32))
+    n_valid = cumulative[-1]
+    n_rows = mask.shape[0]
 
     def loss_fn(net, idx):
         w = mask[idx].astype(jnp.float32)
@@ -189,7 +193,8 @@ def train_single(params: Params, key: jax.Array, trajectories: jax.Array, mask: 
 
     def step(carry, key_step):
         net, opt_state = carry
-        idx = jax.random.categorical(key_step, logits, shape=(config.batch_size,))
+        u = jax.random.uniform(key_step, (config.batch_size,)) * n_valid
+        idx = jnp.minimum(jnp.searchsorted(cumulative, u, side="right"), n_rows - 1)
         grads = jax.grad(loss_fn)(net, idx)
         updates, opt_state = optimizer.update(grads, opt_state, net)
         return (optax.apply_updates(net, updates), opt_state), None
