@@ -1,0 +1,126 @@
+"""Physics throughput of both engines at several batch widths (SPEC §11).
+
+    python -m experiments.bench world [--sizes 1,30,1024,4096] [--c-sizes 1,30,256] [--json FILE]
+                                      [--calibrate] [--mjx-cpu]
+
+Reports, per engine and batch width, interactions/s and physics env-steps/s of whole reach interactions
+(the same plans on both engines), with MJX's compile time measured separately.  ``--calibrate`` stores
+the smallest measured width at which MJX beat the C engine, which ``backend="auto"`` then uses on this
+machine.  MJX on a CPU is ~100× slower than the C engine and is skipped there unless ``--mjx-cpu``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+
+def _sizes(text: str) -> list[int]:
+    try:
+        sizes = [int(s) for s in text.split(",") if s]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a comma-separated list of integers: {text!r}")
+    if not sizes or min(sizes) < 1 or max(sizes) > 65536:
+        raise argparse.ArgumentTypeError(f"batch sizes must be in [1, 65536]: {text!r}")
+    return sizes
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(prog="python -m experiments.bench world", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--sizes", type=_sizes, default=None,
+                   help="MJX batch widths (default 1,30,1024,4096 on a GPU; 1,4 with --mjx-cpu)")
+    p.add_argument("--c-sizes", type=_sizes, default=None,
+                   help="C-engine batch widths (default 1,30,256; on a GPU host also 1024)")
+    p.add_argument("--json", type=Path, default=None, help="write the table as JSON")
+    p.add_argument("--calibrate", action="store_true", help="store the measured MJX/C crossover for auto")
+    p.add_argument("--mjx-cpu", action="store_true", help="also time MJX when JAX runs on the CPU")
+    p.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
+                   help="MJX implementation (default: warp when installed on a GPU, else jax)")
+    return p.parse_args(argv)
+
+
+def main(argv=None) -> int:
+    args = parse_args(sys.argv[1:] if argv is None else argv)
+    import jax
+    import numpy as np
+
+    from lppa_jax.world import DEFAULT, trajectory
+    from lppa_jax.world.action import sample_actions
+    from lppa_jax.world.engine_mjx import batched_simulate, warp_available
+    from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.execute import CALIBRATION_FILE, machine_key
+
+    gpu = jax.default_backend() != "cpu"
+    impl = {"auto": "warp" if warp_available() else "jax"}.get(args.impl, args.impl)
+    mjx_sizes = args.sizes or ([1, 30, 1024, 4096] if gpu else ([1, 4] if args.mjx_cpu else []))
+    c_sizes = args.c_sizes or ([1, 30, 256, 1024] if gpu else [1, 30, 256])
+    steps = DEFAULT.steps_per_interaction
+    plan = jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, DEFAULT)))
+    rows = []
+    dev = jax.devices()[0]
+    print(f"device: {getattr(dev, 'device_kind', dev.platform)}; host cores: {os.cpu_count()}; "
+          f"{steps} physics steps per interaction (dt {DEFAULT.timestep} s)")
+
+    engine = CEngine(DEFAULT)
+    for n in c_sizes:
+        plans = plan(sample_actions(jax.random.key(n), n))
+        arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
+        engine.run(arm[:1], fingers[:1])                       # warm the thread pool
+        t0 = time.perf_counter()
+        engine.run(arm, fingers)
+        wall = time.perf_counter() - t0
+        rows.append({"engine": f"mujoco C ({engine.nthread} threads)", "batch": n, "compile_s": 0.0,
+                     "wall_s": wall, "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
+                     "ms_per_batched_step": 1e3 * wall / steps})
+
+    for n in mjx_sizes:
+        plans = plan(sample_actions(jax.random.key(n), n))
+        fn = batched_simulate(DEFAULT, None if impl == "jax" else impl)
+        t0 = time.perf_counter()
+        compiled = fn.lower(plans.arm, plans.fingers).compile()
+        compile_s = time.perf_counter() - t0
+        jax.block_until_ready(compiled(plans.arm, plans.fingers))   # first run (allocations)
+        t0 = time.perf_counter()
+        jax.block_until_ready(compiled(plans.arm, plans.fingers))
+        wall = time.perf_counter() - t0
+        rows.append({"engine": f"mjx ({impl})", "batch": n, "compile_s": compile_s, "wall_s": wall,
+                     "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
+                     "ms_per_batched_step": 1e3 * wall / steps})
+
+    print(f"\n{'engine':28s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}")
+    for r in rows:
+        print(f"{r['engine']:28s} {r['batch']:6d} {r['compile_s']:10.1f} {r['interactions_per_s']:11.1f} "
+              f"{r['env_steps_per_s']:12.0f} {r['ms_per_batched_step']:8.3f}")
+    c_rate = {r["batch"]: r["env_steps_per_s"] for r in rows if r["engine"].startswith("mujoco")}
+    best_c = max(c_rate.values()) if c_rate else 0.0
+    for r in rows:
+        if r["engine"].startswith("mjx") and best_c:
+            r["speedup_vs_best_c"] = r["env_steps_per_s"] / best_c
+            print(f"  MJX at {r['batch']}: {r['speedup_vs_best_c']:.2f}× the C engine's best ({best_c:.0f} env-steps/s)")
+    result = {"device": str(getattr(dev, "device_kind", dev.platform)), "host_cores": os.cpu_count(),
+              "steps_per_interaction": steps, "rows": rows}
+    if args.calibrate:
+        wins = sorted(r["batch"] for r in rows if r.get("speedup_vs_best_c", 0) > 1.0)
+        crossover = wins[0] if wins else 1 << 30
+        table = {}
+        if CALIBRATION_FILE.exists():
+            try:
+                table = json.loads(CALIBRATION_FILE.read_text())
+            except ValueError:
+                table = {}
+        table.setdefault(machine_key(), {})[impl] = crossover
+        CALIBRATION_FILE.parent.mkdir(parents=True, exist_ok=True)
+        CALIBRATION_FILE.write_text(json.dumps(table, indent=2))
+        result["crossover"] = crossover
+        print(f"calibration: MJX ({impl}) from batch {crossover} on {machine_key()} -> {CALIBRATION_FILE}")
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
