@@ -122,7 +122,7 @@ def _keys(cfg: ExperimentConfig):
 
 def _call(world, world_key, call: int, actions):
     if isinstance(world, JaxWorld):
-        return world.execute(jax.random.fold_in(world_key, call), jnp.asarray(actions))
+        return jax.jit(world.execute)(jax.random.fold_in(world_key, call), jnp.asarray(actions))
     return world(np.asarray(actions))
 
 

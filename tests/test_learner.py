@@ -1,0 +1,104 @@
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from learner_fixtures import CONFIG, N_BOOT, execute, observe, one, propose, state
+from lppa_jax import learner
+from lppa_jax.regions import in_box, to_latent
+
+
+def _keyless(s):
+    return s.replace(key=jax.random.key_data(s.key))
+
+
+def _equal(a, b):
+    la, lb = jax.tree.leaves(_keyless(a)), jax.tree.leaves(_keyless(b))
+    return all(np.array_equal(np.asarray(x), np.asarray(y), equal_nan=np.asarray(x).dtype.kind == 'f')
+               for x, y in zip(la, lb))
+
+
+def _steps(s, n, key):
+    for t in range(n):
+        k_p, k_w = jax.random.split(jax.random.fold_in(key, t))
+        a, r = propose(s, k_p)
+        s = observe(s, a, r, one(execute(k_w, a[None])))
+    return s
+
+
+def test_propose_samples_inside_its_region_and_observe_records():
+    s = state()
+    a, r = propose(s, jax.random.key(5))
+    assert a.shape == (5,) and r.dtype == jnp.int32 and bool(s.regions.leaf[r])
+    assert bool(in_box(to_latent(s.latent_map, a), s.regions.lo[r], s.regions.hi[r]))
+    out = one(execute(jax.random.key(6), a[None]))
+    s2 = observe(s, a, r, out)
+    assert int(s2.t) == N_BOOT + 1 and int(s2.memory.region[N_BOOT]) == int(r)
+    assert int(s2.regions.gamma[r, -1]) == N_BOOT and int(s2.regions.members[r, -1]) == N_BOOT
+    # γ is predict-before-execute: the prediction of the state before the outcome
+    pred = learner.predict(s, a, r)
+    err = np.linalg.norm(np.asarray(pred - out.effect)[:3])
+    assert bool(s2.memory.correct[N_BOOT]) == bool(err < 0.02 and np.linalg.norm(np.asarray(pred - out.effect)[3:]) < 0.25)
+
+
+def test_invalid_outcomes_are_counted_never_learned():
+    s = state()
+    a, r = propose(s, jax.random.key(1))
+    out = one(execute(jax.random.key(2), a[None]))
+    bad = out.replace(valid=jnp.asarray(False), effect=jnp.full(6, jnp.nan))
+    s2 = observe(s, a, r, bad)
+    assert int(s2.n_invalid) == 1 and int(s2.t) == N_BOOT + 1
+    np.testing.assert_array_equal(s2.regions.members, s.regions.members)
+    np.testing.assert_array_equal(s2.regions.gamma, s.regions.gamma)
+    assert np.all(np.isfinite(np.asarray(s2.memory.effect)))
+
+
+def test_loop_runs_splits_and_stays_finite():
+    s = _steps(state(), 60, jax.random.key(9))
+    assert int(s.splits.n) >= 1
+    assert int(s.regions.leaf.sum()) == 2 + int(s.splits.n) or int(s.regions.leaf.sum()) == 1 + int(s.splits.n)
+    for leaf in np.flatnonzero(np.asarray(s.regions.leaf)):
+        g = np.asarray(s.regions.gamma[leaf])
+        g = g[g >= 0]
+        assert np.all(np.diff(g) > 0)  # time-ordered γ histories, also after inheritance
+    assert np.all(np.isfinite(np.asarray(learner.region_lp(s))))
+
+
+def test_vmap_over_seeds_equals_python_loop():
+    seeds = [0, 1]
+    states = [state(s, strategy=s) for s in seeds]
+    keys = jax.random.split(jax.random.key(3), 2)
+    batched = jax.tree.map(lambda *x: jnp.stack(x), *states)
+    a_b, r_b = jax.jit(jax.vmap(learner.propose))(batched, keys)
+    outs = execute(jax.random.key(4), a_b)
+    new_b = jax.jit(jax.vmap(learner.observe))(batched, a_b, r_b, outs)
+    for i in seeds:
+        a, r = propose(states[i], keys[i])
+        np.testing.assert_array_equal(a, a_b[i])
+        assert int(r) == int(r_b[i])
+        new = observe(states[i], a, r, one(outs, i))
+        assert _equal(new, jax.tree.map(lambda x: x[i], new_b))
+
+
+def test_scan_equals_step_by_step_and_no_recompilation():
+    s0 = state()
+    key = jax.random.key(11)
+
+    def body(s, t):
+        k_p, k_w = jax.random.split(jax.random.fold_in(key, t))
+        a, r = learner.propose(s, k_p)
+        return learner.observe(s, a, r, one(execute(k_w, a[None]))), r
+
+    scanned, _ = jax.jit(lambda s: jax.lax.scan(body, s, jnp.arange(12)))(s0)
+    stepped = _steps(s0, 12, key)
+    assert _equal(scanned, stepped)
+    n_prop, n_obs = propose._cache_size(), observe._cache_size()
+    _steps(stepped, 2, jax.random.key(12))
+    assert propose._cache_size() == n_prop and observe._cache_size() == n_obs
+
+
+def test_params_validation_names_the_field():
+    with pytest.raises(ValueError, match="split_threshold"):
+        learner.LearnerParams(split_threshold=10_000).validate(CONFIG)
+    with pytest.raises(ValueError, match="epsilon"):
+        learner.LearnerParams(epsilon=2.0).validate(CONFIG)
