@@ -1,0 +1,29 @@
+"""The thesis's qualitative claims on the toy world, set up honestly (defaults, no tuning)."""
+import numpy as np
+import pytest
+
+from lppa_jax import experiment as ex, toy_world
+from lppa_jax.learner import LearnerConfig
+
+CFG = ex.ExperimentConfig(n_seeds=3, strategies=("lppa", "random"), n_interactions=1500, n_bootstrap=500,
+                          n_test=500, chunk=100,
+                          learner=LearnerConfig(max_regions=32, capacity=512, gamma_len=64, sample_attempts=256))
+
+
+@pytest.fixture(scope="module")
+def summary():
+    return ex.summarize(ex.run_experiment(CFG, ex.JaxWorld(toy_world.execute)))
+
+
+def test_lppa_test_error_falls_below_random(summary):
+    lppa = np.asarray(summary["strategies"]["lppa"]["test_error"]["mean"])
+    rand = np.asarray(summary["strategies"]["random"]["test_error"]["mean"])
+    assert lppa[-1] < lppa[0] and lppa[-1] < rand[-1]
+
+
+@pytest.mark.xfail(strict=True, reason="finding: with eq. 6.1 + argmax, the converged grasp region's LP is noise, "
+                   "freezes negative between ε-visits, and never-correct push regions (LP ≡ 0) win")
+def test_lppa_concentrates_on_learnable_family_first(summary):
+    share = np.asarray(summary["strategies"]["lppa"]["family_share"]["grasp"])
+    rand = np.asarray(summary["strategies"]["random"]["family_share"]["grasp"])
+    assert share[:3].mean() > rand[:3].mean()
