@@ -12,6 +12,9 @@ from typing import NamedTuple
 
 from lppa_jax.world.trajectory import FINGER_CLOSED, FINGER_OPEN
 
+CLOSED_FINGERS = np.tile(np.asarray(FINGER_CLOSED, dtype=np.float64), 3)
+OPEN_FINGERS = np.tile(np.asarray(FINGER_OPEN, dtype=np.float64), 3)
+
 # An interaction whose state leaves these bounds is flagged unstable (valid=False).
 MAX_QVEL = 200.0           # rad/s or m/s
 MAX_OBJECT_DISTANCE = 2.0  # m from where it started
@@ -37,7 +40,7 @@ def touching(xp, table, geom, dist):
 def finger_command(xp, finger_cmd, pre_shape, reflex, max_delta):
     """Move finger targets toward the pre-shape, or toward fully closed once the reflex fired, at a
     bounded rate (the gripper's closing speed)."""
-    goal = xp.where(reflex, xp.asarray(np.tile(FINGER_CLOSED, 3), dtype=finger_cmd.dtype), pre_shape)
+    goal = xp.where(reflex, xp.asarray(CLOSED_FINGERS, dtype=finger_cmd.dtype), pre_shape)
     return finger_cmd + xp.clip(goal - finger_cmd, -max_delta, max_delta)
 
 
@@ -52,7 +55,7 @@ class PeriodState(NamedTuple):
 
 
 def initial_period_state(xp, dtype=np.float64) -> PeriodState:
-    return PeriodState(xp.asarray(np.tile(FINGER_OPEN, 3), dtype=dtype), xp.asarray(False), xp.asarray(0),
+    return PeriodState(xp.asarray(OPEN_FINGERS, dtype=dtype), xp.asarray(False), xp.asarray(0),
                        xp.asarray(0), xp.asarray(False), xp.asarray(-1))
 
 
