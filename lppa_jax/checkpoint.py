@@ -1,0 +1,120 @@
+"""Checkpoints of the experiment state (SPEC §9, issue 5): orbax, atomic, keep the last few, verified.
+
+    store = CheckpointStore(directory, keep=2)
+    store.save(step, arrays, meta)           # arrays: flat {name: np.ndarray}; meta: JSON-able dict
+    step, arrays, meta = store.restore_latest(report=print)
+
+* The payload is a *flat* dict of numpy arrays (the caller flattens its pytree; ``flatten`` /
+  ``unflatten`` below do it against a template treedef) plus a JSON ``meta`` dict.  A flat dict round-trips
+  through orbax without any knowledge of the caller's dataclasses, and PRNG keys travel as ``key_data``.
+* Atomicity is orbax's: a step is written into ``<step>.orbax-checkpoint-tmp-*`` and renamed to ``<step>``
+  when complete (finalisation), so a process killed mid-write leaves only a tmp directory that orbax
+  ignores (and cleans up).  Saves are synchronous (``wait_until_finished``): when ``save`` returns the step
+  is on disk.
+* Integrity: ``meta["sha256"]`` is a digest of every array's name, dtype, shape and bytes.  ``restore_latest``
+  tries the newest step first; an orbax error or a digest mismatch (truncated / corrupted files) is
+  reported in one line and the previous step is tried.  ``NoCheckpointError`` when none is usable.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+from typing import Callable
+
+import numpy as np
+
+CHECKSUM_KEY = "sha256"
+
+
+class NoCheckpointError(RuntimeError):
+    """No usable checkpoint in the directory (the message says why, in one line)."""
+
+
+def digest(arrays: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha256()
+    for name in sorted(arrays):
+        a = np.ascontiguousarray(arrays[name])
+        h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def flatten(tree) -> dict[str, np.ndarray]:
+    """Pytree -> {"00000": leaf, ...} in treedef order (numpy)."""
+    import jax
+
+    leaves = jax.tree_util.tree_leaves(tree)
+    return {f"{i:05d}": np.asarray(x) for i, x in enumerate(leaves)}
+
+
+def unflatten(template, arrays: dict[str, np.ndarray]):
+    """Inverse of ``flatten`` against a template of the same structure; shapes and dtypes are checked."""
+    import jax
+
+    leaves, treedef = jax.tree_util.tree_flatten(template)
+    if len(arrays) != len(leaves):
+        raise ValueError(f"checkpoint has {len(arrays)} arrays, the experiment state {len(leaves)}")
+    out = []
+    for i, ref in enumerate(leaves):
+        a = np.asarray(arrays[f"{i:05d}"])
+        if a.shape != tuple(np.shape(ref)) or a.dtype != np.dtype(ref.dtype):
+            raise ValueError(f"checkpoint array {i}: {a.dtype}{a.shape} but the state needs {ref.dtype}{tuple(np.shape(ref))}")
+        out.append(a)
+    return treedef.unflatten(out)
+
+
+class CheckpointStore:
+    """An orbax ``CheckpointManager`` over ``directory`` keeping the last ``keep`` steps."""
+
+    def __init__(self, directory: str, keep: int = 2):
+        import orbax.checkpoint as ocp
+
+        self._ocp = ocp
+        self.directory = os.path.abspath(directory)
+        self.manager = ocp.CheckpointManager(
+            self.directory,
+            options=ocp.CheckpointManagerOptions(max_to_keep=keep, create=True, enable_async_checkpointing=False),
+            item_names=("arrays", "meta"),
+        )
+
+    def steps(self) -> list[int]:
+        self.manager.reload()
+        return sorted(self.manager.all_steps())
+
+    def save(self, step: int, arrays: dict[str, np.ndarray], meta: dict) -> None:
+        ocp = self._ocp
+        meta = dict(meta, **{CHECKSUM_KEY: digest(arrays), "step": int(step)})
+        self.manager.save(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardSave(arrays),
+                                                             meta=ocp.args.JsonSave(meta)), force=True)
+        self.manager.wait_until_finished()
+
+    def restore(self, step: int) -> tuple[dict[str, np.ndarray], dict]:
+        """One step, verified; raises on any problem."""
+        ocp = self._ocp
+        got = self.manager.restore(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardRestore(),
+                                                                      meta=ocp.args.JsonRestore()))
+        arrays = {k: np.asarray(v) for k, v in got["arrays"].items()}
+        meta = dict(got["meta"])
+        if meta.get(CHECKSUM_KEY) != digest(arrays):
+            raise ValueError("checksum mismatch (truncated or corrupted files)")
+        return arrays, meta
+
+    def restore_latest(self, report: Callable[[str], None] = print, check: Callable | None = None):
+        """(step, arrays, meta) of the newest usable step; ``check(arrays, meta)`` may raise to reject one."""
+        steps = self.steps()
+        if not steps:
+            raise NoCheckpointError(f"no checkpoint in {self.directory}")
+        for step in reversed(steps):
+            try:
+                arrays, meta = self.restore(step)
+                if check is not None:
+                    check(arrays, meta)
+                return step, arrays, meta
+            except Exception as err:  # noqa: BLE001 — any failure means: not usable, try the previous one
+                msg = str(err).strip().splitlines()[0][:200] if str(err).strip() else type(err).__name__
+                report(f"warning: checkpoint {step} in {self.directory} is unusable ({type(err).__name__}: {msg}); "
+                       f"trying the previous one")
+        raise NoCheckpointError(f"no usable checkpoint in {self.directory} (tried steps {', '.join(map(str, steps))})")
+
+    def close(self) -> None:
+        self.manager.close()
