@@ -1,0 +1,479 @@
+"""Decision rules for the thesis's claims (SPEC §8): one pure function per claim.
+
+Written and committed before the 10-seed robot run was looked at; the rules are not to be changed after
+seeing results (docs/design/report.md, "Verdict rules", gives the reasoning).  Every function takes the
+plain contents of a sweep directory — ``summary`` (summary.json as a dict) and ``arrays`` (runs.npz as a
+dict of numpy arrays) — and returns a :class:`Verdict`.
+
+Conventions shared by all rules
+* Timeline.  ``b`` = bootstrap interactions, ``L`` = loop interactions (thesis: b = 500, L = 2500).  Windows
+  are fractions of the loop so that they equal the thesis's numbers at b = 500, L = 2500:
+  EARLY = the first 40 % of the loop (t ∈ [500, 1500)), LATE = the last 20 % (t ∈ [2500, 3000)),
+  "after ≈ 1500" = evaluations at t ≥ b + 0.4 L.
+* Seeds are the unit of replication.  A claim about a mean is decided on the 95 % Student-t interval of the
+  per-seed values (``t_interval``); a claim about a share of seeds on the exact Clopper–Pearson interval.
+* Three-way decision against a threshold (``decide``): "reproduced" when the whole interval lies on the
+  claimed side, "not reproduced" when the whole interval lies on the other side (or on the threshold),
+  "inconclusive" when it straddles it.  Fewer than 2 usable seeds: "inconclusive".
+* A claim with several parts is reproduced only if every part is; not reproduced if any part is not;
+  inconclusive otherwise.
+* Preconditions.  When the world itself fails what the claim states (no grasp cluster although the claim is
+  "two clusters"), the verdict is "not reproduced".  When a claim compares grasp with push and one family is
+  missing, or the data it needs were not recorded, it cannot be tested: "inconclusive", with the reason.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Callable
+
+import numpy as np
+
+REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
+PUSH, GRASP = 0, 1                 # region family labels (lppa_jax.regions)
+STRATEGY_IDS = {"lppa": 0, "random": 1, "variance": 2}   # lppa_jax.strategies.STRATEGY_NAMES order
+
+EARLY_FRAC = 0.4                   # first 40 % of the loop: t ∈ [500, 1500) in the thesis
+LATE_FRAC = 0.8                    # last 20 % of the loop: t ∈ [2500, 3000)
+RATIO_TARGET, RATIO_FACTOR = 2.0, 1.5   # "push ≈ 2 × grasp": ratio within a factor 1.5 of 2 → [1.33, 3]
+MEET_REL_GAP = 0.25                # hand errors "meet": |push − grasp| / mean(push, grasp) < 25 %
+FAR_SIDE_RATIO = 0.5               # "die out": late far-side share below half the uniform (bootstrap) share
+DEFAULT_OBJECT_XY = (0.65, 0.0)    # lppa_jax.world.config.WorldConfig.object_xy; robot base at the origin
+
+
+@dataclasses.dataclass(frozen=True)
+class Verdict:
+    claim: str                     # short id, e.g. "8.8"
+    verdict: str                   # reproduced | not reproduced | inconclusive
+    numbers: dict                  # the number(s) it rests on
+    interval: tuple | None         # 95 % interval over seeds of the main number (None where none applies)
+    explanation: str               # one line
+    rule: str = ""                 # the rule, one line
+
+    def as_dict(self) -> dict:
+        return dataclasses.asdict(self)
+
+
+# ---------------------------------------------------------------------------------------------------
+# statistics
+
+_T975 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262,
+         10: 2.228, 11: 2.201, 12: 2.179, 13: 2.160, 14: 2.145, 15: 2.131, 19: 2.093, 24: 2.064, 29: 2.045}
+
+
+def t_quantile(df: int) -> float:
+    try:
+        from scipy import stats
+        return float(stats.t.ppf(0.975, df))
+    except Exception:  # noqa: BLE001 - table fallback
+        keys = [k for k in sorted(_T975) if k <= df]
+        return _T975[keys[-1]] if keys else 1.96
+
+
+def t_interval(values) -> tuple[float, tuple[float, float] | None, int]:
+    """(mean, 95 % Student-t interval, n) of the finite per-seed values; interval None when n < 2."""
+    v = np.asarray(values, dtype=np.float64).ravel()
+    v = v[np.isfinite(v)]
+    n = v.size
+    if n == 0:
+        return float("nan"), None, 0
+    m = float(v.mean())
+    if n < 2:
+        return m, None, n
+    half = t_quantile(n - 1) * float(v.std(ddof=1)) / math.sqrt(n)
+    return m, (m - half, m + half), n
+
+
+def clopper_pearson(k: int, n: int) -> tuple[float, float] | None:
+    if n == 0:
+        return None
+    from scipy import stats
+    lo = 0.0 if k == 0 else float(stats.beta.ppf(0.025, k, n - k + 1))
+    hi = 1.0 if k == n else float(stats.beta.ppf(0.975, k + 1, n - k))
+    return lo, hi
+
+
+def decide(interval, threshold: float, above: bool = True) -> str:
+    """Three-way decision of 'mean > threshold' (above) or 'mean < threshold' on a 95 % interval."""
+    if interval is None or not all(np.isfinite(interval)):
+        return INCONCLUSIVE
+    lo, hi = interval
+    if above:
+        return REPRODUCED if lo > threshold else NOT_REPRODUCED if hi <= threshold else INCONCLUSIVE
+    return REPRODUCED if hi < threshold else NOT_REPRODUCED if lo >= threshold else INCONCLUSIVE
+
+
+def combine(parts) -> str:
+    parts = list(parts)
+    if parts and all(p == REPRODUCED for p in parts):
+        return REPRODUCED
+    if any(p == NOT_REPRODUCED for p in parts):
+        return NOT_REPRODUCED
+    return INCONCLUSIVE
+
+
+def _r(x, nd=4):
+    if x is None:
+        return None
+    if isinstance(x, (tuple, list)):
+        return tuple(_r(v, nd) for v in x)
+    return None if not np.isfinite(x) else round(float(x), nd)
+
+
+# ---------------------------------------------------------------------------------------------------
+# helpers on the arrays
+
+def timeline(arrays) -> tuple[int, int]:
+    """(b, L): bootstrap size and loop length.  ``step_t`` is the 0-based interaction index of each step."""
+    step_t = np.asarray(arrays["step_t"])
+    b = int(step_t[0])
+    return b, int(step_t.size)
+
+
+def windows(arrays) -> dict:
+    b, L = timeline(arrays)
+    return {"b": b, "L": L, "early": (b, b + EARLY_FRAC * L), "late": (b + LATE_FRAC * L, b + L)}
+
+
+def strategy_rows(arrays, name: str) -> np.ndarray:
+    """Run rows of strategy ``name``, ordered by seed."""
+    rs = np.asarray(arrays["run_strategy"])
+    rows = np.flatnonzero(rs == STRATEGY_IDS[name])
+    seeds = np.asarray(arrays["run_seed"])[rows]
+    return rows[np.argsort(seeds, kind="stable")]
+
+
+def _missing(arrays, keys) -> list[str]:
+    return [k for k in keys if k not in arrays]
+
+
+def _families_present(arrays, rows) -> np.ndarray:
+    """Per row: True when the run has both a grasp- and a push-family region."""
+    used = np.asarray(arrays["region_used"])[rows]
+    fam = np.asarray(arrays["region_family"])[rows]
+    return np.array([(fam[i][used[i]] == GRASP).any() and (fam[i][used[i]] == PUSH).any()
+                     for i in range(len(rows))], dtype=bool)
+
+
+def _inconclusive(claim, why, rule, numbers=None) -> Verdict:
+    return Verdict(claim, INCONCLUSIVE, numbers or {}, None, why, rule)
+
+
+# ---------------------------------------------------------------------------------------------------
+# the claims (SPEC §8)
+
+RULE_CLUSTERS = ("every seed's bootstrap forms a grasp and a push cluster (≥ 2 each), and the 95 % t-interval "
+                 "of the geometric-mean push/grasp cluster-size ratio lies inside [1.33, 3] (2 within a factor 1.5)")
+
+
+def clusters_ratio(summary: dict, arrays: dict | None = None) -> Verdict:
+    """Fig. 7.2 / 8.1: two effect clusters; push ≈ 2 × grasp in the random phase."""
+    cs = summary.get("bootstrap", {}).get("cluster_sizes", {})
+    g, p = np.asarray(cs.get("grasp", []), float), np.asarray(cs.get("push", []), float)
+    if g.size == 0 or p.size != g.size:
+        return _inconclusive("7.2", "cluster sizes not in summary.json", RULE_CLUSTERS)
+    both = (g >= 2) & (p >= 2)
+    nums = {"grasp_sizes": g.astype(int).tolist(), "push_sizes": p.astype(int).tolist(),
+            "seeds_with_two_clusters": int(both.sum()), "seeds": int(g.size)}
+    if not both.all():
+        return Verdict("7.2", NOT_REPRODUCED, nums, None,
+                       f"only {int(both.sum())} of {g.size} seeds formed both a grasp and a push cluster", RULE_CLUSTERS)
+    m, ci, n = t_interval(np.log(p / g))
+    ratio, ci_r = math.exp(m), (None if ci is None else (math.exp(ci[0]), math.exp(ci[1])))
+    nums["ratio_push_over_grasp"] = _r(ratio, 3)
+    lo_b, hi_b = RATIO_TARGET / RATIO_FACTOR, RATIO_TARGET * RATIO_FACTOR
+    if ci_r is None:
+        v = INCONCLUSIVE
+    elif lo_b <= ci_r[0] and ci_r[1] <= hi_b:
+        v = REPRODUCED
+    elif ci_r[1] < lo_b or ci_r[0] > hi_b:
+        v = NOT_REPRODUCED
+    else:
+        v = INCONCLUSIVE
+    return Verdict("7.2", v, nums, _r(ci_r, 3),
+                   f"push/grasp cluster sizes {ratio:.2f}× (geometric mean over {n} seeds; thesis ≈ 2×)", RULE_CLUSTERS)
+
+
+RULE_SPLITS = ("LPPA runs with at least one split: the share whose first grasp-family split comes before their "
+               "first push-family split (a family that never splits counts as splitting after the end) exceeds "
+               "0.5, on the exact 95 % Clopper–Pearson interval over seeds")
+
+
+def grasp_splits_first(summary: dict, arrays: dict) -> Verdict:
+    """Fig. 8.2 / 8.3: grasp-region splits happen before push-region splits."""
+    need = _missing(arrays, ["split_t", "split_family", "split_n", "run_strategy", "run_seed", "region_family",
+                             "region_used", "step_t"])
+    if need:
+        return _inconclusive("8.2", f"runs.npz lacks {need}", RULE_SPLITS)
+    rows = strategy_rows(arrays, "lppa")
+    if rows.size == 0:
+        return _inconclusive("8.2", "no LPPA runs in this sweep", RULE_SPLITS)
+    fam_ok = _families_present(arrays, rows)
+    if not fam_ok.any():
+        return _inconclusive("8.2", "no LPPA run has both a grasp and a push region", RULE_SPLITS)
+    b, L = timeline(arrays)
+    end = b + L + 1
+    first = []
+    for r in rows[fam_ok]:
+        n = int(arrays["split_n"][r])
+        t, f = np.asarray(arrays["split_t"][r][:n]), np.asarray(arrays["split_family"][r][:n])
+        tg = t[f == GRASP].min() if (f == GRASP).any() else end
+        tp = t[f == PUSH].min() if (f == PUSH).any() else end
+        if n > 0:
+            first.append((int(tg), int(tp)))
+    nums = {"first_split_t_grasp_push": first, "runs_without_family": int((~fam_ok).sum())}
+    if len(first) < 2:
+        return _inconclusive("8.2", f"only {len(first)} LPPA run(s) split at all", RULE_SPLITS, nums)
+    k = sum(tg < tp for tg, tp in first)
+    ci = clopper_pearson(k, len(first))
+    nums["share_grasp_first"] = _r(k / len(first), 3)
+    nums["mean_lead_interactions"] = _r(float(np.mean([tp - tg for tg, tp in first])), 1)
+    return Verdict("8.2", decide(ci, 0.5), nums, _r(ci, 3),
+                   f"grasp split first in {k} of {len(first)} LPPA runs", RULE_SPLITS)
+
+
+RULE_EXPLORATION = ("LPPA: mean over seeds of the share of steps drawn from grasp-family regions in EARLY "
+                    "(t ∈ [b, b+0.4L)) > 0.5, and of push-family regions in LATE (t ≥ b+0.8L) > 0.5; both on "
+                    "95 % t-intervals")
+
+
+def _share(arrays, rows, family, lo, hi):
+    st = np.asarray(arrays["step_t"])
+    sel = (st >= lo) & (st < hi)
+    fam = np.asarray(arrays["step_family"])[rows][:, sel]
+    return (fam == family).mean(axis=1)
+
+
+def exploration_order(summary: dict, arrays: dict) -> Verdict:
+    """Fig. 8.4 / 8.7a: grasp explored most after the bootstrap, push later."""
+    need = _missing(arrays, ["step_t", "step_family", "run_strategy", "run_seed", "region_family", "region_used"])
+    if need:
+        return _inconclusive("8.7a", f"runs.npz lacks {need}", RULE_EXPLORATION)
+    rows = strategy_rows(arrays, "lppa")
+    if rows.size == 0:
+        return _inconclusive("8.7a", "no LPPA runs in this sweep", RULE_EXPLORATION)
+    rows = rows[_families_present(arrays, rows)]
+    if rows.size < 2:
+        return _inconclusive("8.7a", "fewer than 2 LPPA runs have both a grasp and a push region", RULE_EXPLORATION)
+    w = windows(arrays)
+    g_early = _share(arrays, rows, GRASP, *w["early"])
+    p_late = _share(arrays, rows, PUSH, w["late"][0], w["late"][1] + 1)
+    mg, cg, _ = t_interval(g_early)
+    mp, cp, n = t_interval(p_late)
+    v = combine([decide(cg, 0.5), decide(cp, 0.5)])
+    nums = {"grasp_share_early": _r(mg, 3), "grasp_share_early_ci": _r(cg, 3),
+            "push_share_late": _r(mp, 3), "push_share_late_ci": _r(cp, 3), "seeds": n,
+            "early_t": _r(w["early"], 0), "late_t": _r(w["late"], 0)}
+    return Verdict("8.7a", v, nums, _r(cg, 3),
+                   f"grasp share early {mg:.2f}, push share late {mp:.2f} (mean of {n} LPPA seeds; thesis > 0.5 both)",
+                   RULE_EXPLORATION)
+
+
+RULE_LP = ("LPPA: per seed, D = mean over steps of (push-family LP − grasp-family LP) at selection; mean D < 0 in "
+           "EARLY and mean D > 0 in LATE, both on 95 % t-intervals (the crossover lies between, thesis ≈ 2500)")
+
+
+def lp_crossover(summary: dict, arrays: dict) -> Verdict:
+    """Fig. 8.7b: push LP overtakes grasp LP around t ≈ 2500."""
+    need = _missing(arrays, ["step_t", "step_lp", "run_strategy", "run_seed", "region_family", "region_used"])
+    if need:
+        return _inconclusive("8.7b", f"runs.npz lacks {need}", RULE_LP)
+    rows = strategy_rows(arrays, "lppa")
+    if rows.size == 0:
+        return _inconclusive("8.7b", "no LPPA runs in this sweep", RULE_LP)
+    rows = rows[_families_present(arrays, rows)]
+    if rows.size < 2:
+        return _inconclusive("8.7b", "fewer than 2 LPPA runs have both a grasp and a push region", RULE_LP)
+    w = windows(arrays)
+    st = np.asarray(arrays["step_t"])
+    lp = np.asarray(arrays["step_lp"], dtype=np.float64)[rows]
+    d = lp[..., PUSH] - lp[..., GRASP]
+    e = (st >= w["early"][0]) & (st < w["early"][1])
+    la = st >= w["late"][0]
+    me, ce, _ = t_interval(d[:, e].mean(axis=1))
+    ml, cl, n = t_interval(d[:, la].mean(axis=1))
+    # where the windowed (100-step) D first turns positive and stays so on average afterwards: information only
+    cross = []
+    for row in d:
+        ends = np.arange(100, row.size + 1, 100)
+        wm = np.array([row[k - 100:k].mean() for k in ends])
+        pos = [i for i in range(len(wm)) if (wm[i:] > 0).mean() > 0.5 and wm[i] > 0]
+        cross.append(int(st[0] + ends[pos[0]]) if pos else None)
+    v = combine([decide(ce, 0.0, above=False), decide(cl, 0.0)])
+    nums = {"D_early": _r(me, 5), "D_early_ci": _r(ce, 5), "D_late": _r(ml, 5), "D_late_ci": _r(cl, 5),
+            "crossover_t_per_seed": cross, "seeds": n}
+    return Verdict("8.7b", v, nums, _r(cl, 5),
+                   f"push−grasp LP early {me:+.4f}, late {ml:+.4f} (mean of {n} LPPA seeds; thesis < 0 then > 0)",
+                   RULE_LP)
+
+
+RULE_ERROR_BELOW = ("paired by seed: mean over evaluations at t ≥ b+0.4L (thesis 1500) of (variance-based error − "
+                    "LPPA error) > 0 on a 95 % t-interval over seeds")
+
+
+def _errors(arrays, name):
+    rows = strategy_rows(arrays, name)
+    return np.asarray(arrays["run_seed"])[rows], np.asarray(arrays["test_error"], dtype=np.float64)[rows]
+
+
+def lppa_below_variance(summary: dict, arrays: dict) -> Verdict:
+    """Fig. 8.8: LPPA's test error falls below variance-based splitting's after ≈ 1500 interactions."""
+    need = _missing(arrays, ["eval_t", "test_error", "run_strategy", "run_seed", "step_t"])
+    if need:
+        return _inconclusive("8.8", f"runs.npz lacks {need}", RULE_ERROR_BELOW)
+    sl, el = _errors(arrays, "lppa")
+    sv, ev = _errors(arrays, "variance")
+    if sl.size == 0 or sv.size == 0:
+        return _inconclusive("8.8", "the sweep lacks the lppa or the variance strategy", RULE_ERROR_BELOW)
+    common = np.intersect1d(sl, sv)
+    el = el[np.searchsorted(sl, common)]
+    ev = ev[np.searchsorted(sv, common)]
+    w = windows(arrays)
+    sel = np.asarray(arrays["eval_t"]) >= w["b"] + EARLY_FRAC * w["L"]
+    if not sel.any():
+        return _inconclusive("8.8", "no evaluation after b + 0.4 L", RULE_ERROR_BELOW)
+    diff = (ev[:, sel] - el[:, sel]).mean(axis=1)
+    m, ci, n = t_interval(diff)
+    nums = {"variance_minus_lppa": _r(m, 4), "lppa_error": _r(float(el[:, sel].mean()), 4),
+            "variance_error": _r(float(ev[:, sel].mean()), 4), "seeds": n,
+            "from_t": int(w["b"] + EARLY_FRAC * w["L"])}
+    return Verdict("8.8", decide(ci, 0.0), nums, _r(ci, 4),
+                   f"after t={nums['from_t']} variance − LPPA test error = {m:+.4f} scaled units (mean of {n} paired seeds)",
+                   RULE_ERROR_BELOW)
+
+
+RULE_ERROR_FALLS = ("for LPPA and for variance-based splitting: per seed, error at the first evaluation (end of "
+                    "bootstrap) − mean error over evaluations at t ≥ b+0.8L > 0 on a 95 % t-interval")
+
+
+def error_falls(summary: dict, arrays: dict) -> Verdict:
+    """Fig. 8.8: the error falls with more interactions for LPPA and for variance-based splitting."""
+    need = _missing(arrays, ["eval_t", "test_error", "run_strategy", "run_seed", "step_t"])
+    if need:
+        return _inconclusive("8.8-falls", f"runs.npz lacks {need}", RULE_ERROR_FALLS)
+    w = windows(arrays)
+    et = np.asarray(arrays["eval_t"])
+    late = et >= w["late"][0]
+    if not late.any() or et.size < 2:
+        return _inconclusive("8.8-falls", "too few evaluations", RULE_ERROR_FALLS)
+    parts, nums, cis = [], {}, {}
+    for name in ("lppa", "variance"):
+        _, e = _errors(arrays, name)
+        if e.size == 0:
+            parts.append(INCONCLUSIVE)
+            nums[f"{name}_drop"] = None
+            continue
+        m, ci, n = t_interval(e[:, 0] - e[:, late].mean(axis=1))
+        parts.append(decide(ci, 0.0))
+        nums[f"{name}_drop"], nums[f"{name}_drop_ci"] = _r(m, 4), _r(ci, 4)
+        cis[name] = ci
+    return Verdict("8.8-falls", combine(parts), nums, _r(cis.get("lppa"), 4),
+                   f"error drop first→late: LPPA {nums.get('lppa_drop')}, variance {nums.get('variance_drop')} "
+                   "scaled units (mean over seeds; thesis > 0 both)", RULE_ERROR_FALLS)
+
+
+RULE_HAND = ("LPPA hand error per seed: (a) relative fall from the first evaluation to the mean over EARLY "
+             "evaluations is larger for grasp than push (difference > 0 on a 95 % t-interval); (b) in LATE the "
+             "relative gap |push − grasp| / mean(push, grasp) < 0.25 on a 95 % t-interval")
+
+
+def hand_error_order(summary: dict, arrays: dict | None = None) -> Verdict:
+    """Fig. 9.1: hand error falls earlier / faster for grasp than push; they meet near 3000."""
+    he = summary.get("strategies", {}).get("lppa", {}).get("hand_error", {})
+    t = np.asarray(he.get("t", []), float)
+    g = he.get("per_seed_grasp") or []
+    p = he.get("per_seed_push") or []
+    if t.size < 2 or not g or not p:
+        return _inconclusive("9.1", "hand error not recorded in summary.json (strategies.lppa.hand_error is empty)",
+                             RULE_HAND)
+    conv = lambda rows: np.array([[np.nan if x is None else x for x in r] for r in rows], float)  # noqa: E731
+    g, p = conv(g), conv(p)
+    if arrays is not None and "step_t" in arrays:
+        w = windows(arrays)
+    else:
+        b = float(t[0])
+        L = float(t[-1] - t[0])
+        w = {"early": (b, b + EARLY_FRAC * L), "late": (b + LATE_FRAC * L, b + L)}
+    early = (t > t[0]) & (t < w["early"][1])
+    if not early.any():
+        early = np.zeros_like(t, bool)
+        early[1] = True
+    late = t >= w["late"][0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fall_g = (g[:, 0] - np.nanmean(g[:, early], axis=1)) / g[:, 0]
+        fall_p = (p[:, 0] - np.nanmean(p[:, early], axis=1)) / p[:, 0]
+        gap = np.nanmean(np.abs(p[:, late] - g[:, late]) / (0.5 * (p[:, late] + g[:, late])), axis=1)
+    ma, ca, n = t_interval(fall_g - fall_p)
+    mb, cb, _ = t_interval(gap)
+    v = combine([decide(ca, 0.0), decide(cb, MEET_REL_GAP, above=False)])
+    nums = {"rel_fall_grasp_minus_push": _r(ma, 3), "rel_fall_ci": _r(ca, 3),
+            "late_rel_gap": _r(mb, 3), "late_rel_gap_ci": _r(cb, 3), "seeds": n}
+    return Verdict("9.1", v, nums, _r(ca, 3),
+                   f"early relative fall grasp − push {ma:+.2f}; late relative gap {mb:.2f} (mean of {n} seeds)",
+                   RULE_HAND)
+
+
+RULE_FAR = ("LPPA: per seed, far-side share = share of interactions whose approach position lies beyond the "
+            "object from the robot base (a_xy · û < 0, û = base→object); late (t ≥ b+0.8L) / bootstrap (uniform) "
+            "share < 0.5 on a 95 % t-interval")
+
+
+def far_side_share(actions: np.ndarray, object_xy=DEFAULT_OBJECT_XY) -> np.ndarray:
+    """Per action: True when the approach position P = object − (x, y, z) is on the far side of the object."""
+    u = np.asarray(object_xy, float)
+    u = u / np.linalg.norm(u)
+    return (np.asarray(actions)[..., :2] @ u) < 0
+
+
+def far_side_die_out(summary: dict, arrays: dict, object_xy=DEFAULT_OBJECT_XY) -> Verdict:
+    """§9.4: approaches from the far side of the object die out."""
+    need = _missing(arrays, ["memory_actions", "step_t", "run_strategy", "run_seed"])
+    if need:
+        return _inconclusive("9.4", f"runs.npz lacks {need}", RULE_FAR)
+    rows = strategy_rows(arrays, "lppa")
+    if rows.size == 0:
+        return _inconclusive("9.4", "no LPPA runs in this sweep", RULE_FAR)
+    w = windows(arrays)
+    far = far_side_share(np.asarray(arrays["memory_actions"])[rows], object_xy)   # (seeds, M)
+    idx = np.arange(far.shape[1])
+    boot = far[:, idx < w["b"]].mean(axis=1)
+    late_sel = (idx >= w["late"][0]) & (idx < w["b"] + w["L"])
+    late = far[:, late_sel].mean(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        ratio = late / boot
+    m, ci, n = t_interval(ratio)
+    nums = {"far_share_bootstrap": _r(float(boot.mean()), 3), "far_share_late": _r(float(late.mean()), 3),
+            "late_over_bootstrap": _r(m, 3), "seeds": n}
+    return Verdict("9.4", decide(ci, FAR_SIDE_RATIO, above=False), nums, _r(ci, 3),
+                   f"far-side share {nums['far_share_bootstrap']} in the bootstrap → {nums['far_share_late']} late "
+                   f"(ratio {m:.2f}, mean of {n} LPPA seeds; rule < 0.5)", RULE_FAR)
+
+
+# ---------------------------------------------------------------------------------------------------
+
+CLAIMS: list[tuple[str, str, Callable]] = [
+    ("7.2", "Fig. 7.2 / 8.1: two effect clusters; push ≈ 2 × grasp in the random phase", clusters_ratio),
+    ("8.2", "Fig. 8.2 / 8.3: grasp-region splits happen before push-region splits", grasp_splits_first),
+    ("8.7a", "Fig. 8.4 / 8.7a: grasp regions explored most after the bootstrap, push regions later",
+     exploration_order),
+    ("8.7b", "Fig. 8.7b: push LP overtakes grasp LP around t ≈ 2500", lp_crossover),
+    ("8.8", "Fig. 8.8: LPPA's test error falls below variance-based splitting's after ≈ 1500 interactions",
+     lppa_below_variance),
+    ("8.8-falls", "Fig. 8.8: the error falls with more interactions for LPPA and variance-based splitting",
+     error_falls),
+    ("9.1", "Fig. 9.1: hand error falls earlier and faster for grasp than push; they meet near 3000",
+     hand_error_order),
+    ("9.4", "§9.4: approaches from the far side of the object die out", far_side_die_out),
+]
+
+
+def all_verdicts(summary: dict, arrays: dict) -> list[tuple[str, str, Verdict]]:
+    """(claim id, claim text, verdict) for every claim; a rule that raises gives 'inconclusive' with the error."""
+    out = []
+    for cid, text, fn in CLAIMS:
+        try:
+            v = fn(summary, arrays)
+        except Exception as e:  # noqa: BLE001 - a broken input must not hide the other verdicts
+            v = Verdict(cid, INCONCLUSIVE, {}, None, f"rule failed on these files: {type(e).__name__}: {e}")
+        out.append((cid, text, v))
+    return out

@@ -1,0 +1,134 @@
+"""Decision rules of lppa_jax.verdicts on synthetic arrays (no world, no learner)."""
+import numpy as np
+import pytest
+
+from lppa_jax import verdicts as V
+
+B, L, S = 500, 2500, 10
+STRATS = ("lppa", "random", "variance")
+
+
+def synth(grasp_first=True, grasp_early=0.7, push_late=0.7, lp_sign=1.0, lppa_better=0.05, falls=0.5,
+          far_late=0.1, seeds=S, two_families=True, rng=0):
+    rng = np.random.default_rng(rng)
+    R = seeds * len(STRATS)
+    step_t = np.arange(B, B + L)
+    run_seed = np.repeat(np.arange(seeds), len(STRATS))
+    run_strategy = np.tile(np.arange(len(STRATS)), seeds)
+    early = step_t < B + 0.4 * L
+    late = step_t >= B + 0.8 * L
+    p_grasp = np.where(early, grasp_early, np.where(late, 1 - push_late, 0.5))
+    step_family = (rng.random((R, L)) < p_grasp).astype(np.int32)
+    lp = np.zeros((R, L, 2), np.float32)
+    lp[..., 0] = np.where(early, -0.02, np.where(late, 0.02, 0.0)) * lp_sign + rng.normal(0, 0.005, (R, L))
+    lp[..., 1] = -lp[..., 0]
+    eval_t = np.arange(B, B + L + 1, 100)
+    base = 4.0 - falls * (eval_t - B) / L
+    err = np.tile(base, (R, 1)) + rng.normal(0, 0.01, (R, eval_t.size))
+    err[run_strategy == 2] += lppa_better * (eval_t >= 1500)
+    M = B + L
+    az = rng.uniform(-np.pi, np.pi, (R, M))
+    far_p = np.where(np.arange(M) >= B + 0.8 * L, far_late, 0.5)
+    far = rng.random((R, M)) < far_p
+    # action a = object − P; far side ⇔ a_x < 0 (object on +x from the base)
+    ax = np.where(far, -np.abs(np.cos(az)), np.abs(np.cos(az))) * 0.3
+    actions = np.zeros((R, M, 5), np.float32)
+    actions[..., 0], actions[..., 1] = ax, np.sin(az) * 0.3
+    fam = np.zeros((R, 64), np.int32)
+    fam[:, 1] = 1 if two_families else 0
+    used = np.zeros((R, 64), bool)
+    used[:, :2] = True
+    split_t = np.full((R, 32), -1, np.int32)
+    split_family = np.full((R, 32), -1, np.int32)
+    split_t[:, :2] = [900, 1900] if grasp_first else [1900, 900]
+    split_family[:, :2] = [1, 0]
+    arrays = dict(step_t=step_t, run_seed=run_seed, run_strategy=run_strategy, step_family=step_family,
+                  step_lp=lp, eval_t=eval_t, test_error=err, memory_actions=actions, region_family=fam,
+                  region_used=used, split_t=split_t, split_family=split_family, split_n=np.full(R, 2))
+    g = rng.integers(150, 170, seeds)
+    summary = {"bootstrap": {"cluster_sizes": {"grasp": g.tolist(), "push": (2 * g + rng.integers(-5, 5, seeds)).tolist()}},
+               "strategies": {"lppa": {"hand_error": {}}}}
+    return summary, arrays
+
+
+def hand(summary, grasp_fast=True, meet=True, seeds=S):
+    t = np.arange(500, 3001, 250)
+    x = (t - 500) / 2500
+    fast, slow = 5 * np.exp(-6 * x) + 1, 5 * (1 - x) ** 3 + 1
+    g, p = (fast, slow) if grasp_fast else (slow, fast)
+    if not meet:
+        p = p + 3
+    rng = np.random.default_rng(1)
+    summary["strategies"]["lppa"]["hand_error"] = {
+        "t": t.tolist(), "per_seed_grasp": (g + rng.normal(0, .05, (seeds, t.size))).tolist(),
+        "per_seed_push": (p + rng.normal(0, .05, (seeds, t.size))).tolist()}
+    return summary
+
+
+def test_all_reproduced_on_thesis_like_data():
+    s, a = synth()
+    hand(s)
+    got = {cid: v.verdict for cid, _, v in V.all_verdicts(s, a)}
+    assert got == {cid: V.REPRODUCED for cid, _, _ in V.CLAIMS}, got
+
+
+@pytest.mark.parametrize("kw,claim", [
+    (dict(grasp_first=False), "8.2"),
+    (dict(grasp_early=0.3), "8.7a"),
+    (dict(push_late=0.3), "8.7a"),
+    (dict(lp_sign=-1.0), "8.7b"),
+    (dict(lppa_better=-0.05), "8.8"),
+    (dict(falls=-0.5), "8.8-falls"),
+    (dict(far_late=0.45), "9.4"),
+])
+def test_each_rule_rejects_its_opposite(kw, claim):
+    s, a = synth(**kw)
+    got = {cid: v.verdict for cid, _, v in V.all_verdicts(s, a)}
+    assert got[claim] == V.NOT_REPRODUCED, (claim, got[claim])
+
+
+def test_cluster_ratio_rules():
+    s, a = synth()
+    assert V.clusters_ratio(s, a).verdict == V.REPRODUCED
+    s["bootstrap"]["cluster_sizes"]["push"] = [5 * g for g in s["bootstrap"]["cluster_sizes"]["grasp"]]
+    assert V.clusters_ratio(s, a).verdict == V.NOT_REPRODUCED
+    s["bootstrap"]["cluster_sizes"]["grasp"][0] = 0          # precondition: a seed without grasp cluster
+    v = V.clusters_ratio(s, a)
+    assert v.verdict == V.NOT_REPRODUCED and "9 of 10" in v.explanation
+
+
+def test_hand_rules():
+    s, a = synth()
+    assert V.hand_error_order(s, a).verdict == V.INCONCLUSIVE      # not recorded
+    assert V.hand_error_order(hand(s), a).verdict == V.REPRODUCED
+    assert V.hand_error_order(hand(s, grasp_fast=False), a).verdict == V.NOT_REPRODUCED
+    assert V.hand_error_order(hand(s, meet=False), a).verdict == V.NOT_REPRODUCED
+
+
+def test_missing_family_or_data_is_inconclusive():
+    s, a = synth(two_families=False)
+    for fn in (V.grasp_splits_first, V.exploration_order, V.lp_crossover):
+        v = fn(s, a)
+        assert v.verdict == V.INCONCLUSIVE and "grasp and a push" in v.explanation
+    del a["test_error"]
+    assert V.lppa_below_variance(s, a).verdict == V.INCONCLUSIVE
+
+
+def test_few_seeds_and_noise_are_inconclusive():
+    s, a = synth(seeds=1)
+    assert V.exploration_order(s, a).verdict == V.INCONCLUSIVE
+    s, a = synth(lppa_better=0.0)
+    assert V.lppa_below_variance(s, a).verdict in (V.INCONCLUSIVE, V.NOT_REPRODUCED)
+
+
+def test_decide_and_intervals():
+    assert V.decide((0.6, 0.8), 0.5) == V.REPRODUCED
+    assert V.decide((0.2, 0.5), 0.5) == V.NOT_REPRODUCED
+    assert V.decide((0.4, 0.6), 0.5) == V.INCONCLUSIVE
+    assert V.decide((0.1, 0.2), 0.5, above=False) == V.REPRODUCED
+    m, ci, n = V.t_interval([1.0, 2.0, 3.0])
+    assert m == 2.0 and n == 3 and ci[0] == pytest.approx(2 - 4.303 / np.sqrt(3), rel=1e-3)
+    lo, hi = V.clopper_pearson(9, 10)
+    assert lo == pytest.approx(0.555, abs=1e-3) and hi == pytest.approx(0.9975, abs=1e-3)
+    assert V.combine([V.REPRODUCED, V.INCONCLUSIVE]) == V.INCONCLUSIVE
+    assert V.combine([V.REPRODUCED, V.NOT_REPRODUCED, V.INCONCLUSIVE]) == V.NOT_REPRODUCED
