@@ -23,6 +23,9 @@ def parse_args(argv):
     p.add_argument("--backend", default="auto", choices=("auto", "mjx", "mujoco"),
                    help="physics engine (default auto: the faster one for this batch on this machine)")
     p.add_argument("--json", type=Path, default=None, help="also write the statistics to this JSON file")
+    p.add_argument("--basin", action="store_true",
+                   help="instead: map where grasps happen — palm angle to the direction of motion × aperture, "
+                        "over 8 approach azimuths (the reason for the grasp:push ratio)")
     p.add_argument("--plot", type=Path, default=Path("world_effects.png"),
                    help="Fig. 7.2-style displacement plot (default world_effects.png)")
     args = p.parse_args(argv)
@@ -95,8 +98,51 @@ def plot_effects(outcome, path: Path) -> None:
     plt.close(fig)
 
 
+BASIN_OFFSETS_DEG = (-60, -40, -20, -10, 0, 10, 20, 40, 60)
+BASIN_APERTURES = (0.0, 0.5, 1.0, 1.5, 2.5, 5.0)
+BASIN_AZIMUTHS = tuple(-3.14159 + 2 * 3.14159 * (k + 0.5) / 8 for k in range(8))
+
+
+def basin_actions(config):
+    """Actions whose palm is turned by a given offset from the direction of motion, per aperture."""
+    import numpy as np
+
+    cx, cy, cz = config.object_center
+    height = config.approach_band_bottom + config.approach_band_height / 2
+    rows = []
+    for az in BASIN_AZIMUTHS:
+        p = np.array([cx + config.approach_radius * np.cos(az), cy + config.approach_radius * np.sin(az), height])
+        v = np.array([cx, cy, cz]) - p
+        for off in BASIN_OFFSETS_DEG:
+            theta = (np.arctan2(v[1], v[0]) + np.deg2rad(off) + np.pi) % (2 * np.pi) - np.pi
+            for ap in BASIN_APERTURES:
+                rows.append([*v, theta, ap])
+    return np.asarray(rows, np.float32)
+
+
+def run_basin(args) -> int:
+    import numpy as np
+
+    from lppa_jax.outcome import GRASP, categorize
+    from lppa_jax.world import DEFAULT, execute
+
+    actions = basin_actions(DEFAULT)
+    cat = np.asarray(categorize(execute(actions, args.backend)))
+    grasp = (cat == GRASP).reshape(len(BASIN_AZIMUTHS), len(BASIN_OFFSETS_DEG), len(BASIN_APERTURES)).mean(0)
+    print("grasp fraction over 8 approach azimuths (rows: palm angle to the motion, deg; columns: aperture ϑ)")
+    print("        " + " ".join(f"{a:5.1f}" for a in BASIN_APERTURES))
+    for off, row in zip(BASIN_OFFSETS_DEG, grasp):
+        print(f"  {off:+4d}° " + " ".join(f"{g:5.2f}" for g in row))
+    if args.json:
+        args.json.write_text(json.dumps({"offsets_deg": BASIN_OFFSETS_DEG, "apertures": BASIN_APERTURES,
+                                         "azimuths_rad": BASIN_AZIMUTHS, "grasp_fraction": grasp.tolist()}, indent=1))
+    return 0
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.basin:
+        return run_basin(args)
     import jax
 
     from lppa_jax.world import choose_backend, execute_with_plans, sample_actions
