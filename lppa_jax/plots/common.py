@@ -1,0 +1,79 @@
+"""Shared pieces of the figure modules: loading a sweep directory, the skip signal, colours."""
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from lppa_jax.verdicts import GRASP, PUSH, strategy_rows  # noqa: E402,F401
+
+DPI = 100
+FAMILY_COLOURS = {PUSH: "tab:red", GRASP: "tab:green", -1: "tab:gray"}   # thesis: red push, green grasp
+FAMILY_NAMES = {PUSH: "push", GRASP: "grasp", -1: "miss/invalid"}
+STRATEGY_COLOURS = {"lppa": "tab:blue", "random": "tab:gray", "variance": "tab:orange"}
+
+
+class Skip(Exception):
+    """A figure that cannot be drawn from these files; the message says why (one line)."""
+
+
+@dataclasses.dataclass
+class Run:
+    """The files of one sweep directory."""
+
+    path: Path
+    config: dict
+    summary: dict
+    arrays: dict
+
+    def need(self, *keys: str) -> None:
+        missing = [k for k in keys if k not in self.arrays]
+        if missing:
+            raise Skip(f"runs.npz lacks {', '.join(missing)}")
+
+    @property
+    def world(self) -> str:
+        return str(self.config.get("world", "robot"))
+
+    def single_run(self) -> int:
+        """Row of the single run shown in Figs. 8.2–8.6: LPPA, lowest seed."""
+        rows = strategy_rows(self.arrays, "lppa") if "run_strategy" in self.arrays else np.array([])
+        if rows.size == 0:
+            raise Skip("no LPPA run in runs.npz")
+        return int(rows[0])
+
+    @property
+    def n_bootstrap(self) -> int:
+        return int(self.arrays["step_t"][0]) if "step_t" in self.arrays else int(self.config.get("bootstrap", 500))
+
+
+def load_run(path) -> Run:
+    path = Path(path)
+    if not path.is_dir():
+        raise FileNotFoundError(f"no such sweep directory: {path}")
+    files = {n: path / n for n in ("config.json", "summary.json", "runs.npz")}
+    missing = [n for n, p in files.items() if not p.is_file()]
+    if missing:
+        raise FileNotFoundError(f"{path} is not a sweep directory: missing {', '.join(missing)}")
+    with np.load(files["runs.npz"], allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    return Run(path, json.loads(files["config.json"].read_text()), json.loads(files["summary.json"].read_text()),
+               arrays)
+
+
+def save(fig, path) -> None:
+    fig.tight_layout()
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+
+
+def band(ax, t, mean, std, colour, label):
+    t, mean, std = (np.asarray(x, dtype=float) for x in (t, mean, std))
+    ax.plot(t, mean, "s-", color=colour, label=label, markersize=3)
+    ax.fill_between(t, mean - std, mean + std, color=colour, alpha=0.2, linewidth=0)
