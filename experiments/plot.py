@@ -1,0 +1,39 @@
+"""Redraw every figure of a sweep directory and its report.md from the files alone (no re-running).
+
+    python -m experiments.plot DIR [--only 8.8,9.1]
+
+Writes DIR/figures/*.png, DIR/report.md and DIR/verdicts.json.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m experiments.plot", description=__doc__.splitlines()[0])
+    p.add_argument("dir", help="a sweep output directory (config.json, summary.json, runs.npz)")
+    p.add_argument("--only", default="", help="comma-separated figure ids to draw (default: all)")
+    p.add_argument("--no-report", action="store_true", help="draw the figures only")
+    args = p.parse_args(argv)
+    from lppa_jax.plots import FIGURES, draw_all
+    only = tuple(x.strip() for x in args.only.split(",") if x.strip()) or None
+    known = {f[0] for f in FIGURES}
+    if only and set(only) - known:
+        print(f"error: unknown figure id(s) {sorted(set(only) - known)}; known: {sorted(known)}", file=sys.stderr)
+        return 2
+    try:
+        figures = draw_all(args.dir, only)
+    except (FileNotFoundError, NotADirectoryError, ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    for f in figures:
+        print(f"Fig. {f.fig:4s} {'skipped' if f.skipped else f.file}" + (f"  ({f.note[9:]})" if f.skipped else ""))
+    if not args.no_report:
+        from lppa_jax.report import write_report
+        print(f"wrote {write_report(args.dir, figures)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

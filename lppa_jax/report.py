@@ -1,0 +1,74 @@
+"""report.md of a sweep directory: each thesis claim (SPEC §8) beside our figure, with the verdict and the
+numbers computed by lppa_jax.verdicts — no text about results is written by hand here."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from lppa_jax import verdicts as V
+
+# which of our figures each claim is judged beside (ids of lppa_jax.plots.FIGURES)
+CLAIM_FIGURES = {"7.2": ("7.2", "8.1"), "8.2": ("8.2", "8.3"), "8.7a": ("8.4", "8.7"), "8.7b": ("8.7",),
+                 "8.8": ("8.8",), "8.8-falls": ("8.8",), "9.1": ("9.1",), "9.4": ("8.5",)}
+# claims of SPEC §8 that are shown as figures but have no numeric decision rule
+SHOWN_ONLY = [("8.5", "Fig. 8.5 / 8.6: leaf regions are lateralised primitives (grasp-from-left / -right, "
+               "push-from-left, …)", ("8.5", "8.6"))]
+
+
+def _fmt(x) -> str:
+    if isinstance(x, float):
+        return f"{x:.4g}"
+    if isinstance(x, (list, tuple)):
+        return "[" + ", ".join(_fmt(v) for v in x) + "]"
+    return "—" if x is None else str(x)
+
+
+def render(summary: dict, arrays: dict, figures: list, config: dict | None = None) -> str:
+    figs = {f.fig: f for f in figures}
+
+    def fig_cell(ids):
+        parts = []
+        for i in ids:
+            f = figs.get(i)
+            if f is None:
+                parts.append(f"Fig. {i}: not drawn")
+            elif f.skipped:
+                parts.append(f"Fig. {i}: {f.note}")
+            else:
+                parts.append(f"![Fig. {i}]({f.file})")
+        return "\n\n".join(parts)
+
+    cfg = config or {}
+    lines = ["# Reproduction report", "",
+             f"World `{cfg.get('world', '?')}`, {cfg.get('seeds', '?')} seeds, {cfg.get('interactions', '?')} "
+             f"interactions ({cfg.get('bootstrap', '?')} bootstrap), strategies "
+             f"{', '.join(cfg.get('strategies', []) or summary.get('strategies', {}).keys())}.",
+             "Verdicts and numbers are computed by `lppa_jax/verdicts.py` from summary.json and runs.npz; the "
+             "rules are in docs/design/report.md (\"Verdict rules\"), fixed before the 10-seed robot run.", "",
+             "| claim | verdict | numbers | 95 % interval |", "| --- | --- | --- | --- |"]
+    results = V.all_verdicts(summary, arrays)
+    for cid, text, v in results:
+        lines.append(f"| {text} | **{v.verdict}** | {v.explanation} | {_fmt(v.interval)} |")
+    for cid, text, _ in SHOWN_ONLY:
+        lines.append(f"| {text} | shown, not judged | no numeric rule (qualitative in the thesis) | — |")
+    lines.append("")
+    for cid, text, v in results:
+        lines += [f"## {text}", "", f"**Verdict: {v.verdict}.** {v.explanation}", "",
+                  f"Rule: {v.rule}", "", "Numbers: " + "; ".join(f"`{k}` = {_fmt(x)}" for k, x in v.numbers.items()),
+                  "", f"95 % interval: {_fmt(v.interval)}", "", fig_cell(CLAIM_FIGURES.get(cid, ())), ""]
+    for cid, text, ids in SHOWN_ONLY:
+        lines += [f"## {text}", "", "**Shown, not judged** (no numeric decision rule).", "", fig_cell(ids), ""]
+    skipped = [f for f in figures if f.skipped]
+    if skipped:
+        lines += ["## Figures not drawn", ""] + [f"- Fig. {f.fig} ({f.caption}): {f.note}" for f in skipped] + [""]
+    return "\n".join(lines)
+
+
+def write_report(run_dir, figures: list) -> Path:
+    from lppa_jax.plots.common import load_run
+    run = load_run(run_dir)
+    path = Path(run_dir) / "report.md"
+    path.write_text(render(run.summary, run.arrays, figures, run.config))
+    (Path(run_dir) / "verdicts.json").write_text(json.dumps(
+        {cid: v.as_dict() for cid, _, v in V.all_verdicts(run.summary, run.arrays)}, indent=1, default=str))
+    return path
