@@ -89,3 +89,18 @@ def test_mjx_and_c_engine_agree():
     first = int(min(np.asarray(c.contact_time).min(), 19))
     assert np.abs(np.asarray(c.hand[:, :first]) - np.asarray(m.hand[:, :first])).max() < 0.01
     np.testing.assert_array_equal(np.asarray(c.contact), np.asarray(m.contact))
+
+
+def test_c_engine_threads_and_processes_give_identical_results():
+    from lppa_jax.world import trajectory
+    from lppa_jax.world.engine_mujoco import CEngine
+
+    a = sample_actions(jax.random.key(5), 4)
+    plans = jax.vmap(lambda x: trajectory.plan_reach(x, DEFAULT))(a)
+    arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
+    serial = CEngine(DEFAULT, nthread=1).run(arm, fingers)
+    threads = CEngine(DEFAULT, nthread=2, workers="thread").run(arm, fingers)
+    procs = CEngine(DEFAULT, nthread=2, workers="process").run(arm, fingers)
+    for key in serial:
+        np.testing.assert_array_equal(serial[key], threads[key])
+        np.testing.assert_array_equal(serial[key], procs[key])

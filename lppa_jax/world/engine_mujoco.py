@@ -1,11 +1,15 @@
-"""MuJoCo's C engine: the batch is split over host threads, each stepping its interactions with
-``mj_step(nstep=substeps)`` between control updates (the GIL is released inside mj_step).
+"""MuJoCo's C engine: the batch is split over host workers, each stepping its interactions with
+``mj_step(nstep=substeps)`` between control updates.
 
-This is the CPU path and, on a GPU host, the engine of narrow batches (SPEC §11).
+Workers are threads on small machines (the GIL is released inside mj_step) and processes on machines
+with many cores, where the per-period control law (Python, ≈ 1/3 of an interaction's time) would
+otherwise serialise on the GIL.  This is the CPU path and, on a GPU host, the engine of narrow batches
+(SPEC §11).
 """
 from __future__ import annotations
 
 import concurrent.futures
+import multiprocessing
 import os
 import threading
 
@@ -17,17 +21,52 @@ from lppa_jax.world.config import WorldConfig
 from lppa_jax.world.scene import GRIPPER_GEOMS, ROBOT_GEOMS, build_scene
 
 
-class CEngine:
-    """Runs planned reaches on the C engine.  One instance per config; thread-safe per call."""
+WORKER_KINDS = ("thread", "process")
+PROCESS_MIN_CORES = 8   # below this, threads: process start-up and pickling cost more than the GIL
 
-    def __init__(self, config: WorldConfig, nthread: int | None = None):
+
+def default_workers() -> str:
+    kind = os.environ.get("LPPA_C_WORKERS")
+    if kind:
+        if kind not in WORKER_KINDS:
+            raise ValueError(f"LPPA_C_WORKERS={kind!r}: choose thread or process")
+        return kind
+    return "process" if (os.cpu_count() or 1) >= PROCESS_MIN_CORES else "thread"
+
+
+_WORKER_ENGINE = None
+
+
+def _worker_init(config: WorldConfig) -> None:
+    global _WORKER_ENGINE
+    _WORKER_ENGINE = CEngine(config, nthread=1, workers="thread")
+
+
+def _worker_run(arm: np.ndarray, pre_shape: np.ndarray) -> dict[str, np.ndarray]:
+    return _WORKER_ENGINE.run(arm, pre_shape)
+
+
+class CEngine:
+    """Runs planned reaches on the C engine.  One instance per config; results do not depend on the
+    number or kind of workers (each interaction is simulated from the same initial state)."""
+
+    def __init__(self, config: WorldConfig, nthread: int | None = None, workers: str | None = None):
         self.config = config
         self.scene = build_scene(config)
         self.model = self.scene.model
         self.grip_table, self.robot_table = control.contact_matrices(self.model, GRIPPER_GEOMS, ROBOT_GEOMS)
         self.nthread = nthread or os.cpu_count() or 1
+        self.workers = workers or default_workers()
+        if self.workers not in WORKER_KINDS:
+            raise ValueError(f"workers={self.workers!r}: choose thread or process")
         self._local = threading.local()
-        self._pool = concurrent.futures.ThreadPoolExecutor(self.nthread) if self.nthread > 1 else None
+        self._pool = None
+        if self.nthread > 1 and self.workers == "thread":
+            self._pool = concurrent.futures.ThreadPoolExecutor(self.nthread)
+        elif self.nthread > 1:
+            self._pool = concurrent.futures.ProcessPoolExecutor(
+                self.nthread, mp_context=multiprocessing.get_context("spawn"),
+                initializer=_worker_init, initargs=(config,))
 
     def _data(self) -> mujoco.MjData:
         if not hasattr(self._local, "data"):
@@ -62,6 +101,10 @@ class CEngine:
         n = arm.shape[0]
         arm = np.asarray(arm, dtype=np.float64)
         pre_shape = np.asarray(pre_shape, dtype=np.float64)
+        if self.workers == "process" and self._pool is not None and n > 1:
+            chunks = [c for c in np.array_split(np.arange(n), min(n, self.nthread)) if c.size]
+            parts = list(self._pool.map(_worker_run, [arm[c] for c in chunks], [pre_shape[c] for c in chunks]))
+            return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
         if self._pool is None or n == 1:
             results = [self._rollout(arm[i], pre_shape[i]) for i in range(n)]
         else:
