@@ -2,20 +2,51 @@
 
     python -m experiments.sweep --seeds 10 [--interactions 3000] [--bootstrap 500]
         [--strategies lppa,random,variance] [--world robot|toy] [--backend auto|mjx|mujoco] [--out DIR]
+        [--hand-interval 250] [--hand-models family|leaf] [--checkpoint-every 250] [--config FILE]
+    python -m experiments.sweep --resume DIR
 
-Writes DIR/config.json (resolved configuration), DIR/summary.json (SPEC §10 keys) and DIR/runs.npz
-(per-run arrays; see docs/design/learner.md).
+Writes DIR/config.json (resolved configuration; its ``args`` entry is what ``--resume`` and ``--config``
+read), DIR/summary.json (SPEC §10 keys), DIR/runs.npz (per-run arrays; see docs/design/learner.md) and
+DIR/checkpoints/ (orbax, the last 2).  Every value is validated before anything is compiled; an invalid one
+gives a one-line ``error: ...`` on stderr and exit status 2.
 """
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import sys
 import time
 
-from lppa_jax.strategies import STRATEGY_NAMES
+STRATEGY_NAMES = ("lppa", "random", "variance")  # = lppa_jax.strategies.STRATEGY_NAMES (no jax import here)
+
+# name: (default, type, help).  The single table behind the parser, the config file and --resume.
+OPTIONS: dict[str, tuple] = {
+    "seeds": (10, int, "independent runs per strategy, each with its own bootstrap sample (§8.2: 10)"),
+    "interactions": (3000, int, "interactions per run, bootstrap included (§8.2: t = 1 … 3000)"),
+    "bootstrap": (500, int, "uniformly random bootstrap interactions per run (§8.1.1: 500)"),
+    "strategies": (",".join(STRATEGY_NAMES), str,
+                   "comma-separated subset of lppa,random,variance (§8.2.2); in a config file also a list"),
+    "world": ("robot", str, "robot (UR10 + gripper simulation, §7) or toy (analytic stand-in, pure JAX)"),
+    "backend": ("auto", str, "physics engine of the robot world: auto, mjx or mujoco (SPEC §10)"),
+    "out": (None, str, "output directory (default: runs/sweep-<world>-<time>)"),
+    "test": (1000, int, "held-out uniform interactions for the generalisation error (§8.2.2, Fig. 8.8)"),
+    "chunk": (100, int, "steps between test-error evaluations, progress updates and family-share windows"),
+    "seed": (0, int, "master random seed (≥ 0)"),
+    "split_threshold": (None, int, "split a region owning more interactions than this (§6.4; default 280)"),
+    "hand_interval": (250, int, "interactions between hand-LSTM retraining points (§8.3, Fig. 9.1); 0: no hand models"),
+    "hand_models": ("family", str, "hand LSTM granularity (§6.2.2): family (one per push/grasp family; cheap on "
+                                   "CPU) or leaf (one per region slot)"),
+    "hand_steps": (600, int, "Adam steps per hand-LSTM (re)training (§8.3; our choice)"),
+    "hand_hidden": (64, int, "hand-LSTM hidden size (§8.3; our choice)"),
+    "checkpoint_every": (250, int, "write an orbax checkpoint every N loop steps into OUT/checkpoints (keeps the "
+                                   "last 2); 0: none (SPEC §9)"),
+}
+CHOICES = {"world": ("robot", "toy"), "backend": ("auto", "mjx", "mujoco"), "hand_models": ("family", "leaf")}
+
+
+class UsageError(ValueError):
+    """A bad input: printed as one line, exit status 2."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -24,49 +55,148 @@ class _Parser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
+    """The parser; ``defaults=False`` leaves unset options out of the namespace (to see what was given)."""
     p = _Parser(
         prog="python -m experiments.sweep",
-        description="Run LPPA and its comparison strategies (thesis §8.2) for several seeds, vmapped together.",
-        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+        description="Run LPPA and its comparison strategies (thesis §8.2) for several seeds, vmapped together: "
+                    "bootstrap (§8.1), developmental loop (§6.2–6.4), generalisation error (Fig. 8.8), hand "
+                    "LSTMs (Fig. 9.1). Precedence: defaults < --config FILE < flags.",
+        epilog="Outputs: OUT/config.json, summary.json, runs.npz, checkpoints/. A killed sweep continues with "
+               "--resume OUT (same results as an uninterrupted run).",
     )
-    p.add_argument("--seeds", type=int, default=10, help="independent runs per strategy (different bootstrap samples)")
-    p.add_argument("--interactions", type=int, default=3000, help="interactions per run, bootstrap included")
-    p.add_argument("--bootstrap", type=int, default=500, help="uniformly random bootstrap interactions per run")
-    p.add_argument("--strategies", default=",".join(STRATEGY_NAMES), help="comma-separated subset of lppa,random,variance")
-    p.add_argument("--world", choices=("robot", "toy"), default="robot", help="robot (UR10 simulation) or toy (analytic)")
-    p.add_argument("--backend", choices=("auto", "mjx", "mujoco"), default="auto", help="physics engine (robot world only)")
-    p.add_argument("--out", default=None, help="output directory (default: runs/sweep-<world>-<time>)")
-    p.add_argument("--test", type=int, default=1000, help="held-out interactions for the generalisation error")
-    p.add_argument("--chunk", type=int, default=100, help="steps between evaluations and progress updates")
-    p.add_argument("--seed", type=int, default=0, help="master random seed")
-    p.add_argument("--split-threshold", type=int, default=None, help="split a region owning more interactions than this (default 280)")
+    p.add_argument("--config", metavar="FILE", default=argparse.SUPPRESS if not defaults else None,
+                   help="JSON object of option values (keys as below, with _ or -); flags given on the command "
+                        "line override them (default: none)")
+    p.add_argument("--resume", metavar="DIR", default=argparse.SUPPRESS if not defaults else None,
+                   help="continue the killed sweep in DIR from its newest usable checkpoint, with the configuration "
+                        "of DIR/config.json; other flags may be given only if they agree with it (default: none)")
+    for name, (default, typ, text) in OPTIONS.items():
+        kw = {"type": typ, "help": text if default is None else f"{text} (default: {default})"}
+        if name in CHOICES:
+            kw["choices"] = CHOICES[name]
+        kw["default"] = default if defaults else argparse.SUPPRESS
+        p.add_argument(_flag(name), dest=name, **kw)
     return p
 
 
+def _check_type(name: str, value, where: str):
+    default, typ, _ = OPTIONS[name]
+    if value is None and default is None:
+        return None
+    if name == "strategies" and isinstance(value, list) and all(isinstance(v, str) for v in value):
+        return ",".join(value)
+    if typ is int and (not isinstance(value, int) or isinstance(value, bool)):
+        raise UsageError(f"{where}: {name} must be an integer (got {json.dumps(value)})")
+    if typ is str and not isinstance(value, str):
+        raise UsageError(f"{where}: {name} must be a string (got {json.dumps(value)})")
+    if name in CHOICES and value not in CHOICES[name]:
+        raise UsageError(f"{where}: {name} must be one of {', '.join(CHOICES[name])} (got {value!r})")
+    return value
+
+
+def load_config_file(path: str) -> dict:
+    """Option values from a JSON object (unknown keys, wrong types and bad choices are errors)."""
+    if not os.path.isfile(path):
+        raise UsageError(f"--config {path}: no such file")
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, ValueError) as err:
+        raise UsageError(f"--config {path}: not valid JSON ({str(err).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise UsageError(f"--config {path}: must hold a JSON object of option values")
+    out = {}
+    for key, value in data.items():
+        name = key.replace("-", "_")
+        if name not in OPTIONS:
+            raise UsageError(f"--config {path}: unknown key {key!r} (known: {', '.join(OPTIONS)})")
+        out[name] = _check_type(name, value, f"--config {path}")
+    return out
+
+
 def validate(args) -> list[str]:
-    """Check the arguments before anything compiles; returns the strategy list."""
+    """Range checks of every value (before anything compiles); returns the strategy list."""
     strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
     bad = [s for s in strategies if s not in STRATEGY_NAMES]
     if bad or not strategies:
-        raise ValueError(f"--strategies: unknown {','.join(bad) or '(empty)'}; choose from {','.join(STRATEGY_NAMES)}")
+        raise UsageError(f"--strategies: unknown {','.join(bad) or '(empty)'}; choose from {','.join(STRATEGY_NAMES)}")
     if len(set(strategies)) != len(strategies):
-        raise ValueError(f"--strategies: duplicates in {args.strategies}")
-    if args.seeds < 1:
-        raise ValueError(f"--seeds must be ≥ 1 (got {args.seeds})")
-    if args.bootstrap < 10:
-        raise ValueError(f"--bootstrap must be ≥ 10 (got {args.bootstrap})")
+        raise UsageError(f"--strategies: duplicates in {args.strategies}")
+    lower = {"seeds": 1, "bootstrap": 10, "test": 1, "chunk": 1, "seed": 0, "hand_interval": 0, "hand_steps": 1,
+             "hand_hidden": 1, "checkpoint_every": 0}
+    for name, low in lower.items():
+        if getattr(args, name) < low:
+            raise UsageError(f"{_flag(name)} must be ≥ {low} (got {getattr(args, name)})")
     if args.interactions <= args.bootstrap:
-        raise ValueError(f"--interactions ({args.interactions}) must exceed --bootstrap ({args.bootstrap})")
-    if args.test < 1:
-        raise ValueError(f"--test must be ≥ 1 (got {args.test})")
-    if args.chunk < 1:
-        raise ValueError(f"--chunk must be ≥ 1 (got {args.chunk})")
+        raise UsageError(f"--interactions ({args.interactions}) must exceed --bootstrap ({args.bootstrap})")
+    if args.split_threshold is not None and args.split_threshold < 2:
+        raise UsageError(f"--split-threshold must be ≥ 2 (got {args.split_threshold})")
     if args.world == "toy" and args.backend != "auto":
-        raise ValueError("--backend applies to --world robot only")
+        raise UsageError("--backend applies to --world robot only")
     if args.out is not None and os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise ValueError(f"--out {args.out} exists and is not a directory")
+        raise UsageError(f"--out {args.out} exists and is not a directory")
     return strategies
+
+
+def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None]:
+    """(arguments, resume dir): defaults < config file < explicit flags; --resume reads DIR/config.json."""
+    given = vars(build_parser(defaults=False).parse_args(argv))
+    resume = given.pop("resume", None)
+    config_file = given.pop("config", None)
+    values = {name: spec[0] for name, spec in OPTIONS.items()}
+    if resume is not None:
+        if config_file is not None:
+            raise UsageError("--config cannot be combined with --resume (the sweep keeps its own configuration)")
+        path = os.path.join(resume, "config.json")
+        if not os.path.isdir(resume):
+            raise UsageError(f"--resume {resume}: no such directory")
+        if not os.path.isfile(path):
+            raise UsageError(f"--resume {resume}: no config.json there (not a sweep output directory)")
+        try:
+            with open(path) as f:
+                stored = json.load(f)["args"]
+        except (OSError, ValueError, KeyError, TypeError):
+            raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry") from None
+        for key, value in stored.items():
+            if key not in OPTIONS:
+                raise UsageError(f"--resume {resume}: config.json has unknown option {key!r}")
+            values[key] = _check_type(key, value, f"--resume {path}")
+        for key, value in given.items():
+            want = os.path.abspath(resume) if key == "out" else values[key]
+            have = os.path.abspath(value) if key == "out" else value
+            if have != want:
+                raise UsageError(f"{_flag(key)} {value} disagrees with {path} ({values[key]}); a resumed sweep "
+                                 f"keeps its configuration")
+        values["out"] = resume
+    else:
+        if config_file is not None:
+            values.update(load_config_file(config_file))
+        values.update(given)
+    return argparse.Namespace(**values), resume
+
+
+def make_config(args, strategies):
+    import dataclasses
+
+    from lppa_jax import experiment
+    from lppa_jax.hand_model import HandModelConfig
+    from lppa_jax.learner import LearnerParams
+
+    params = LearnerParams() if args.split_threshold is None else LearnerParams(split_threshold=args.split_threshold)
+    hand = None
+    if args.hand_interval > 0:
+        hand = dataclasses.replace(HandModelConfig(), retrain_interval=args.hand_interval, steps=args.hand_steps,
+                                   hidden_size=args.hand_hidden)
+    return experiment.ExperimentConfig(
+        n_seeds=args.seeds, strategies=tuple(strategies), n_interactions=args.interactions,
+        n_bootstrap=args.bootstrap, n_test=args.test, chunk=args.chunk, seed=args.seed, params=params,
+        hand=hand, hand_models=args.hand_models, checkpoint_every=args.checkpoint_every,
+    )
 
 
 def make_world(args):
@@ -81,71 +211,122 @@ def make_world(args):
     try:
         from lppa_jax.world import execute  # the robot world (written separately)
     except ImportError as err:
-        raise RuntimeError(f"--world robot is not available yet (lppa_jax.world.execute: {err}); use --world toy") from None
+        raise RuntimeError(f"--world robot is not available ({err}); use --world toy") from None
     backend = args.backend
     return (lambda actions: execute(actions, backend=backend)), device, backend
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    try:
-        strategies = validate(args)
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+def _fmt(x, spec=".3f"):
+    return "n/a" if x is None else format(x, spec)
 
+
+def headline_table(summary: dict) -> str:
+    """Per strategy: final test error mean ± std, leaf regions, grasp share in the last window, hand error."""
     import numpy as np
-    from tqdm import tqdm
 
-    from lppa_jax import experiment
-    from lppa_jax.learner import LearnerParams
+    rows = [("strategy", "test error (final)", "leaves", "grasp share (last)", "hand err grasp/push (cm)")]
+    for name, s in summary["strategies"].items():
+        te = s["test_error"]
+        he = s["hand_error"]
+        hand = "off" if not he["t"] else (
+            f"{_fmt(None if he['grasp'][-1] is None else 100 * he['grasp'][-1], '.2f')} / "
+            f"{_fmt(None if he['push'][-1] is None else 100 * he['push'][-1], '.2f')}")
+        rows.append((name, f"{te['mean'][-1]:.3f} ± {te['std'][-1]:.3f}",
+                     f"{np.mean(s['counts']['leaves']):.1f}",
+                     f"{s['family_share']['grasp'][-1]:.2f} ± {s['family_share']['grasp_std'][-1]:.2f}", hand))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    b = summary["bootstrap"]
+    lines.append(f"bootstrap (mean over seeds): grasp {b['grasp_fraction']:.3f}  push {b['push_fraction']:.3f}  "
+                 f"miss {b['miss_fraction']:.3f}  invalid {b['invalid_fraction']:.3f}   "
+                 f"(test error in scaled units: 1 = one tolerance)")
+    return "\n".join(lines)
 
-    params = LearnerParams() if args.split_threshold is None else LearnerParams(split_threshold=args.split_threshold)
-    cfg = experiment.ExperimentConfig(
-        n_seeds=args.seeds, strategies=tuple(strategies), n_interactions=args.interactions,
-        n_bootstrap=args.bootstrap, n_test=args.test, chunk=args.chunk, seed=args.seed, params=params,
-    )
+
+def main(argv: list[str] | None = None) -> int:
     try:
+        args, resume = resolve_args(argv)
+        strategies = validate(args)
+        ckpt_dir = None
+        if resume is not None:
+            from lppa_jax.checkpoint import CheckpointStore
+
+            ckpt_dir = os.path.join(resume, "checkpoints")
+            if not os.path.isdir(ckpt_dir) or not CheckpointStore(ckpt_dir).steps():
+                raise UsageError(f"--resume {resume}: no checkpoint in {ckpt_dir} (killed before the first one?); "
+                                 f"start the sweep again without --resume")
+        elif args.out is not None and os.path.isdir(os.path.join(args.out, "checkpoints")) and \
+                os.listdir(os.path.join(args.out, "checkpoints")):
+            raise UsageError(f"--out {args.out} already holds checkpoints; continue it with --resume {args.out} "
+                             f"or choose another --out")
+        cfg = make_config(args, strategies)
         cfg.validate()
         world, device, backend = make_world(args)
     except (ValueError, RuntimeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+
+    import dataclasses
+
+    import numpy as np
+    from tqdm import tqdm
+
+    from lppa_jax import experiment
+    from lppa_jax.checkpoint import NoCheckpointError
+
     out = args.out or os.path.join("runs", f"sweep-{args.world}-{time.strftime('%Y%m%d-%H%M%S')}")
     os.makedirs(out, exist_ok=True)
-    resolved = {
-        "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
-        "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
-        "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,
-        "learner": {k: v for k, v in dataclasses.asdict(cfg.resolved_learner()).items() if k != "world"},
-        "params": {f.name: np.asarray(getattr(cfg.params, f.name)).tolist() for f in dataclasses.fields(cfg.params)},
-    }
-    with open(os.path.join(out, "config.json"), "w") as f:
-        json.dump(resolved, f, indent=2)
+    ckpt_dir = os.path.join(out, "checkpoints")
+    if resume is None:
+        resolved = {
+            "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
+            "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
+            "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,
+            "learner": {k: v for k, v in dataclasses.asdict(cfg.resolved_learner()).items() if k != "world"},
+            "params": {f.name: np.asarray(getattr(cfg.params, f.name)).tolist() for f in dataclasses.fields(cfg.params)},
+            "hand": None if cfg.hand is None else dict(dataclasses.asdict(cfg.hand), models=cfg.hand_models),
+            "args": {**vars(args), "out": out},
+        }
+        with open(os.path.join(out, "config.json"), "w") as f:
+            json.dump(resolved, f, indent=2)
 
     n_steps = cfg.n_interactions - cfg.n_bootstrap
-    bar = tqdm(total=n_steps, desc=f"{cfg.n_runs} runs", unit="step")
-    done = [0]
+    bar = tqdm(total=cfg.n_runs * n_steps, desc=f"{cfg.n_runs} runs", unit=" interactions", unit_scale=True,
+               dynamic_ncols=True)
+    done = [None]
 
     def progress(steps):
-        bar.update(steps - done[0])
+        if done[0] is None:           # first call: where we start (0, or the resumed step)
+            bar.n = bar.initial = cfg.n_runs * steps
+            bar.refresh()
+        else:
+            bar.update(cfg.n_runs * (steps - done[0]))
         done[0] = steps
 
-    result = experiment.run_experiment(cfg, world, progress=progress)
+    def report(line):
+        bar.write(line, file=sys.stderr)
+
+    try:
+        result = experiment.run_experiment(cfg, world, progress=progress, checkpoint_dir=ckpt_dir,
+                                           resume=resume is not None, report=report)
+    except NoCheckpointError as err:
+        bar.close()
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     bar.close()
     summary = experiment.summarize(result)
     summary["timing"] = {
         "wall_s": result.wall_s, "loop_s": result.loop_s,
         "interactions_per_s": cfg.n_runs * n_steps / max(result.loop_s, 1e-9),
-        "device": device, "backend": backend,
+        "device": device, "backend": backend, "resumed_from": result.resumed_from,
     }
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)
     np.savez_compressed(os.path.join(out, "runs.npz"), **experiment.run_arrays(result))
-    for name, s in summary["strategies"].items():
-        print(f"{name:9s} test error {s['test_error']['mean'][0]:.3f} → {s['test_error']['mean'][-1]:.3f} "
-              f"(scaled units), leaves {np.mean(s['counts']['leaves']):.1f}")
-    print(f"wrote {out}/config.json, summary.json, runs.npz  ({result.wall_s:.1f} s)")
+    print(headline_table(summary))
+    print(f"wrote {out}/config.json, summary.json, runs.npz  ({result.wall_s:.1f} s"
+          f"{'' if result.resumed_from is None else f', resumed from t = {result.resumed_from}'})")
     return 0
 
 

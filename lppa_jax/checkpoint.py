@@ -1,10 +1,10 @@
 """Checkpoints of the experiment state (SPEC §9, issue 5): orbax, atomic, keep the last few, verified.
 
     store = CheckpointStore(directory, keep=2)
-    store.save(step, arrays, meta)           # arrays: flat {name: np.ndarray}; meta: JSON-able dict
+    store.save(step, arrays, meta)           # arrays: nested {name: np.ndarray | dict}; meta: JSON-able dict
     step, arrays, meta = store.restore_latest(report=print)
 
-* The payload is a *flat* dict of numpy arrays (the caller flattens its pytree; ``flatten`` /
+* The payload is a nested dict of numpy arrays (no zero-size arrays: orbax refuses them) (the caller flattens its pytree; ``flatten`` /
   ``unflatten`` below do it against a template treedef) plus a JSON ``meta`` dict.  A flat dict round-trips
   through orbax without any knowledge of the caller's dataclasses, and PRNG keys travel as ``key_data``.
 * Atomicity is orbax's: a step is written into ``<step>.orbax-checkpoint-tmp-*`` and renamed to ``<step>``
@@ -30,10 +30,25 @@ class NoCheckpointError(RuntimeError):
     """No usable checkpoint in the directory (the message says why, in one line)."""
 
 
-def digest(arrays: dict[str, np.ndarray]) -> str:
+def _walk(tree, prefix=""):
+    """(name, array) for every leaf of a nested dict of arrays, names "a/b/c", sorted."""
+    for key in sorted(tree):
+        value = tree[key]
+        if isinstance(value, dict):
+            yield from _walk(value, f"{prefix}{key}/")
+        else:
+            yield f"{prefix}{key}", value
+
+
+def _to_numpy(tree):
+    return {k: _to_numpy(v) if isinstance(v, dict) else np.asarray(v) for k, v in tree.items()}
+
+
+def digest(arrays: dict) -> str:
+    """sha256 over the names, dtypes, shapes and bytes of a nested dict of arrays."""
     h = hashlib.sha256()
-    for name in sorted(arrays):
-        a = np.ascontiguousarray(arrays[name])
+    for name, value in _walk(arrays):
+        a = np.ascontiguousarray(value)
         h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
         h.update(a.tobytes())
     return h.hexdigest()
@@ -93,7 +108,7 @@ class CheckpointStore:
         ocp = self._ocp
         got = self.manager.restore(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardRestore(),
                                                                       meta=ocp.args.JsonRestore()))
-        arrays = {k: np.asarray(v) for k, v in got["arrays"].items()}
+        arrays = _to_numpy(dict(got["arrays"]))
         meta = dict(got["meta"])
         if meta.get(CHECKSUM_KEY) != digest(arrays):
             raise ValueError("checksum mismatch (truncated or corrupted files)")

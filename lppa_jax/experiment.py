@@ -12,8 +12,12 @@
   Python loop over steps with jitted, vmapped ask / tell halves around the host call.  Both paths consume
   the same keys in the same order, so on the same world they give identical results (tested on the toy
   world through ``toy_world.HostToyWorld``).
-* Chunk boundaries are where the generalisation error is evaluated, progress is reported, and (later)
-  checkpoints are written; the batched state is a single pytree.
+* Chunk boundaries are where the generalisation error is evaluated (every ``chunk`` steps), the hand
+  LSTMs are retrained and evaluated (``hand_model.retrain_times``), progress is reported and checkpoints
+  are written; the boundaries are the union of the first two schedules only, so results never depend on
+  the checkpoint interval or on a resume.  Everything that changes lives in one ``ExperimentState``
+  pytree (learners, keys, hand buffer and LSTM parameters, records and errors so far), which is what a
+  checkpoint holds (``lppa_jax.checkpoint``), together with the bootstrap results.
 
 World calls are numbered: call 0 draws the shared test set, calls 1..S the bootstrap of each seed, call
 S + 1 + j the j-th loop step.  A pure world gets ``fold_in(world_key, call)`` as its key.
@@ -21,6 +25,7 @@ S + 1 + j the j-th loop step.  A pure world gets ``fold_in(world_key, call)`` as
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 from typing import Callable
 
@@ -29,12 +34,13 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from lppa_jax import learner
+from lppa_jax import hand_model, learner
 from lppa_jax.bootstrap import BootstrapResult, bootstrap
+from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.evaluation import TestSet, make_test_set, test_error
 from lppa_jax.learner import LearnerConfig, LearnerParams, LearnerState
 from lppa_jax.outcome import Outcome
-from lppa_jax.regions import FAMILY_NAMES
+from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH, assign, to_latent
 from lppa_jax.strategies import STRATEGY_NAMES, strategy_id
 from lppa_jax.world.action import sample_actions
 
@@ -44,6 +50,9 @@ class JaxWorld:
     """A pure JAX world: ``execute(key, actions (R, 5)) -> Outcome`` (batch first)."""
 
     execute: Callable
+
+
+HAND_MODELS = ("family", "leaf")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -57,6 +66,10 @@ class ExperimentConfig:
     seed: int = 0
     learner: LearnerConfig = LearnerConfig()
     params: LearnerParams = LearnerParams()
+    hand: HandModelConfig | None = HandModelConfig()  # §6.2.2 / §8.3 hand LSTMs; None: off
+    hand_models: str = "family"  # "family": one LSTM per family (M = 2); "leaf": one per region slot
+    hand_dtype: str = "float16"  # storage of the (R, N, 60, 3) hand-trajectory buffer
+    checkpoint_every: int = 0    # write a checkpoint at the first boundary after every N loop steps; 0: off
 
     def validate(self) -> "ExperimentConfig":
         if self.n_seeds < 1:
@@ -73,9 +86,21 @@ class ExperimentConfig:
             raise ValueError(f"--interactions ({self.n_interactions}) must exceed --bootstrap ({self.n_bootstrap})")
         if self.n_test < 1 or self.chunk < 1:
             raise ValueError("n_test and chunk must be ≥ 1")
+        if self.hand is not None and not isinstance(self.hand, HandModelConfig):
+            raise ValueError(f"hand must be a HandModelConfig or None (got {type(self.hand).__name__})")
+        if self.hand_models not in HAND_MODELS:
+            raise ValueError(f"--hand-models must be one of {'|'.join(HAND_MODELS)} (got {self.hand_models!r})")
+        if self.hand_dtype not in ("float16", "float32"):
+            raise ValueError(f"hand_dtype must be float16 or float32 (got {self.hand_dtype!r})")
+        if self.checkpoint_every < 0:
+            raise ValueError(f"--checkpoint-every must be ≥ 0 (got {self.checkpoint_every})")
         self.resolved_learner().validate()
         self.params.validate(self.resolved_learner())
         return self
+
+    @property
+    def n_hand_slots(self) -> int:
+        return 2 if self.hand_models == "family" else self.learner.max_regions
 
     def resolved_learner(self) -> LearnerConfig:
         return dataclasses.replace(self.learner, memory_size=self.n_interactions)
@@ -95,6 +120,47 @@ class StepRecord:
     valid: jax.Array    # bool outcome validity
 
 
+@struct.dataclass
+class ExperimentState:
+    """Everything a sweep changes (R = runs, N = memory rows, T = loop steps, E / P = evaluation points).
+
+    This pytree (keys as key_data) plus the bootstrap results is what a checkpoint holds.
+    """
+
+    t: jax.Array                 # () int32 interactions done per run (memory time of the next step)
+    learners: LearnerState       # (R, ...) batched learner states
+    run_keys: jax.Array          # (R,) proposal keys
+    records: StepRecord          # (R, T) per-step records (numpy; rows ≥ t − n_bootstrap not yet written)
+    test_error: jax.Array        # (R, E) float32 generalisation error, NaN until measured
+    test: TestSet                # the shared held-out set (T_test rows)
+    test_hand: jax.Array | None  # (T_test, 60, 3) float32 its hand trajectories (None: hand models off)
+    hand: jax.Array | None       # (R, N, 60, 3) float16/32 Outcome.hand of every memory row (NaN: invalid)
+    hand_params: dict | None     # (R, M, ...) LSTM parameters (hand_model.Params), M = n_hand_slots
+    hand_error: jax.Array | None  # (R, P, 2) float32 held-out hand error (m), [..., PUSH] / [..., GRASP]
+
+
+@dataclasses.dataclass(frozen=True)
+class Schedule:
+    """Host-side timeline (t = interactions done, bootstrap included)."""
+
+    eval_t: tuple[int, ...]        # test-error points: t0, t0 + chunk, …, t_end
+    hand_t: tuple[int, ...]        # hand retraining points (empty when off)
+    bounds: tuple[int, ...]        # chunk boundaries: eval_t ∪ hand_t (t0 first, t_end last)
+    checkpoint_t: tuple[int, ...]  # boundaries at which a checkpoint is written
+
+
+def schedule(cfg: ExperimentConfig) -> Schedule:
+    t0, t_end = cfg.n_bootstrap, cfg.n_interactions
+    eval_t = sorted(set(range(t0, t_end, cfg.chunk)) | {t_end})
+    hand_t = [] if cfg.hand is None else hand_model.retrain_times(t0, t_end, cfg.hand.retrain_interval).tolist()
+    bounds = sorted(set(eval_t) | set(hand_t))
+    ckpt = []
+    if cfg.checkpoint_every > 0:
+        ckpt = [t0] + [b for a, b in zip(bounds[:-1], bounds[1:])
+                       if (b - t0) // cfg.checkpoint_every > (a - t0) // cfg.checkpoint_every or b == t_end]
+    return Schedule(tuple(eval_t), tuple(int(t) for t in hand_t), tuple(bounds), tuple(ckpt))
+
+
 @dataclasses.dataclass
 class ExperimentResult:
     config: ExperimentConfig
@@ -106,8 +172,12 @@ class ExperimentResult:
     boots: list[BootstrapResult]    # one per seed
     run_seed: np.ndarray            # (R,)
     run_strategy: np.ndarray        # (R,) strategy ids
+    hand_t: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0,), np.int64))  # (P,)
+    hand_error: np.ndarray | None = None  # (R, P, 2) metres, [..., PUSH] / [..., GRASP]; None: off
+    hand_params: dict | None = None       # (R, M, ...) final LSTM parameters
     wall_s: float = 0.0
     loop_s: float = 0.0
+    resumed_from: int | None = None       # t of the checkpoint this run continued from
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -131,24 +201,64 @@ def world_key(cfg: ExperimentConfig) -> jax.Array:
     return _keys(cfg)[0]
 
 
-def setup(cfg: ExperimentConfig, world) -> tuple[LearnerState, TestSet, list[BootstrapResult], jax.Array]:
-    """Test set, bootstrap of every seed, batched initial states and per-run proposal keys (host)."""
+def setup(cfg: ExperimentConfig, world):
+    """Test set, bootstrap of every seed, batched initial states and per-run proposal keys (host).
+
+    Returns (states, test, boots, run_keys, test_hand (T_test, 60, 3), boot_hand [(N_boot, 60, 3)] per seed).
+    """
     k_world, k_test, seed_keys = _keys(cfg)
-    test = make_test_set(k_test, cfg.n_test, lambda a: _call(world, k_world, 0, a))
+    captured = {}
+
+    def execute_test(actions):
+        captured["outcome"] = _call(world, k_world, 0, actions)
+        return captured["outcome"]
+
+    test = make_test_set(k_test, cfg.n_test, execute_test)
+    test_hand = np.asarray(captured["outcome"].hand, np.float32)
     lcfg = cfg.resolved_learner()
-    boots, states, run_keys = [], [], []
+    boots, states, run_keys, boot_hand = [], [], [], []
     for s in range(cfg.n_seeds):
         k_actions, k_learn, k_propose = jax.random.split(seed_keys[s], 3)
         actions = sample_actions(k_actions, cfg.n_bootstrap, lcfg.world)
         outcome = _call(world, k_world, 1 + s, actions)
         boot = bootstrap(np.asarray(actions), jax.tree.map(np.asarray, outcome), seed=cfg.seed * 1000 + s)
         boots.append(boot)
+        boot_hand.append(np.asarray(outcome.hand, np.float32))
         for name in cfg.strategies:
             params = dataclasses.replace(cfg.params, strategy=strategy_id(name))
             states.append(learner.init(lcfg, boot, params, k_learn))
             run_keys.append(k_propose)
     batched = jax.tree.map(lambda *xs: jnp.stack(xs), *states)
-    return batched, test, boots, jnp.stack(run_keys)
+    return batched, test, boots, jnp.stack(run_keys), test_hand, boot_hand
+
+
+def _hand_key(cfg: ExperimentConfig) -> jax.Array:
+    """Key of the hand-model retraining (independent of the learner's keys): fold_in(·, t) per point."""
+    return jax.random.fold_in(jax.random.key(cfg.seed), 0x48414E44)
+
+
+def initial_state(cfg: ExperimentConfig, world) -> tuple[ExperimentState, list[BootstrapResult]]:
+    """Setup on the host, then the whole experiment state at t = n_bootstrap (before any evaluation)."""
+    states, test, boots, run_keys, test_hand, boot_hand = setup(cfg, world)
+    sch = schedule(cfg)
+    R, N, n_steps = cfg.n_runs, cfg.n_interactions, cfg.n_interactions - cfg.n_bootstrap
+    records = StepRecord(region=np.zeros((R, n_steps), np.int32), family=np.zeros((R, n_steps), np.int32),
+                         lp=np.zeros((R, n_steps, 2), np.float32), valid=np.zeros((R, n_steps), bool))
+    hand = hand_params = hand_error = None
+    if cfg.hand is not None:
+        hand = np.full((R, N, 60, 3), np.nan, cfg.hand_dtype)
+        for r in range(R):
+            hand[r, :cfg.n_bootstrap] = boot_hand[r // len(cfg.strategies)]
+        hand = jnp.asarray(hand)
+        hand_params = hand_model.init_params(jax.random.fold_in(_hand_key(cfg), 2**31 - 1), cfg.hand,
+                                             (R, cfg.n_hand_slots))
+        hand_error = np.full((R, len(sch.hand_t), 2), np.nan, np.float32)
+    state = ExperimentState(
+        t=np.asarray(cfg.n_bootstrap, np.int32), learners=states, run_keys=run_keys, records=records,
+        test_error=np.full((R, len(sch.eval_t)), np.nan, np.float32), test=test,
+        test_hand=None if cfg.hand is None else jnp.asarray(test_hand), hand=hand, hand_params=hand_params,
+        hand_error=hand_error)
+    return state, boots
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -175,68 +285,261 @@ def _as_outcome(out) -> Outcome:
                    valid=jnp.asarray(out.valid, bool), lifted=jnp.asarray(out.lifted, jnp.float32))
 
 
+def _store_hand(hand: jax.Array | None, t: jax.Array, outcome_hand: jax.Array) -> jax.Array | None:
+    """Write every run's hand trajectory of this step into memory row t (same row as ``Memory``)."""
+    if hand is None:
+        return None
+    return hand.at[:, t].set(outcome_hand.astype(hand.dtype), mode="drop")
+
+
+@functools.lru_cache(maxsize=8)
 def make_scan_chunk(world: JaxWorld, n_seeds: int, n_bootstrap: int):
-    """jit(chunk(states, run_keys, world_key, ts) -> (states, records)): lax.scan over the steps ts."""
+    """jit(chunk(states, run_keys, world_key, hand, ts) -> (states, hand, records)): lax.scan over ts."""
 
     def step(carry, t):
-        states, run_keys, wkey = carry
+        states, run_keys, wkey, hand = carry
         actions, regions, rec = ask(states, run_keys, t)
         outcome = _as_outcome(world.execute(jax.random.fold_in(wkey, 1 + n_seeds + (t - n_bootstrap)), actions))
         states = tell(states, actions, regions, outcome)
-        return (states, run_keys, wkey), rec.replace(valid=outcome.valid)
+        return (states, run_keys, wkey, _store_hand(hand, t, outcome.hand)), rec.replace(valid=outcome.valid)
 
     @jax.jit
-    def chunk(states, run_keys, wkey, ts):
-        (states, _, _), recs = jax.lax.scan(step, (states, run_keys, wkey), ts)
-        return states, recs
+    def chunk(states, run_keys, wkey, hand, ts):
+        (states, _, _, hand), recs = jax.lax.scan(step, (states, run_keys, wkey, hand), ts)
+        return states, hand, recs
 
     return chunk
 
 
 _ask_jit = jax.jit(ask)
-_tell_jit = jax.jit(tell)
+
+
+@jax.jit
+def _tell_store_jit(states, hand, t, actions, regions, outcome):
+    return tell(states, actions, regions, outcome), _store_hand(hand, t, outcome.hand)
+
+
 _eval_jit = jax.jit(jax.vmap(test_error, in_axes=(0, None)))
 
 
-def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None] | None = None) -> ExperimentResult:
-    """Bootstrap + developmental loop for all seeds × strategies; ``progress(steps_done)`` at chunk ends."""
+@functools.partial(jax.jit, static_argnames=("hand_models",))
+def hand_inputs(states: LearnerState, test: TestSet, test_hand: jax.Array, hand_models: str):
+    """(owned (R, M, N), test_slot (R, T), test_family (R, T), test_mask (T,)) for ``retrain_and_evaluate``.
+
+    A test point is routed through each run's regions as for the generalisation error (``regions.assign``
+    of its latent image); its family is that leaf's family; it is predicted by that leaf's LSTM
+    (``"leaf"``) or by its family's LSTM (``"family"``).  Per family, a model owns every valid memory row
+    drawn from (or clustered into) a region of its family; per leaf, the leaf's members (``owned_mask``).
+    """
+    def one(state):
+        leaf = jax.vmap(lambda z: assign(state.regions, z))(to_latent(state.latent_map, test.actions))
+        family = state.regions.family[leaf]
+        if hand_models == "family":
+            owned = state.memory.valid[None, :] & (state.memory.family[None, :] == jnp.arange(2)[:, None])
+            slot = jnp.clip(family, 0, 1)
+        else:
+            owned = hand_model.owned_mask(state.regions.members, state.memory.valid, state.regions.leaf)
+            slot = leaf
+        return owned, slot, family
+
+    owned, slot, family = jax.vmap(one)(states)
+    mask = test.valid & jnp.all(jnp.isfinite(test_hand), axis=(-2, -1))
+    return owned, slot, family, mask
+
+
+def retrain_hand(cfg: ExperimentConfig, state: ExperimentState, t: int) -> tuple[dict, np.ndarray]:
+    """One retraining point: all runs × model slots in one vmapped ``hand_model.retrain_and_evaluate``."""
+    owned, slot, family, mask = hand_inputs(state.learners, state.test, state.test_hand, cfg.hand_models)
+    params, err = hand_model.retrain_and_evaluate(
+        state.hand_params, jax.random.fold_in(_hand_key(cfg), t), state.hand, owned, state.test_hand, slot,
+        family, mask, cfg.hand)
+    return params, np.asarray(err, np.float32)
+
+
+# ---------------------------------------------------------------------------------------------------
+# checkpoints: the state as plain arrays (keys as key_data) + the bootstrap results
+
+_BOOT_ARRAYS = tuple(f.name for f in dataclasses.fields(BootstrapResult)
+                     if f.name not in ("cluster_sizes", "degenerate", "note"))
+
+
+def _saveable(state: ExperimentState) -> ExperimentState:
+    kd = jax.random.key_data
+    return state.replace(learners=state.learners.replace(key=kd(state.learners.key)), run_keys=kd(state.run_keys))
+
+
+def _from_saveable(state: ExperimentState) -> ExperimentState:
+    wrap = lambda x: jax.random.wrap_key_data(jnp.asarray(x))
+    state = jax.tree.map(jnp.asarray, state)
+    rec = jax.tree.map(np.asarray, state.records)
+    return state.replace(learners=state.learners.replace(key=wrap(state.learners.key)), run_keys=wrap(state.run_keys),
+                         records=rec, test_error=np.asarray(state.test_error), t=np.asarray(state.t),
+                         hand_error=None if state.hand_error is None else np.asarray(state.hand_error))
+
+
+def _config_digest(cfg: ExperimentConfig) -> str:
+    import hashlib
+    return hashlib.sha256(repr(dataclasses.replace(cfg, checkpoint_every=0)).encode()).hexdigest()[:16]
+
+
+def state_template(cfg: ExperimentConfig) -> ExperimentState:
+    """Shapes / dtypes / tree structure of the saveable state, without running any world (host, cheap)."""
+    lcfg = cfg.resolved_learner()
+    n, R = cfg.n_bootstrap, cfg.n_runs
+    dummy = BootstrapResult(
+        actions=np.zeros((n, 5), np.float32), effects=np.zeros((n, 6), np.float32), valid=np.ones(n, bool),
+        feature_mean=np.zeros(6, np.float32), feature_std=np.ones(6, np.float32),
+        matrix=np.zeros((6, 2), np.float32), offset=np.zeros(2, np.float32), labels=np.full(n, -1, np.int32),
+        region_family=np.asarray([GRASP, PUSH], np.int32), lo=np.zeros((2, 2), np.float32),
+        hi=np.ones((2, 2), np.float32), categories=np.zeros(n, np.int32), cluster_sizes={})
+    one = learner.init(lcfg, dummy, cfg.params, jax.random.key(0))
+    one = one.replace(key=jax.random.key_data(one.key))
+    batch = lambda tree: jax.tree.map(lambda x: jax.ShapeDtypeStruct((R,) + np.shape(x), np.asarray(x).dtype), tree)
+    sds = jax.ShapeDtypeStruct
+    sch = schedule(cfg)
+    n_steps = cfg.n_interactions - n
+    hand = cfg.hand is not None
+    return ExperimentState(
+        t=sds((), np.int32), learners=batch(one), run_keys=sds((R, 2), np.uint32),
+        records=StepRecord(region=sds((R, n_steps), np.int32), family=sds((R, n_steps), np.int32),
+                           lp=sds((R, n_steps, 2), np.float32), valid=sds((R, n_steps), bool)),
+        test_error=sds((R, len(sch.eval_t)), np.float32),
+        test=TestSet(actions=sds((cfg.n_test, 5), np.float32), effect=sds((cfg.n_test, 6), np.float32),
+                     valid=sds((cfg.n_test,), bool)),
+        test_hand=sds((cfg.n_test, 60, 3), np.float32) if hand else None,
+        hand=sds((R, cfg.n_interactions, 60, 3), np.dtype(cfg.hand_dtype)) if hand else None,
+        hand_params=jax.eval_shape(lambda k: hand_model.init_params(k, cfg.hand, (R, cfg.n_hand_slots)),
+                                   jax.random.key(0)) if hand else None,
+        hand_error=sds((R, len(sch.hand_t), 2), np.float32) if hand else None,
+    )
+
+
+def save_checkpoint(store, cfg: ExperimentConfig, state: ExperimentState, boots: list[BootstrapResult]) -> None:
+    from lppa_jax import checkpoint
+    arrays = {"state": checkpoint.flatten(_saveable(state)),
+              "boot": {str(s): {f: np.asarray(getattr(b, f)) for f in _BOOT_ARRAYS} for s, b in enumerate(boots)}}
+    meta = {"t": int(state.t), "config": _config_digest(cfg),
+            "boot": [{"cluster_sizes": {k: int(v) for k, v in b.cluster_sizes.items()},
+                      "degenerate": bool(b.degenerate), "note": b.note} for b in boots]}
+    store.save(int(state.t), arrays, meta)
+
+
+def load_checkpoint(store, cfg: ExperimentConfig, report: Callable[[str], None] = print):
+    """(state, boots) of the newest usable checkpoint; ``checkpoint.NoCheckpointError`` if none."""
+    from lppa_jax import checkpoint
+    template = state_template(cfg)
+
+    def decode(arrays, meta):
+        if meta.get("config") != _config_digest(cfg):
+            raise ValueError("written by a different configuration")
+        state = checkpoint.unflatten(template, arrays["state"])
+        boots = []
+        for s, m in enumerate(meta["boot"]):
+            fields = {f: np.asarray(arrays["boot"][str(s)][f]) for f in _BOOT_ARRAYS}
+            boots.append(BootstrapResult(**fields, cluster_sizes=m["cluster_sizes"], degenerate=m["degenerate"],
+                                         note=m["note"]))
+        if len(boots) != cfg.n_seeds:
+            raise ValueError(f"has {len(boots)} bootstrap results, the configuration {cfg.n_seeds} seeds")
+        return _from_saveable(state), boots
+
+    decoded = {}
+    store.restore_latest(report=report, check=lambda a, m: decoded.update(out=decode(a, m)))
+    return decoded["out"]
+
+
+# ---------------------------------------------------------------------------------------------------
+# the driver
+
+def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None] | None = None,
+                   checkpoint_dir: str | None = None, resume: bool = False,
+                   report: Callable[[str], None] = print) -> ExperimentResult:
+    """Bootstrap + developmental loop for all seeds × strategies; ``progress(steps_done)`` at chunk ends.
+
+    ``checkpoint_dir``: where checkpoints go (every ``cfg.checkpoint_every`` steps, at chunk boundaries,
+    keeping the last 2).  ``resume``: continue from the newest usable checkpoint there (the result is
+    identical to an uninterrupted run).  A host world with a ``calls`` counter (``toy_world.HostToyWorld``)
+    is moved to the call index of the resumed step.
+    """
     cfg.validate()
     start = time.perf_counter()
-    states, test, boots, run_keys = setup(cfg, world)
+    sch = schedule(cfg)
+    store = None
+    if checkpoint_dir is not None and (cfg.checkpoint_every > 0 or resume):
+        from lppa_jax.checkpoint import CheckpointStore
+        store = CheckpointStore(checkpoint_dir, keep=2)
+    resumed_from = None
+    if resume:
+        if store is None:
+            raise ValueError("resume needs a checkpoint directory")
+        state, boots = load_checkpoint(store, cfg, report)
+        resumed_from = int(state.t)
+        if hasattr(world, "calls"):
+            world.calls = 1 + cfg.n_seeds + (resumed_from - cfg.n_bootstrap)
+    else:
+        state, boots = initial_state(cfg, world)
     wkey = world_key(cfg)
     t0, t_end = cfg.n_bootstrap, cfg.n_interactions
-    eval_t, errors, recs = [t0], [np.asarray(_eval_jit(states, test))], []
-    loop_start = time.perf_counter()
     chunk_fn = make_scan_chunk(world, cfg.n_seeds, cfg.n_bootstrap) if isinstance(world, JaxWorld) else None
-    t = t0
-    while t < t_end:
-        t_next = min(t + cfg.chunk, t_end)
+    eval_index = {t: i for i, t in enumerate(sch.eval_t)}
+    hand_index = {t: i for i, t in enumerate(sch.hand_t)}
+    ckpt_t = set(sch.checkpoint_t)
+    loop_start = time.perf_counter()
+
+    def at_boundary(state: ExperimentState, t: int) -> ExperimentState:
+        if t in eval_index:
+            err = state.test_error.copy()
+            err[:, eval_index[t]] = np.asarray(_eval_jit(state.learners, state.test))
+            state = state.replace(test_error=err)
+        if t in hand_index:
+            params, err = retrain_hand(cfg, state, t)
+            hand_error = state.hand_error.copy()
+            hand_error[:, hand_index[t]] = err
+            state = state.replace(hand_params=params, hand_error=hand_error)
+        if store is not None and t in ckpt_t and cfg.checkpoint_every > 0:
+            save_checkpoint(store, cfg, state, boots)
+        return state
+
+    if resumed_from is None:
+        state = at_boundary(state, t0)
+    t = int(state.t)
+    if progress is not None:
+        progress(t - t0)
+    bounds = [b for b in sch.bounds if b > t]
+    for t_next in bounds:
+        learners, hand = state.learners, state.hand
         if chunk_fn is not None:
-            states, rec = chunk_fn(states, run_keys, wkey, jnp.arange(t, t_next, dtype=jnp.int32))
-            recs.append(jax.tree.map(np.asarray, rec))
+            learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand, jnp.arange(t, t_next, dtype=jnp.int32))
+            rec = jax.tree.map(np.asarray, rec)                       # (steps, R, ...)
         else:
             chunk_recs = []
             for step_t in range(t, t_next):
-                actions, regions, rec = _ask_jit(states, run_keys, jnp.asarray(step_t, jnp.int32))
+                t_arr = jnp.asarray(step_t, jnp.int32)
+                actions, regions, rec = _ask_jit(learners, state.run_keys, t_arr)
                 outcome = _as_outcome(world(np.asarray(actions)))
-                states = _tell_jit(states, actions, regions, outcome)
+                learners, hand = _tell_store_jit(learners, hand, t_arr, actions, regions, outcome)
                 chunk_recs.append(jax.tree.map(np.asarray, rec.replace(valid=outcome.valid)))
-            recs.append(jax.tree.map(lambda *xs: np.stack(xs), *chunk_recs))
+            rec = jax.tree.map(lambda *xs: np.stack(xs), *chunk_recs)
+        records = jax.tree.map(np.copy, state.records)
+        for full, part in zip(jax.tree.leaves(records), jax.tree.leaves(rec)):
+            full[:, t - t0:t_next - t0] = np.swapaxes(part, 0, 1)
+        state = state.replace(learners=learners, hand=hand, records=records, t=np.asarray(t_next, np.int32))
         t = t_next
-        eval_t.append(t)
-        errors.append(np.asarray(_eval_jit(states, test)))
+        state = at_boundary(state, t)
         if progress is not None:
             progress(t - t0)
-    jax.block_until_ready(states)
+    jax.block_until_ready(state.learners)
+    if store is not None:
+        store.close()
     end = time.perf_counter()
-    records = jax.tree.map(lambda *xs: np.swapaxes(np.concatenate(xs, 0), 0, 1), *recs)  # (R, T, ...)
     n_k = len(cfg.strategies)
     return ExperimentResult(
-        config=cfg, states=states, records=records, step_t=np.arange(t0, t_end), eval_t=np.asarray(eval_t),
-        test_error=np.stack(errors, axis=1), boots=boots,
+        config=cfg, states=state.learners, records=state.records, step_t=np.arange(t0, t_end),
+        eval_t=np.asarray(sch.eval_t), test_error=state.test_error, boots=boots,
         run_seed=np.repeat(np.arange(cfg.n_seeds), n_k),
         run_strategy=np.tile(np.asarray([strategy_id(s) for s in cfg.strategies]), cfg.n_seeds),
-        wall_s=end - start, loop_s=end - loop_start,
+        hand_t=np.asarray(sch.hand_t, np.int64), hand_error=state.hand_error,
+        hand_params=None if state.hand_params is None else jax.tree.map(np.asarray, state.hand_params),
+        wall_s=end - start, loop_s=end - loop_start, resumed_from=resumed_from,
     )
 
 
@@ -250,6 +553,14 @@ def _windows(values: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
     starts = np.concatenate([[0], ends[:-1]])
     means = np.stack([values[:, a:b].mean(axis=1) for a, b in zip(starts, ends)], axis=1)
     return ends, means
+
+
+def _hand_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
+    if result.hand_error is None:
+        return {"t": [], "grasp": [], "push": [], "grasp_std": [], "push_std": [], "per_seed_grasp": [],
+                "per_seed_push": []}
+    err = result.hand_error[rows]                                         # (S, P, 2)
+    return hand_model.hand_error_summary(result.hand_t, grasp=err[..., GRASP], push=err[..., PUSH])
 
 
 def summarize(result: ExperimentResult) -> dict:
@@ -286,7 +597,7 @@ def summarize(result: ExperimentResult) -> dict:
             "lp": {"t": t_win, "grasp": lp_grasp.mean(0).tolist(), "push": lp_push.mean(0).tolist(),
                    "grasp_std": lp_grasp.std(0).tolist(), "push_std": lp_push.std(0).tolist()},
             "splits": splits,
-            "hand_error": {"t": [], "grasp": [], "push": [], "per_seed_grasp": [], "per_seed_push": []},
+            "hand_error": _hand_summary(result, rows),
             "counts": {"invalid": np.asarray(result.states.n_invalid)[rows].tolist(),
                        "fallback": np.asarray(result.states.n_fallback)[rows].tolist(),
                        "leaves": np.asarray(result.states.regions.leaf)[rows].sum(-1).tolist()},
@@ -318,4 +629,14 @@ def run_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
         "n_invalid": s.n_invalid, "n_fallback": s.n_fallback,
         "bootstrap_labels": np.stack([b.labels for b in result.boots]),
         "bootstrap_categories": np.stack([b.categories for b in result.boots]),
+        **_hand_arrays(result),
     }
+
+
+def _hand_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
+    """runs.npz keys of the hand models: ``hand_t`` (P,), ``hand_error`` (R, P, 2) metres ([..., 0] push,
+    [..., 1] grasp; NaN: no test point of that family), ``hand_models`` (the slot granularity)."""
+    if result.hand_error is None:
+        return {"hand_t": np.zeros((0,), np.int64), "hand_error": np.zeros((result.run_seed.shape[0], 0, 2), np.float32),
+                "hand_models": np.asarray("off")}
+    return {"hand_t": result.hand_t, "hand_error": result.hand_error, "hand_models": np.asarray(result.config.hand_models)}

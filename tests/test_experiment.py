@@ -6,15 +6,47 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, PARAMS
-from lppa_jax import experiment as ex, toy_world
+from lppa_jax import experiment as ex, hand_model, toy_world
+from lppa_jax.hand_model import HandModelConfig
 
+HAND = HandModelConfig(hidden_size=8, steps=10, batch_size=8, retrain_interval=40)
 CFG = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=200, n_bootstrap=120,
-                          n_test=100, chunk=40, learner=CONFIG, params=PARAMS)
+                          n_test=100, chunk=40, learner=CONFIG, params=PARAMS, hand=HAND)
+HAND_CALLS = []
 
 
 @pytest.fixture(scope="module")
 def scan_result():
-    return ex.run_experiment(CFG, ex.JaxWorld(toy_world.execute))
+    """Also records every call of the vmapped hand retraining (model axes of its parameters)."""
+    original = hand_model.retrain_and_evaluate
+
+    def counting(params, *args, **kwargs):
+        HAND_CALLS.append(tuple(params["scale"].shape))
+        return original(params, *args, **kwargs)
+
+    hand_model.retrain_and_evaluate = counting
+    try:
+        return ex.run_experiment(CFG, ex.JaxWorld(toy_world.execute))
+    finally:
+        hand_model.retrain_and_evaluate = original
+
+
+def test_hand_models_train_vmapped_once_per_point(scan_result):
+    """One batched call per retraining point over all runs × family slots — no Python loop over models."""
+    assert scan_result.hand_t.tolist() == [120, 160, 200]
+    assert HAND_CALLS == [(CFG.n_runs, 2)] * 3
+    assert scan_result.hand_error.shape == (CFG.n_runs, 3, 2) and np.all(np.isfinite(scan_result.hand_error))
+    he = ex.summarize(scan_result)["strategies"]["lppa"]["hand_error"]
+    assert he["t"] == [120, 160, 200] and np.shape(he["per_seed_grasp"]) == (CFG.n_seeds, 3)
+
+
+def test_schedule_bounds_include_hand_points_and_not_checkpoints():
+    import dataclasses
+    cfg = dataclasses.replace(CFG, hand=dataclasses.replace(HAND, retrain_interval=30), checkpoint_every=50)
+    sch = ex.schedule(cfg)
+    assert sch.bounds == (120, 150, 160, 180, 200) and sch.hand_t == (120, 150, 180, 200)
+    assert sch.checkpoint_t == (120, 180, 200)
+    assert ex.schedule(dataclasses.replace(cfg, checkpoint_every=0)).bounds == sch.bounds
 
 
 def test_scan_path_equals_host_path(scan_result):
@@ -25,6 +57,8 @@ def test_scan_path_equals_host_path(scan_result):
             np.testing.assert_array_equal(a[k], b[k], err_msg=k)          # every discrete decision identical
         elif a[k].dtype.kind == "f":
             np.testing.assert_allclose(a[k], b[k], rtol=1e-5, atol=1e-6, err_msg=k)
+        else:
+            assert np.array_equal(a[k], b[k]), k
 
 
 def test_summary_keys(scan_result):
