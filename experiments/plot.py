@@ -16,6 +16,10 @@ def main(argv=None) -> int:
     p.add_argument("--only", default="", help="comma-separated figure ids to draw (default: all)")
     p.add_argument("--no-report", action="store_true", help="draw the figures only")
     args = p.parse_args(argv)
+    from pathlib import Path
+    if not Path(args.dir).is_dir():
+        print(f"error: no such sweep directory: {args.dir}", file=sys.stderr)
+        return 2
     from lppa_jax.plots import FIGURES, draw_all
     only = tuple(x.strip() for x in args.only.split(",") if x.strip()) or None
     known = {f[0] for f in FIGURES}

@@ -1,0 +1,68 @@
+"""Figures and report from a small --world toy sweep's directory (issue 5): every figure file is produced
+(8.6 and, while the sweep records no hand error, 9.1 skipped with a note), report.md gives every claim a
+verdict, and the CLI fails in one line on a missing directory."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lppa_jax import verdicts as V
+from lppa_jax.plots import FIGURES
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = {**os.environ, "JAX_PLATFORMS": "cpu", "MPLBACKEND": "Agg"}
+
+
+def _run(*args, timeout=240):
+    return subprocess.run([sys.executable, *args], cwd=ROOT, env=ENV, capture_output=True, text=True,
+                          timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def sweep_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("toy") / "sweep"
+    r = _run("-m", "experiments.sweep", "--world", "toy", "--seeds", "2", "--interactions", "200",
+             "--bootstrap", "100", "--test", "50", "--out", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    r = _run("-m", "experiments.plot", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    return out
+
+
+def test_every_figure_file_is_produced(sweep_dir):
+    report = (sweep_dir / "report.md").read_text()
+    for fid, name, *_ in FIGURES:
+        f = sweep_dir / "figures" / name
+        if fid == "8.6":
+            assert not f.exists() and "snapshots exist only for robot-world runs" in report
+        elif fid == "9.1" and not f.exists():
+            assert "hand_error is empty" in report      # the sweep records no hand error yet
+        else:
+            assert f.is_file() and f.stat().st_size > 2000, name
+            assert f"figures/{name}" in report
+
+
+def test_report_lists_every_claim_with_a_verdict(sweep_dir):
+    report = (sweep_dir / "report.md").read_text()
+    verdicts = (V.REPRODUCED, V.NOT_REPRODUCED, V.INCONCLUSIVE)
+    rows = [line for line in report.splitlines() if line.startswith("| ")]
+    for _, text, _ in V.CLAIMS:
+        row = [line for line in rows if line.startswith(f"| {text} |")]
+        assert len(row) == 1, text
+        assert any(f"**{v}**" in row[0] for v in verdicts), row[0]
+    assert (sweep_dir / "verdicts.json").is_file()
+
+
+def test_redraw_is_idempotent_and_only_option(sweep_dir):
+    r = _run("-m", "experiments.plot", str(sweep_dir), "--only", "8.8", "--no-report")
+    assert r.returncode == 0 and "fig8_8_test_error.png" in r.stdout
+
+
+@pytest.mark.parametrize("args", [["/nonexistent/sweep"], ["."], ["--only", "9.9", "."]])
+def test_bad_input_is_a_one_line_error(args):
+    r = _run("-m", "experiments.plot", *args, timeout=60)
+    assert r.returncode != 0
+    lines = [line for line in r.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in r.stderr, r.stderr
