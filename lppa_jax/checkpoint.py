@@ -99,6 +99,8 @@ class CheckpointStore:
     def save(self, step: int, arrays: dict[str, np.ndarray], meta: dict) -> None:
         ocp = self._ocp
         meta = dict(meta, **{CHECKSUM_KEY: digest(arrays), "step": int(step)})
+        if int(step) in self.manager.all_steps():   # e.g. a damaged step being rewritten after a fallback
+            self.manager.delete(int(step))
         self.manager.save(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardSave(arrays),
                                                              meta=ocp.args.JsonSave(meta)), force=True)
         self.manager.wait_until_finished()
