@@ -47,7 +47,7 @@ class WorldConfig:
     finger_force_limit: float = 3.0       # N·m per joint ≈ 60 N at a 5 cm lever
 
     # --- inverse kinematics -------------------------------------------------------------------------
-    ik_iterations: int = 30
+    ik_iterations: int = 20           # 20, 25, 30 reach the same targets (15 loses 0.2 %)
     ik_tolerance: float = 1e-3            # m; larger residual ⇒ target unreachable (valid=False)
 
     @property

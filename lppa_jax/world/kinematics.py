@@ -81,7 +81,7 @@ def _pose_error(p, r, position, rotation):
     return jnp.concatenate([position - p, rot_err])
 
 
-def solve_ik(q_seed: jax.Array, position: jax.Array, rotation: jax.Array, iterations: int = 30,
+def solve_ik(q_seed: jax.Array, position: jax.Array, rotation: jax.Array, iterations: int = 15,
              damping: float = 1e-2, tolerance: float = 1e-3) -> IKResult:
     """Damped-least-squares IK for one tool pose, started from ``q_seed`` (continuity with the seed).
 
@@ -98,7 +98,7 @@ def solve_ik(q_seed: jax.Array, position: jax.Array, rotation: jax.Array, iterat
         step = step * jnp.minimum(1.0, 0.5 / (norm + 1e-12))   # trust region: ≤ 0.5 rad per iteration
         return q + step, None
 
-    q, _ = jax.lax.scan(body, q_seed, None, length=iterations)
+    q, _ = jax.lax.scan(body, q_seed, None, length=iterations, unroll=min(5, iterations))
     _, _, p, r = _frames(q)
     err = _pose_error(p, r, position, rotation)
     pos_err = jnp.linalg.norm(err[:3])
