@@ -1,5 +1,5 @@
 """Figures and report from a small --world toy sweep's directory (issue 5): every figure file is produced
-(8.6 and, while the sweep records no hand error, 9.1 skipped with a note), report.md gives every claim a
+(8.6 skipped with its note), report.md gives every claim a
 verdict, and the CLI fails in one line on a missing directory."""
 import os
 import subprocess
@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "JAX_PLATFORMS": "cpu", "MPLBACKEND": "Agg"}
 
 
-def _run(*args, timeout=240):
+def _run(*args, timeout=120):
     return subprocess.run([sys.executable, *args], cwd=ROOT, env=ENV, capture_output=True, text=True,
                           timeout=timeout)
 
@@ -24,7 +24,8 @@ def _run(*args, timeout=240):
 def sweep_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("toy") / "sweep"
     r = _run("-m", "experiments.sweep", "--world", "toy", "--seeds", "2", "--interactions", "200",
-             "--bootstrap", "100", "--test", "50", "--out", str(out))
+             "--bootstrap", "100", "--test", "50", "--hand-interval", "100", "--hand-steps", "10",
+             "--hand-hidden", "8", "--out", str(out), timeout=540)
     assert r.returncode == 0, r.stderr[-2000:]
     r = _run("-m", "experiments.plot", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
@@ -37,8 +38,6 @@ def test_every_figure_file_is_produced(sweep_dir):
         f = sweep_dir / "figures" / name
         if fid == "8.6":
             assert not f.exists() and "snapshots exist only for robot-world runs" in report
-        elif fid == "9.1" and not f.exists():
-            assert "hand_error is empty" in report      # the sweep records no hand error yet
         else:
             assert f.is_file() and f.stat().st_size > 2000, name
             assert f"figures/{name}" in report
