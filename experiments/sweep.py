@@ -81,6 +81,9 @@ def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
             kw["choices"] = CHOICES[name]
         kw["default"] = default if defaults else argparse.SUPPRESS
         p.add_argument(_flag(name), dest=name, **kw)
+    p.add_argument("--no-figures", action="store_true", default=False if defaults else argparse.SUPPRESS,
+                   help="do not draw OUT/figures/*.png and OUT/report.md at the end (redraw any time with "
+                        "python -m experiments.plot OUT)")
     return p
 
 
@@ -327,6 +330,14 @@ def main(argv: list[str] | None = None) -> int:
     print(headline_table(summary))
     print(f"wrote {out}/config.json, summary.json, runs.npz  ({result.wall_s:.1f} s"
           f"{'' if result.resumed_from is None else f', resumed from t = {result.resumed_from}'})")
+    if not getattr(args, "no_figures", False):
+        from lppa_jax.plots import draw_all
+        from lppa_jax.report import write_report
+
+        figures = draw_all(out)
+        drawn = sum(not f.skipped for f in figures)
+        print(f"wrote {drawn} figures to {out}/figures/ and {write_report(out, figures)} "
+              f"(redraw with: python -m experiments.plot {out})")
     return 0
 
 
