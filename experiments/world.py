@@ -15,9 +15,15 @@ import time
 from pathlib import Path
 
 
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit status 2, no usage dump
+        print(f"error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
 def parse_args(argv):
-    p = argparse.ArgumentParser(prog="python -m experiments.world", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = _Parser(prog="python -m experiments.world", description=__doc__,
+                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--n", type=int, default=500, help="number of uniform interactions (default 500, §8.1.1)")
     p.add_argument("--seed", type=int, default=0, help="PRNG seed for the actions (default 0)")
     p.add_argument("--backend", default="auto", choices=("auto", "mjx", "mujoco"),

@@ -104,3 +104,14 @@ def test_c_engine_threads_and_processes_give_identical_results():
     for key in serial:
         np.testing.assert_array_equal(serial[key], threads[key])
         np.testing.assert_array_equal(serial[key], procs[key])
+
+
+def test_world_cli_rejects_bad_values_in_one_line():
+    import subprocess
+    import sys
+
+    for args in (["--n", "0"], ["--seed", "-1"], ["--backend", "bullet"], ["--json", "/no/such/dir/x.json"]):
+        r = subprocess.run([sys.executable, "-m", "experiments.world", *args], capture_output=True, text=True)
+        assert r.returncode == 2, args
+        lines = r.stderr.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in r.stderr, (args, r.stderr)
