@@ -17,6 +17,8 @@ import sys
 import time
 from pathlib import Path
 
+from experiments.cli import OneLineParser
+
 
 def _sizes(text: str) -> list[int]:
     try:
@@ -28,14 +30,8 @@ def _sizes(text: str) -> list[int]:
     return sizes
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit status 2, no usage dump
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-
 def parse_args(argv):
-    p = _Parser(prog="python -m experiments.bench world", description=__doc__,
+    p = OneLineParser(prog="python -m experiments.bench world", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--sizes", type=_sizes, default=None,
                    help="MJX batch widths (default 1,30,1024,4096 on a GPU; 1,4 with --mjx-cpu)")

@@ -23,6 +23,8 @@ import os
 import sys
 import time
 
+from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
+
 STRATEGY_NAMES = ("lppa", "random", "variance")  # = lppa_jax.strategies.STRATEGY_NAMES (no jax import here)
 
 # name: (default, type, help).  The single table behind the parser, the config file and --resume.
@@ -53,11 +55,6 @@ CHOICES = {"world": ("robot", "toy"), "backend": ("auto", "mjx", "mujoco"), "han
 class UsageError(ValueError):
     """A bad input: printed as one line, exit status 2."""
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, no usage dump, exit 2
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
 
 
 def _flag(name: str) -> str:

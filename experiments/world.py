@@ -14,15 +14,11 @@ import sys
 import time
 from pathlib import Path
 
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit status 2, no usage dump
-        print(f"error: {message}", file=sys.stderr)
-        raise SystemExit(2)
+from experiments.cli import OneLineParser
 
 
 def parse_args(argv):
-    p = _Parser(prog="python -m experiments.world", description=__doc__,
+    p = OneLineParser(prog="python -m experiments.world", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--n", type=int, default=500, help="number of uniform interactions (default 500, §8.1.1)")
     p.add_argument("--seed", type=int, default=0, help="PRNG seed for the actions (default 0)")
