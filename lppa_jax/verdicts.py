@@ -155,6 +155,20 @@ def _families_present(arrays, rows) -> np.ndarray:
                      for i in range(len(rows))], dtype=bool)
 
 
+def _lppa_rows_with_both_families(arrays, claim, keys, rule):
+    """LPPA run rows that can test a grasp-vs-push claim, or the inconclusive Verdict saying why not."""
+    need = _missing(arrays, keys)
+    if need:
+        return _inconclusive(claim, f"runs.npz lacks {need}", rule)
+    rows = strategy_rows(arrays, "lppa")
+    if rows.size == 0:
+        return _inconclusive(claim, "no LPPA runs in this sweep", rule)
+    rows = rows[_families_present(arrays, rows)]
+    if rows.size < 2:
+        return _inconclusive(claim, "fewer than 2 LPPA runs have both a grasp and a push region", rule)
+    return rows
+
+
 def _inconclusive(claim, why, rule, numbers=None) -> Verdict:
     return Verdict(claim, INCONCLUSIVE, numbers or {}, None, why, rule)
 
@@ -246,15 +260,11 @@ def _share(arrays, rows, family, lo, hi):
 
 def exploration_order(summary: dict, arrays: dict) -> Verdict:
     """Fig. 8.4 / 8.7a: grasp explored most after the bootstrap, push later."""
-    need = _missing(arrays, ["step_t", "step_family", "run_strategy", "run_seed", "region_family", "region_used"])
-    if need:
-        return _inconclusive("8.7a", f"runs.npz lacks {need}", RULE_EXPLORATION)
-    rows = strategy_rows(arrays, "lppa")
-    if rows.size == 0:
-        return _inconclusive("8.7a", "no LPPA runs in this sweep", RULE_EXPLORATION)
-    rows = rows[_families_present(arrays, rows)]
-    if rows.size < 2:
-        return _inconclusive("8.7a", "fewer than 2 LPPA runs have both a grasp and a push region", RULE_EXPLORATION)
+    rows = _lppa_rows_with_both_families(
+        arrays, "8.7a", ["step_t", "step_family", "run_strategy", "run_seed", "region_family", "region_used"],
+        RULE_EXPLORATION)
+    if isinstance(rows, Verdict):
+        return rows
     w = windows(arrays)
     g_early = _share(arrays, rows, GRASP, *w["early"])
     p_late = _share(arrays, rows, PUSH, w["late"][0], w["late"][1] + 1)
@@ -275,15 +285,10 @@ RULE_LP = ("LPPA: per seed, D = mean over steps of (push-family LP − grasp-fam
 
 def lp_crossover(summary: dict, arrays: dict) -> Verdict:
     """Fig. 8.7b: push LP overtakes grasp LP around t ≈ 2500."""
-    need = _missing(arrays, ["step_t", "step_lp", "run_strategy", "run_seed", "region_family", "region_used"])
-    if need:
-        return _inconclusive("8.7b", f"runs.npz lacks {need}", RULE_LP)
-    rows = strategy_rows(arrays, "lppa")
-    if rows.size == 0:
-        return _inconclusive("8.7b", "no LPPA runs in this sweep", RULE_LP)
-    rows = rows[_families_present(arrays, rows)]
-    if rows.size < 2:
-        return _inconclusive("8.7b", "fewer than 2 LPPA runs have both a grasp and a push region", RULE_LP)
+    rows = _lppa_rows_with_both_families(
+        arrays, "8.7b", ["step_t", "step_lp", "run_strategy", "run_seed", "region_family", "region_used"], RULE_LP)
+    if isinstance(rows, Verdict):
+        return rows
     w = windows(arrays)
     st = np.asarray(arrays["step_t"])
     lp = np.asarray(arrays["step_lp"], dtype=np.float64)[rows]
