@@ -54,7 +54,8 @@ def main(argv=None) -> int:
     from lppa_jax.world.action import sample_actions
     from lppa_jax.world.engine_mjx import batched_simulate, warp_available
     from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import CALIBRATION_FILE, machine_key
+    from lppa_jax.outcome import CATEGORY_NAMES, categorize
+    from lppa_jax.world.execute import CALIBRATION_FILE, finalize, machine_key
 
     gpu = jax.default_backend() != "cpu"
     impl = {"auto": "warp" if warp_available() else "jax"}.get(args.impl, args.impl)
@@ -62,7 +63,7 @@ def main(argv=None) -> int:
     c_sizes = args.c_sizes or ([1, 30, 256, 1024] if gpu else [1, 30, 256])
     steps = DEFAULT.steps_per_interaction
     plan = jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, DEFAULT)))
-    rows = []
+    rows, cats = [], {}
     dev = jax.devices()[0]
     print(f"device: {getattr(dev, 'device_kind', dev.platform)}; host cores: {os.cpu_count()}; "
           f"{steps} physics steps per interaction (dt {DEFAULT.timestep} s)")
@@ -71,40 +72,56 @@ def main(argv=None) -> int:
     for n in c_sizes:
         plans = plan(sample_actions(jax.random.key(n), n))
         arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
-        engine.run(arm[:1], fingers[:1])                       # warm the thread pool
+        engine.run(arm[:min(n, engine.nthread)], fingers[:min(n, engine.nthread)])   # warm the workers
         t0 = time.perf_counter()
-        engine.run(arm, fingers)
+        raw = engine.run(arm, fingers)
         wall = time.perf_counter() - t0
+        cats[("c", n)] = np.asarray(categorize(finalize(np, raw, np.asarray(plans.reachable), DEFAULT)))
         rows.append({"engine": f"mujoco C ({engine.nthread} threads)", "batch": n, "compile_s": 0.0,
+                     "solver_niter_max": None,
                      "wall_s": wall, "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
                      "ms_per_batched_step": 1e3 * wall / steps})
 
     for n in mjx_sizes:
         plans = plan(sample_actions(jax.random.key(n), n))
-        fn = batched_simulate(DEFAULT, None if impl == "jax" else impl)
+        fn = batched_simulate(DEFAULT, None if impl == "jax" else impl, n)
         t0 = time.perf_counter()
         compiled = fn.lower(plans.arm, plans.fingers).compile()
         compile_s = time.perf_counter() - t0
         jax.block_until_ready(compiled(plans.arm, plans.fingers))   # first run (allocations)
         t0 = time.perf_counter()
-        jax.block_until_ready(compiled(plans.arm, plans.fingers))
+        raw = jax.block_until_ready(compiled(plans.arm, plans.fingers))
         wall = time.perf_counter() - t0
+        cats[("mjx", n)] = np.asarray(categorize(finalize(jax.numpy, raw, plans.reachable, DEFAULT)))
         rows.append({"engine": f"mjx ({impl})", "batch": n, "compile_s": compile_s, "wall_s": wall,
+                     "solver_niter_max": int(np.max(raw["solver_niter"])),
+
                      "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
                      "ms_per_batched_step": 1e3 * wall / steps})
 
-    print(f"\n{'engine':28s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}")
+    limit = engine.model.opt.iterations
+    print(f"\n{'engine':28s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}"
+          f" {'solver it':>9s}")
     for r in rows:
         print(f"{r['engine']:28s} {r['batch']:6d} {r['compile_s']:10.1f} {r['interactions_per_s']:11.1f} "
-              f"{r['env_steps_per_s']:12.0f} {r['ms_per_batched_step']:8.3f}")
+              f"{r['env_steps_per_s']:12.0f} {r['ms_per_batched_step']:8.3f} "
+              + (f"{r['solver_niter_max']:4d}/{limit}" if r["solver_niter_max"] is not None else "        —"))
+    print("solver it: most constraint-solver iterations any MJX physics step used, against the limit")
     c_rate = {r["batch"]: r["env_steps_per_s"] for r in rows if r["engine"].startswith("mujoco")}
     best_c = max(c_rate.values()) if c_rate else 0.0
     for r in rows:
         if r["engine"].startswith("mjx") and best_c:
             r["speedup_vs_best_c"] = r["env_steps_per_s"] / best_c
             print(f"  MJX at {r['batch']}: {r['speedup_vs_best_c']:.2f}× the C engine's best ({best_c:.0f} env-steps/s)")
+    for r in rows:
+        key = ("c" if r["engine"].startswith("mujoco") else "mjx", r["batch"])
+        r["fractions"] = {name: float(np.mean(cats[key] == i)) for i, name in enumerate(CATEGORY_NAMES)}
+    agreement = {n: float(np.mean(cats[("c", n)] == cats[("mjx", n)])) for (kind, n) in cats
+                 if kind == "mjx" and ("c", n) in cats}
+    for n, a in sorted(agreement.items()):
+        print(f"  same {n} actions on both engines: categories agree on {100 * a:.1f} %")
     result = {"device": str(getattr(dev, "device_kind", dev.platform)), "host_cores": os.cpu_count(),
-              "steps_per_interaction": steps, "rows": rows}
+              "steps_per_interaction": steps, "rows": rows, "category_agreement": agreement}
     if args.calibrate:
         wins = sorted(r["batch"] for r in rows if r.get("speedup_vs_best_c", 0) > 1.0)
         crossover = wins[0] if wins else 1 << 30

@@ -91,19 +91,22 @@ def test_mjx_and_c_engine_agree():
     np.testing.assert_array_equal(np.asarray(c.contact), np.asarray(m.contact))
 
 
-def test_c_engine_threads_and_processes_give_identical_results():
+def test_c_engine_results_do_not_depend_on_threads_or_batch_neighbours():
+    """Lockstep batching over the rollout pool: each interaction's result is its own, whatever the
+    thread count and whichever other interactions share its batch."""
     from lppa_jax.world import trajectory
     from lppa_jax.world.engine_mujoco import CEngine
 
-    a = sample_actions(jax.random.key(5), 4)
+    a = sample_actions(jax.random.key(5), 5)
     plans = jax.vmap(lambda x: trajectory.plan_reach(x, DEFAULT))(a)
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
     serial = CEngine(DEFAULT, nthread=1).run(arm, fingers)
-    threads = CEngine(DEFAULT, nthread=2, workers="thread").run(arm, fingers)
-    procs = CEngine(DEFAULT, nthread=2, workers="process").run(arm, fingers)
+    threads = CEngine(DEFAULT, nthread=3).run(arm, fingers)
+    alone = CEngine(DEFAULT, nthread=2).run(arm[3:4], fingers[3:4])
     for key in serial:
         np.testing.assert_array_equal(serial[key], threads[key])
-        np.testing.assert_array_equal(serial[key], procs[key])
+        np.testing.assert_array_equal(serial[key][3:4], alone[key])
+    assert serial["hand"].shape == (5, 60, 3) and serial["contact_time"].dtype == np.int32
 
 
 def test_world_cli_rejects_bad_values_in_one_line():

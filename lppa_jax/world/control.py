@@ -40,7 +40,7 @@ def touching(xp, table, geom, dist):
 def finger_command(xp, finger_cmd, pre_shape, reflex, max_delta):
     """Move finger targets toward the pre-shape, or toward fully closed once the reflex fired, at a
     bounded rate (the gripper's closing speed)."""
-    goal = xp.where(reflex, xp.asarray(CLOSED_FINGERS, dtype=finger_cmd.dtype), pre_shape)
+    goal = xp.where(reflex[..., None], xp.asarray(CLOSED_FINGERS, dtype=finger_cmd.dtype), pre_shape)
     return finger_cmd + xp.clip(goal - finger_cmd, -max_delta, max_delta)
 
 
@@ -60,7 +60,8 @@ def initial_period_state(xp, dtype=np.float64) -> PeriodState:
 
 
 def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_touch, config):
-    """One control update at the start of period ``i`` (SPEC §2).
+    """One control update at the start of period ``i`` (SPEC §2), for one interaction (MJX, vmapped) or a
+    batch (the C engine: state fields, touches and ``record`` with a leading batch axis, arm (B, 60, 6)).
 
     The reflex fires at the first gripper–object contact seen at a control instant: the fingers then
     close at the gripper's speed and the arm holds its last target for ``reflex_pause_periods`` before
@@ -68,7 +69,7 @@ def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_
     target (6,), and the waypoint index whose measured tool position is recorded after this period
     (−1 for none: paused or past the last waypoint).
     """
-    n_wp = arm.shape[0]
+    n_wp = arm.shape[-2]
     first_contact = robot_touch & ~state.contact
     contact_time = xp.where(first_contact, i, state.contact_time)
     fire = grip_touch & ~state.reflex
@@ -89,7 +90,8 @@ def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_
         contact=state.contact | robot_touch,
         contact_time=contact_time,
     )
-    return new, arm[index], record
+    target = xp.take_along_axis(arm, xp.asarray(index)[..., None, None], axis=-2)[..., 0, :]
+    return new, target, record
 
 
 def quat_conj(xp, q):

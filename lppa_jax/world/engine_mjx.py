@@ -28,16 +28,34 @@ def _contacts(d):
     return contact if contact is not None else d.contact
 
 
-@functools.lru_cache(maxsize=8)
-def make_simulate(config: WorldConfig, impl: str | None = None):
-    """Pure ``simulate(arm (60, 6), pre_shape (9,)) -> dict`` for one interaction on MJX."""
+def _solver_niter(d):
+    impl = getattr(d, "_impl", None)
+    n = getattr(impl, "solver_niter", None)
+    return jnp.zeros((), jnp.int32) if n is None else jnp.max(jnp.asarray(n)).astype(jnp.int32)
+
+
+# Warp allocates contacts for all worlds of a vmapped batch at once (``naconmax`` is a total) and
+# constraint rows per world; the JAX backend's fixed sizes for this scene are 31 contacts and 139 rows.
+CONTACTS_PER_WORLD = 32
+CONSTRAINTS_PER_WORLD = 140
+
+
+@functools.lru_cache(maxsize=16)
+def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
+    """Pure ``simulate(arm (60, 6), pre_shape (9,)) -> dict`` for one interaction on MJX.
+
+    ``batch``: the vmapped width the function will run at (Warp sizes its contact buffer by it).
+    The output's ``solver_niter`` is the most constraint-solver iterations any physics step used
+    (compare with ``config``'s iteration limit to see whether the solver hit it).
+    """
     scene = build_scene(config)
     mx = mjx.put_model(scene.model, impl=impl)
     grip_np, robot_np = control.contact_matrices(scene.model, GRIPPER_GEOMS, ROBOT_GEOMS)
     grip_table, robot_table = jnp.asarray(grip_np), jnp.asarray(robot_np)
     data = mujoco.MjData(scene.model)
     data.qpos[:] = scene.qpos0
-    d0 = mjx.put_data(scene.model, data, impl=impl)
+    sizes = {} if impl != "warp" else {"naconmax": CONTACTS_PER_WORLD * batch, "njmax": CONSTRAINTS_PER_WORLD}
+    d0 = mjx.put_data(scene.model, data, impl=impl, **sizes)
     d0 = mjx.forward(mx, d0)
     n_wp, tool = config.n_waypoints, scene.tool_site
 
@@ -48,20 +66,26 @@ def make_simulate(config: WorldConfig, impl: str | None = None):
         state = control.initial_period_state(jnp, dtype)
         d = d0.replace(ctrl=d0.ctrl.at[:6].set(arm[0]))
 
+        def substep(_, carry):
+            d, niter = carry
+            d = mjx.step(mx, d)
+            return d, jnp.maximum(niter, _solver_niter(d))
+
         def period(carry, i):
-            d, state, hand = carry
+            d, state, hand, niter = carry
             c = _contacts(d)
             grip = control.touching(jnp, grip_table, c.geom, c.dist)
             robot = control.touching(jnp, robot_table, c.geom, c.dist)
             state, target, record = control.period_control(jnp, i, state, arm, pre_shape, grip, robot, config)
             d = d.replace(ctrl=jnp.concatenate([target, state.fingers]))
-            d = jax.lax.fori_loop(0, config.substeps, lambda _, dd: mjx.step(mx, dd), d)
+            d, niter = jax.lax.fori_loop(0, config.substeps, substep, (d, niter))
             slot = jnp.maximum(record, 0)
             hand = hand.at[slot].set(jnp.where(record >= 0, d.site_xpos[tool], hand[slot]))
-            return (d, state, hand), None
+            return (d, state, hand, niter), None
 
         hand0 = jnp.zeros((n_wp, 3), dtype)
-        (d, state, hand), _ = jax.lax.scan(period, (d, state, hand0), jnp.arange(config.n_periods))
+        carry = (d, state, hand0, jnp.zeros((), jnp.int32))
+        (d, state, hand, niter), _ = jax.lax.scan(period, carry, jnp.arange(config.n_periods))
         obj0 = jnp.asarray(scene.qpos0[scene.object_qpos], dtype)
         ok = control.stable(jnp, d.qpos, d.qvel, obj0, scene.object_qpos)
         return {
@@ -70,12 +94,13 @@ def make_simulate(config: WorldConfig, impl: str | None = None):
             "contact": state.contact,
             "contact_time": state.contact_time.astype(jnp.int32),
             "stable": ok,
+            "solver_niter": niter,
         }
 
     return simulate
 
 
-@functools.lru_cache(maxsize=8)
-def batched_simulate(config: WorldConfig, impl: str | None = None):
-    """jit(vmap(simulate)) over a batch of plans."""
-    return jax.jit(jax.vmap(make_simulate(config, impl)))
+@functools.lru_cache(maxsize=16)
+def batched_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
+    """jit(vmap(simulate)) over a batch of ``batch`` plans."""
+    return jax.jit(jax.vmap(make_simulate(config, impl, batch)))

@@ -1,119 +1,109 @@
-"""MuJoCo's C engine: the batch is split over host workers, each stepping its interactions with
-``mj_step(nstep=substeps)`` between control updates.
+"""MuJoCo's C engine: the whole batch advances in lockstep, one control period at a time.
 
-Workers are threads on small machines (the GIL is released inside mj_step) and processes on machines
-with many cores, where the per-period control law (Python, ≈ 1/3 of an interaction's time) would
-otherwise serialise on the GIL.  This is the CPU path and, on a GPU host, the engine of narrow batches
-(SPEC §11).
+Each control period is one ``mujoco.rollout`` call: the C thread pool steps every interaction of the
+batch ``substeps`` times (no Python, no GIL), and between periods the control law of ``control.py`` runs
+once, vectorised over the batch, in numpy.  The reflex reads contact sensors (one per object contact
+pair, "found") and the hand position a ``framepos`` sensor of the tool site; both are evaluated in the
+last physics step of the period, which is what ``mjData.contact`` / ``site_xpos`` hold after
+``mj_step`` and what the MJX engine reads.  The sensors are added to a copy of the model; they do not
+change the dynamics.  This is the CPU path and, on a GPU host, the engine of narrow batches (SPEC §11).
+
+What the C engine cannot carry between rollout calls is the constraint solver's warm start (the
+rollout state is ``mjSTATE_FULLPHYSICS``); each period's first step starts the Newton solver from the
+unconstrained acceleration instead.  The solver converges within its tolerance either way.
 """
 from __future__ import annotations
 
-import concurrent.futures
-import multiprocessing
+import functools
 import os
-import threading
 
 import mujoco
 import numpy as np
+from mujoco import rollout
 
 from lppa_jax.world import control
 from lppa_jax.world.config import WorldConfig
-from lppa_jax.world.scene import GRIPPER_GEOMS, ROBOT_GEOMS, build_scene
+from lppa_jax.world.scene import ASSET, GRIPPER_GEOMS, ROBOT_GEOMS, _edit_spec, build_scene
+
+STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
+CONTROL = mujoco.mjtState.mjSTATE_CTRL
 
 
-WORKER_KINDS = ("thread", "process")
-PROCESS_MIN_CORES = 8   # below this, threads: process start-up and pickling cost more than the GIL
-
-
-def default_workers() -> str:
-    kind = os.environ.get("LPPA_C_WORKERS")
-    if kind:
-        if kind not in WORKER_KINDS:
-            raise ValueError(f"LPPA_C_WORKERS={kind!r}: choose thread or process")
-        return kind
-    return "process" if (os.cpu_count() or 1) >= PROCESS_MIN_CORES else "thread"
-
-
-_WORKER_ENGINE = None
-
-
-def _worker_init(config: WorldConfig) -> None:
-    global _WORKER_ENGINE
-    _WORKER_ENGINE = CEngine(config, nthread=1, workers="thread")
-
-
-def _worker_run(arm: np.ndarray, pre_shape: np.ndarray) -> dict[str, np.ndarray]:
-    return _WORKER_ENGINE.run(arm, pre_shape)
+@functools.lru_cache(maxsize=8)
+def sensor_model(config: WorldConfig) -> tuple[mujoco.MjModel, np.ndarray, np.ndarray, slice]:
+    """(model with sensors, gripper-pair sensor columns, robot-pair sensor columns, tool-position columns)."""
+    spec = mujoco.MjSpec.from_file(str(ASSET))
+    _edit_spec(spec, config)
+    for name in ROBOT_GEOMS:
+        spec.add_sensor(name=f"touch_{name}", type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=name,
+                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname="object", intprm=[1, 0, 1])  # data="found", num=1
+    spec.add_sensor(name="tool_pos", type=mujoco.mjtSensor.mjSENS_FRAMEPOS, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                    objname="tool")
+    model = spec.compile()
+    col = {name: model.sensor_adr[model.sensor(f"touch_{name}").id] for name in ROBOT_GEOMS}
+    tool = model.sensor_adr[model.sensor("tool_pos").id]
+    return (model, np.asarray([col[n] for n in GRIPPER_GEOMS]), np.asarray([col[n] for n in ROBOT_GEOMS]),
+            slice(tool, tool + 3))
 
 
 class CEngine:
-    """Runs planned reaches on the C engine.  One instance per config; results do not depend on the
-    number or kind of workers (each interaction is simulated from the same initial state)."""
+    """Runs planned reaches on the C engine.  Results do not depend on ``nthread`` (each interaction is
+    simulated from the same initial state by one thread at a time)."""
 
-    def __init__(self, config: WorldConfig, nthread: int | None = None, workers: str | None = None):
+    def __init__(self, config: WorldConfig, nthread: int | None = None):
         self.config = config
         self.scene = build_scene(config)
-        self.model = self.scene.model
-        self.grip_table, self.robot_table = control.contact_matrices(self.model, GRIPPER_GEOMS, ROBOT_GEOMS)
-        self.nthread = nthread or os.cpu_count() or 1
-        self.workers = workers or default_workers()
-        if self.workers not in WORKER_KINDS:
-            raise ValueError(f"workers={self.workers!r}: choose thread or process")
-        self._local = threading.local()
-        self._pool = None
-        if self.nthread > 1 and self.workers == "thread":
-            self._pool = concurrent.futures.ThreadPoolExecutor(self.nthread)
-        elif self.nthread > 1:
-            self._pool = concurrent.futures.ProcessPoolExecutor(
-                self.nthread, mp_context=multiprocessing.get_context("spawn"),
-                initializer=_worker_init, initargs=(config,))
+        self.model, self._grip_cols, self._robot_cols, self._tool_cols = sensor_model(config)
+        self.nthread = max(1, nthread or os.cpu_count() or 1)
+        self._pool = rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
+        self._datas = [mujoco.MjData(self.model) for _ in range(self.nthread)]
+        d = mujoco.MjData(self.model)
+        d.qpos[:] = self.scene.qpos0
+        mujoco.mj_forward(self.model, d)
+        self._state0 = np.empty(mujoco.mj_stateSize(self.model, STATE))
+        mujoco.mj_getState(self.model, d, self._state0, STATE)
+        self._sensor0 = d.sensordata.copy()
+        nq, nv = self.model.nq, self.model.nv
+        self._qpos = slice(1, 1 + nq)            # FULLPHYSICS layout: time, qpos, qvel, act, …
+        self._qvel = slice(1 + nq, 1 + nq + nv)
 
-    def _data(self) -> mujoco.MjData:
-        if not hasattr(self._local, "data"):
-            self._local.data = mujoco.MjData(self.model)
-        return self._local.data
-
-    def _rollout(self, arm: np.ndarray, pre_shape: np.ndarray):
-        cfg, m, scene = self.config, self.model, self.scene
-        d = self._data()
-        mujoco.mj_resetData(m, d)
-        d.qpos[:] = scene.qpos0
-        d.ctrl[:6] = arm[0]
-        mujoco.mj_forward(m, d)
-        state = control.initial_period_state(np)
-        hand = np.zeros((cfg.n_waypoints, 3))
-        for i in range(cfg.n_periods):
-            geom, dist = d.contact.geom[: d.ncon], d.contact.dist[: d.ncon]
-            grip = control.touching(np, self.grip_table, geom, dist)
-            robot = control.touching(np, self.robot_table, geom, dist)
-            state, target, record = control.period_control(np, i, state, arm, pre_shape, grip, robot, cfg)
-            d.ctrl[:6] = target
-            d.ctrl[6:] = state.fingers
-            mujoco.mj_step(m, d, nstep=cfg.substeps)
-            if record >= 0:
-                hand[record] = d.site_xpos[scene.tool_site]
-        contact, contact_time = bool(state.contact), int(state.contact_time)
-        ok = bool(control.stable(np, d.qpos, d.qvel, scene.qpos0[scene.object_qpos], scene.object_qpos))
-        return d.qpos[scene.object_qpos].copy(), hand, contact, contact_time, ok
+    def close(self) -> None:
+        self._pool.close()
 
     def run(self, arm: np.ndarray, pre_shape: np.ndarray) -> dict[str, np.ndarray]:
         """arm (n, 60, 6), pre_shape (n, 9) → final object qpos, hand, contact, contact_time, stable."""
-        n = arm.shape[0]
+        cfg, scene, m = self.config, self.scene, self.model
         arm = np.asarray(arm, dtype=np.float64)
         pre_shape = np.asarray(pre_shape, dtype=np.float64)
-        if self.workers == "process" and self._pool is not None and n > 1:
-            chunks = [c for c in np.array_split(np.arange(n), min(n, self.nthread)) if c.size]
-            parts = list(self._pool.map(_worker_run, [arm[c] for c in chunks], [pre_shape[c] for c in chunks]))
-            return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-        if self._pool is None or n == 1:
-            results = [self._rollout(arm[i], pre_shape[i]) for i in range(n)]
-        else:
-            results = list(self._pool.map(self._rollout, arm, pre_shape))
-        obj, hand, contact, ctime, ok = zip(*results) if results else ([], [], [], [], [])
+        n = arm.shape[0]
+        state = np.tile(self._state0, (n, 1))
+        sensors = np.tile(self._sensor0, (n, 1))
+        out_state = np.empty((n, cfg.substeps, state.shape[1]))
+        out_sensor = np.empty((n, cfg.substeps, sensors.shape[1]))
+        ctrl = np.empty((n, cfg.substeps, m.nu))
+        hand = np.zeros((n, cfg.n_waypoints, 3))
+        ps = control.initial_period_state(np)
+        ps = control.PeriodState(*(np.broadcast_to(x, (n,) + np.shape(x)).copy() for x in ps))
+        models = [m] * n
+        rows = np.arange(n)
+        for i in range(cfg.n_periods):
+            grip = np.any(sensors[:, self._grip_cols] > 0, axis=1)
+            robot = np.any(sensors[:, self._robot_cols] > 0, axis=1)
+            ps, target, record = control.period_control(np, i, ps, arm, pre_shape, grip, robot, cfg)
+            ctrl[:] = np.concatenate([target, ps.fingers], axis=1)[:, None, :]
+            if n:
+                self._pool.rollout(models, self._datas, state, ctrl, control_spec=CONTROL.value, skip_checks=True,
+                                   nstep=cfg.substeps, state=out_state, sensordata=out_sensor)
+            state, sensors = out_state[:, -1].copy(), out_sensor[:, -1].copy()   # rollout writes out_* next period
+            rec = record >= 0
+            hand[rows[rec], record[rec]] = sensors[rec, self._tool_cols]
+        qpos, qvel = state[:, self._qpos], state[:, self._qvel]
+        obj0 = scene.qpos0[scene.object_qpos]
         return {
-            "object_qpos": np.asarray(obj, dtype=np.float64).reshape(n, 7),
-            "hand": np.asarray(hand, dtype=np.float64).reshape(n, self.config.n_waypoints, 3),
-            "contact": np.asarray(contact, dtype=bool).reshape(n),
-            "contact_time": np.asarray(ctime, dtype=np.int32).reshape(n),
-            "stable": np.asarray(ok, dtype=bool).reshape(n),
+            "object_qpos": qpos[:, scene.object_qpos].copy(),
+            "hand": hand,
+            "contact": np.asarray(ps.contact, dtype=bool),
+            "contact_time": np.asarray(ps.contact_time, dtype=np.int32),
+            "stable": np.asarray(control.stable(np, qpos, qvel, obj0, scene.object_qpos), dtype=bool),
         }

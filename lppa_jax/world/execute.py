@@ -111,7 +111,7 @@ def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEF
     else:
         from lppa_jax.world.engine_mjx import batched_simulate, warp_available
 
-        raw = batched_simulate(config, "warp" if warp_available() else None)(plans.arm, plans.fingers)
+        raw = batched_simulate(config, "warp" if warp_available() else None, a.shape[0])(plans.arm, plans.fingers)
         out = finalize(jnp, raw, plans.reachable, config)
     return Outcome(
         effect=jnp.asarray(out.effect, jnp.float32), hand=jnp.asarray(out.hand, jnp.float32),
