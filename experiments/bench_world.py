@@ -45,59 +45,95 @@ def parse_args(argv):
     return p.parse_args(argv)
 
 
+def plans_for(n: int, config=None):
+    """The reach plans of n uniform actions (key n: every engine and run measures the same ones)."""
+    import jax
+
+    from lppa_jax.world import DEFAULT, trajectory
+    from lppa_jax.world.action import sample_actions
+
+    config = config or DEFAULT
+    plan = jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
+    return plan(sample_actions(jax.random.key(n), n, config))
+
+
+def time_c_engine(engine, plans) -> tuple[dict, "np.ndarray"]:
+    """One timed C-engine batch (after a warm-up) → (table row, categories)."""
+    import numpy as np
+
+    from lppa_jax.outcome import categorize
+    from lppa_jax.world.execute import finalize
+
+    cfg = engine.config
+    n, steps = plans.arm.shape[0], cfg.steps_per_interaction
+    arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
+    engine.run(arm[:min(n, engine.nthread)], fingers[:min(n, engine.nthread)])
+    t0 = time.perf_counter()
+    raw = engine.run(arm, fingers)
+    wall = time.perf_counter() - t0
+    cats = np.asarray(categorize(finalize(np, raw, np.asarray(plans.reachable), cfg)))
+    return {"engine": f"mujoco C ({engine.nthread} threads)", "batch": n, "compile_s": 0.0, "solver_niter_max": None,
+            "wall_s": wall, "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
+            "ms_per_batched_step": 1e3 * wall / steps}, cats
+
+
+def time_mjx(impl: str, plans, config=None) -> tuple[dict, "np.ndarray"]:
+    """Compile (timed separately), one untimed and one timed MJX batch → (table row, categories)."""
+    import jax
+    import numpy as np
+
+    from lppa_jax.outcome import categorize
+    from lppa_jax.world import DEFAULT
+    from lppa_jax.world.engine_mjx import batched_simulate
+    from lppa_jax.world.execute import finalize
+
+    config = config or DEFAULT
+    n, steps = plans.arm.shape[0], config.steps_per_interaction
+    fn = batched_simulate(config, None if impl == "jax" else impl, n)
+    t0 = time.perf_counter()
+    compiled = fn.lower(plans.arm, plans.fingers).compile()
+    compile_s = time.perf_counter() - t0
+    jax.block_until_ready(compiled(plans.arm, plans.fingers))   # first run (allocations)
+    t0 = time.perf_counter()
+    raw = jax.block_until_ready(compiled(plans.arm, plans.fingers))
+    wall = time.perf_counter() - t0
+    cats = np.asarray(categorize(finalize(jax.numpy, raw, plans.reachable, config)))
+    return {"engine": f"mjx ({impl})", "batch": n, "compile_s": compile_s, "wall_s": wall,
+            "solver_niter_max": int(np.max(raw["solver_niter"])), "interactions_per_s": n / wall,
+            "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     import jax
     import numpy as np
 
-    from lppa_jax.world import DEFAULT, trajectory
-    from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.engine_mjx import batched_simulate, warp_available
+    from lppa_jax.outcome import CATEGORY_NAMES
+    from lppa_jax.world import DEFAULT
+    from lppa_jax.world.engine_mjx import warp_available
     from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.outcome import CATEGORY_NAMES, categorize
-    from lppa_jax.world.execute import CALIBRATION_FILE, finalize, machine_key
+    from lppa_jax.world.execute import CALIBRATION_FILE, machine_key
 
     gpu = jax.default_backend() != "cpu"
     impl = {"auto": "warp" if warp_available() else "jax"}.get(args.impl, args.impl)
     mjx_sizes = args.sizes or ([1, 30, 1024, 4096] if gpu else ([1, 4] if args.mjx_cpu else []))
     c_sizes = args.c_sizes or ([1, 30, 256, 1024] if gpu else [1, 30, 256])
     steps = DEFAULT.steps_per_interaction
-    plan = jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, DEFAULT)))
     rows, cats = [], {}
     dev = jax.devices()[0]
     print(f"device: {getattr(dev, 'device_kind', dev.platform)}; host cores: {os.cpu_count()}; "
-          f"{steps} physics steps per interaction (dt {DEFAULT.timestep} s)")
+          f"{steps} physics steps per interaction (dt {DEFAULT.timestep} s)", flush=True)
 
     engine = CEngine(DEFAULT)
     for n in c_sizes:
-        plans = plan(sample_actions(jax.random.key(n), n))
-        arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
-        engine.run(arm[:min(n, engine.nthread)], fingers[:min(n, engine.nthread)])   # warm the workers
-        t0 = time.perf_counter()
-        raw = engine.run(arm, fingers)
-        wall = time.perf_counter() - t0
-        cats[("c", n)] = np.asarray(categorize(finalize(np, raw, np.asarray(plans.reachable), DEFAULT)))
-        rows.append({"engine": f"mujoco C ({engine.nthread} threads)", "batch": n, "compile_s": 0.0,
-                     "solver_niter_max": None,
-                     "wall_s": wall, "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
-                     "ms_per_batched_step": 1e3 * wall / steps})
-
+        row, cats[("c", n)] = time_c_engine(engine, plans_for(n))
+        rows.append(row)
+        print(f"  C engine, batch {n}: {row['interactions_per_s']:.1f} interactions/s", flush=True)
     for n in mjx_sizes:
-        plans = plan(sample_actions(jax.random.key(n), n))
-        fn = batched_simulate(DEFAULT, None if impl == "jax" else impl, n)
-        t0 = time.perf_counter()
-        compiled = fn.lower(plans.arm, plans.fingers).compile()
-        compile_s = time.perf_counter() - t0
-        jax.block_until_ready(compiled(plans.arm, plans.fingers))   # first run (allocations)
-        t0 = time.perf_counter()
-        raw = jax.block_until_ready(compiled(plans.arm, plans.fingers))
-        wall = time.perf_counter() - t0
-        cats[("mjx", n)] = np.asarray(categorize(finalize(jax.numpy, raw, plans.reachable, DEFAULT)))
-        rows.append({"engine": f"mjx ({impl})", "batch": n, "compile_s": compile_s, "wall_s": wall,
-                     "solver_niter_max": int(np.max(raw["solver_niter"])),
-
-                     "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
-                     "ms_per_batched_step": 1e3 * wall / steps})
+        row, cats[("mjx", n)] = time_mjx(impl, plans_for(n))
+        rows.append(row)
+        print(f"  MJX ({impl}), batch {n}: compile {row['compile_s']:.1f} s, {row['interactions_per_s']:.1f} "
+              f"interactions/s", flush=True)
 
     limit = engine.model.opt.iterations
     print(f"\n{'engine':28s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}"

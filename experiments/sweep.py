@@ -46,6 +46,9 @@ OPTIONS: dict[str, tuple] = {
                                    "CPU) or leaf (one per region slot)"),
     "hand_steps": (600, int, "Adam steps per hand-LSTM (re)training (§8.3; our choice)"),
     "hand_hidden": (64, int, "hand-LSTM hidden size (§8.3; our choice)"),
+    "grid": (None, str, "hyper-parameter grid as one more run axis, e.g. \"epsilon=0.05,0.1,0.2 tau=5,10\": the "
+                        "Cartesian product of the listed values of learner parameters (epsilon, tau, omega, "
+                        "pos_tol, rot_tol, ridge, split_threshold, min_child); runs = seeds × points × strategies"),
     "checkpoint_every": (250, int, "write an orbax checkpoint every N loop steps into OUT/checkpoints (keeps the "
                                    "last 2); 0: none (SPEC §9)"),
 }
@@ -185,6 +188,34 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
     return argparse.Namespace(**values), resume
 
 
+GRID_INTS = ("tau", "omega", "split_threshold", "min_child")
+GRID_FLOATS = ("epsilon", "pos_tol", "rot_tol", "ridge")
+
+
+def parse_grid(text: str | None) -> tuple:
+    """"name=v1,v2 name2=w1" → the Cartesian product as ((("name", v1), ("name2", w1)), ...)."""
+    import itertools
+
+    if not text:
+        return ()
+    axes = []
+    for part in text.split():
+        name, sep, values = part.partition("=")
+        if not sep or not values:
+            raise UsageError(f"--grid: {part!r} is not name=value[,value…]")
+        if name not in GRID_INTS + GRID_FLOATS:
+            raise UsageError(f"--grid: unknown parameter {name!r}; choose from {', '.join(GRID_INTS + GRID_FLOATS)}")
+        if name in (a[0] for a in axes):
+            raise UsageError(f"--grid: {name} given twice")
+        try:
+            vals = [int(v) if name in GRID_INTS else float(v) for v in values.split(",")]
+        except ValueError:
+            kind = "integers" if name in GRID_INTS else "numbers"
+            raise UsageError(f"--grid: values of {name} must be {kind} (got {values!r})") from None
+        axes.append((name, vals))
+    return tuple(tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes]))
+
+
 def make_config(args, strategies):
     import dataclasses
 
@@ -200,7 +231,7 @@ def make_config(args, strategies):
     return experiment.ExperimentConfig(
         n_seeds=args.seeds, strategies=tuple(strategies), n_interactions=args.interactions,
         n_bootstrap=args.bootstrap, n_test=args.test, chunk=args.chunk, seed=args.seed, params=params,
-        hand=hand, hand_models=args.hand_models, checkpoint_every=args.checkpoint_every,
+        hand=hand, hand_models=args.hand_models, checkpoint_every=args.checkpoint_every, grid=parse_grid(args.grid),
     )
 
 
@@ -324,7 +355,7 @@ def main(argv: list[str] | None = None) -> int:
     summary["timing"] = {
         "wall_s": result.wall_s, "loop_s": result.loop_s,
         "interactions_per_s": cfg.n_runs * n_steps / max(result.loop_s, 1e-9),
-        "device": device, "backend": backend, "resumed_from": result.resumed_from,
+        "device": device, "backend": backend, "resumed_from": result.resumed_from, "devices": result.n_devices,
     }
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)

@@ -41,6 +41,7 @@ from lppa_jax.evaluation import TestSet, make_test_set, test_error
 from lppa_jax.learner import LearnerConfig, LearnerParams, LearnerState
 from lppa_jax.outcome import Outcome
 from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH, assign, to_latent
+from lppa_jax.sharding import run_mesh, shard_runs, to_host
 from lppa_jax.strategies import STRATEGY_NAMES, strategy_id
 from lppa_jax.world.action import sample_actions
 
@@ -70,6 +71,9 @@ class ExperimentConfig:
     hand_models: str = "family"  # "family": one LSTM per family (M = 2); "leaf": one per region slot
     hand_dtype: str = "float16"  # storage of the (R, N, 60, 3) hand-trajectory buffer
     checkpoint_every: int = 0    # write a checkpoint at the first boundary after every N loop steps; 0: off
+    # A hyper-parameter grid as one more run axis: each point is ((LearnerParams field, value), ...),
+    # applied on top of ``params``; () is the single point ``params``.  Runs = seeds × points × strategies.
+    grid: tuple[tuple[tuple[str, float], ...], ...] = ()
 
     def validate(self) -> "ExperimentConfig":
         if self.n_seeds < 1:
@@ -96,7 +100,20 @@ class ExperimentConfig:
             raise ValueError(f"--checkpoint-every must be ≥ 0 (got {self.checkpoint_every})")
         self.resolved_learner().validate()
         self.params.validate(self.resolved_learner())
+        fields = {f.name for f in dataclasses.fields(LearnerParams)} - {"strategy"}
+        for point in self.grid:
+            for name, _ in point:
+                if name not in fields:
+                    raise ValueError(f"--grid: {name!r} is not a learner parameter; choose from {', '.join(sorted(fields))}")
+            self.point_params(point).validate(self.resolved_learner())
         return self
+
+    def point_params(self, point: tuple[tuple[str, float], ...]) -> LearnerParams:
+        return dataclasses.replace(self.params, **dict(point))
+
+    @property
+    def points(self) -> tuple[tuple[tuple[str, float], ...], ...]:
+        return self.grid or ((),)
 
     @property
     def n_hand_slots(self) -> int:
@@ -107,7 +124,14 @@ class ExperimentConfig:
 
     @property
     def n_runs(self) -> int:
-        return self.n_seeds * len(self.strategies)
+        return self.n_seeds * len(self.points) * len(self.strategies)
+
+    def run_index(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(seed, grid point, strategy id) of every run; runs are ordered seed-major, then point, then
+        strategy: run = (seed · points + point) · strategies + strategy."""
+        S, G, K = self.n_seeds, len(self.points), len(self.strategies)
+        ids = np.asarray([strategy_id(s) for s in self.strategies])
+        return np.repeat(np.arange(S), G * K), np.tile(np.repeat(np.arange(G), K), S), np.tile(ids, S * G)
 
 
 @struct.dataclass
@@ -172,12 +196,14 @@ class ExperimentResult:
     boots: list[BootstrapResult]    # one per seed
     run_seed: np.ndarray            # (R,)
     run_strategy: np.ndarray        # (R,) strategy ids
+    run_point: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0,), np.int64))  # (R,) grid point
     hand_t: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0,), np.int64))  # (P,)
     hand_error: np.ndarray | None = None  # (R, P, 2) metres, [..., PUSH] / [..., GRASP]; None: off
     hand_params: dict | None = None       # (R, M, ...) final LSTM parameters
     wall_s: float = 0.0
     loop_s: float = 0.0
     resumed_from: int | None = None       # t of the checkpoint this run continued from
+    n_devices: int = 1                    # devices the run axis was sharded over
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -224,10 +250,11 @@ def setup(cfg: ExperimentConfig, world):
         boot = bootstrap(np.asarray(actions), jax.tree.map(np.asarray, outcome), seed=cfg.seed * 1000 + s)
         boots.append(boot)
         boot_hand.append(np.asarray(outcome.hand, np.float32))
-        for name in cfg.strategies:
-            params = dataclasses.replace(cfg.params, strategy=strategy_id(name))
-            states.append(learner.init(lcfg, boot, params, k_learn))
-            run_keys.append(k_propose)
+        for point in cfg.points:
+            for name in cfg.strategies:
+                params = dataclasses.replace(cfg.point_params(point), strategy=strategy_id(name))
+                states.append(learner.init(lcfg, boot, params, k_learn))
+                run_keys.append(k_propose)
     batched = jax.tree.map(lambda *xs: jnp.stack(xs), *states)
     return batched, test, boots, jnp.stack(run_keys), test_hand, boot_hand
 
@@ -247,8 +274,8 @@ def initial_state(cfg: ExperimentConfig, world) -> tuple[ExperimentState, list[B
     hand = hand_params = hand_error = None
     if cfg.hand is not None:
         hand = np.full((R, N, 60, 3), np.nan, cfg.hand_dtype)
-        for r in range(R):
-            hand[r, :cfg.n_bootstrap] = boot_hand[r // len(cfg.strategies)]
+        for r, s in enumerate(cfg.run_index()[0]):
+            hand[r, :cfg.n_bootstrap] = boot_hand[s]
         hand = jnp.asarray(hand)
         hand_params = hand_model.init_params(jax.random.fold_in(_hand_key(cfg), 2**31 - 1), cfg.hand,
                                              (R, cfg.n_hand_slots))
@@ -353,7 +380,7 @@ def retrain_hand(cfg: ExperimentConfig, state: ExperimentState, t: int) -> tuple
     params, err = hand_model.retrain_and_evaluate(
         state.hand_params, jax.random.fold_in(_hand_key(cfg), t), state.hand, owned, state.test_hand, slot,
         family, mask, cfg.hand)
-    return params, np.asarray(err, np.float32)
+    return params, to_host(err).astype(np.float32)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -450,10 +477,28 @@ def load_checkpoint(store, cfg: ExperimentConfig, report: Callable[[str], None] 
 # ---------------------------------------------------------------------------------------------------
 # the driver
 
+def _gathered(tree):
+    """Every leaf as numpy on this host (gathered across processes); typed PRNG keys stay keys."""
+    def one(x):
+        if isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+            return jax.random.wrap_key_data(to_host(jax.random.key_data(x)))
+        return to_host(x)
+    return jax.tree.map(one, tree)
+
+
+def _host_call(world, actions, mesh, n_runs: int) -> Outcome:
+    """A host world on every run's action (gathered to this host); the outcome placed like the runs."""
+    out = _as_outcome(world(to_host(actions)))
+    return out if mesh is None else shard_runs(jax.tree.map(np.asarray, out), mesh, n_runs)
+
+
 def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None] | None = None,
                    checkpoint_dir: str | None = None, resume: bool = False,
-                   report: Callable[[str], None] = print) -> ExperimentResult:
+                   report: Callable[[str], None] = print, devices=None) -> ExperimentResult:
     """Bootstrap + developmental loop for all seeds × strategies; ``progress(steps_done)`` at chunk ends.
+
+    ``devices``: the devices the run axis is sharded over (default: all visible; ``lppa_jax.sharding``);
+    the results do not depend on how many.
 
     ``checkpoint_dir``: where checkpoints go (every ``cfg.checkpoint_every`` steps, at chunk boundaries,
     keeping the last 2).  ``resume``: continue from the newest usable checkpoint there (the result is
@@ -477,6 +522,10 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
             world.calls = 1 + cfg.n_seeds + (resumed_from - cfg.n_bootstrap)
     else:
         state, boots = initial_state(cfg, world)
+    mesh = run_mesh(cfg.n_runs, devices)
+    R = cfg.n_runs
+    state = state.replace(learners=shard_runs(state.learners, mesh, R), run_keys=shard_runs(state.run_keys, mesh, R),
+                          hand=shard_runs(state.hand, mesh, R), hand_params=shard_runs(state.hand_params, mesh, R))
     wkey = world_key(cfg)
     t0, t_end = cfg.n_bootstrap, cfg.n_interactions
     chunk_fn = make_scan_chunk(world, cfg.n_seeds, cfg.n_bootstrap) if isinstance(world, JaxWorld) else None
@@ -488,7 +537,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     def at_boundary(state: ExperimentState, t: int) -> ExperimentState:
         if t in eval_index:
             err = state.test_error.copy()
-            err[:, eval_index[t]] = np.asarray(_eval_jit(state.learners, state.test))
+            err[:, eval_index[t]] = to_host(_eval_jit(state.learners, state.test))
             state = state.replace(test_error=err)
         if t in hand_index:
             params, err = retrain_hand(cfg, state, t)
@@ -509,15 +558,15 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
         learners, hand = state.learners, state.hand
         if chunk_fn is not None:
             learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand, jnp.arange(t, t_next, dtype=jnp.int32))
-            rec = jax.tree.map(np.asarray, rec)                       # (steps, R, ...)
+            rec = jax.tree.map(to_host, rec)                          # (steps, R, ...)
         else:
             chunk_recs = []
             for step_t in range(t, t_next):
                 t_arr = jnp.asarray(step_t, jnp.int32)
                 actions, regions, rec = _ask_jit(learners, state.run_keys, t_arr)
-                outcome = _as_outcome(world(np.asarray(actions)))
+                outcome = _host_call(world, actions, mesh, R)
                 learners, hand = _tell_store_jit(learners, hand, t_arr, actions, regions, outcome)
-                chunk_recs.append(jax.tree.map(np.asarray, rec.replace(valid=outcome.valid)))
+                chunk_recs.append(jax.tree.map(to_host, rec.replace(valid=outcome.valid)))
             rec = jax.tree.map(lambda *xs: np.stack(xs), *chunk_recs)
         records = jax.tree.map(np.copy, state.records)
         for full, part in zip(jax.tree.leaves(records), jax.tree.leaves(rec)):
@@ -531,15 +580,15 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     if store is not None:
         store.close()
     end = time.perf_counter()
-    n_k = len(cfg.strategies)
+    run_seed, run_point, run_strategy = cfg.run_index()
     return ExperimentResult(
-        config=cfg, states=state.learners, records=state.records, step_t=np.arange(t0, t_end),
-        eval_t=np.asarray(sch.eval_t), test_error=state.test_error, boots=boots,
-        run_seed=np.repeat(np.arange(cfg.n_seeds), n_k),
-        run_strategy=np.tile(np.asarray([strategy_id(s) for s in cfg.strategies]), cfg.n_seeds),
+        config=cfg, states=_gathered(state.learners), records=state.records,
+        step_t=np.arange(t0, t_end), eval_t=np.asarray(sch.eval_t), test_error=state.test_error, boots=boots,
+        run_seed=run_seed, run_strategy=run_strategy, run_point=run_point,
         hand_t=np.asarray(sch.hand_t, np.int64), hand_error=state.hand_error,
-        hand_params=None if state.hand_params is None else jax.tree.map(np.asarray, state.hand_params),
+        hand_params=None if state.hand_params is None else _gathered(state.hand_params),
         wall_s=end - start, loop_s=end - loop_start, resumed_from=resumed_from,
+        n_devices=1 if mesh is None else int(mesh.devices.size),
     )
 
 
@@ -576,8 +625,19 @@ def summarize(result: ExperimentResult) -> dict:
     boot["notes"] = [b.note for b in result.boots]
     out = {"bootstrap": boot, "strategies": {}}
     rec = result.records
+    point = result.run_point if result.run_point.size else np.zeros_like(result.run_seed)
+    if cfg.grid:
+        # One entry per grid point and strategy: the final held-out error over seeds.  The per-strategy
+        # curves below (and the figures) are those of grid point 0.
+        out["grid"] = [{"point": dict(p), "strategies": {
+            name: {"final_test_error_mean": float(result.test_error[rows, -1].mean()),
+                   "final_test_error_std": float(result.test_error[rows, -1].std()),
+                   "splits_mean": float(np.asarray(result.states.splits.n)[rows].mean())}
+            for name in cfg.strategies
+            for rows in [np.flatnonzero((result.run_strategy == strategy_id(name)) & (point == g))]}}
+            for g, p in enumerate(cfg.points)]
     for name in cfg.strategies:
-        rows = np.flatnonzero(result.run_strategy == strategy_id(name))
+        rows = np.flatnonzero((result.run_strategy == strategy_id(name)) & (point == 0))
         err = result.test_error[rows]
         ends, grasp_share = _windows((rec.family[rows] == 1).astype(float), cfg.chunk)
         _, push_share = _windows((rec.family[rows] == 0).astype(float), cfg.chunk)
@@ -612,6 +672,7 @@ def run_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
     return {
         "strategy_names": np.asarray(result.config.strategies),
         "run_seed": result.run_seed, "run_strategy": result.run_strategy,
+        "run_point": result.run_point if result.run_point.size else np.zeros_like(result.run_seed),
         "eval_t": result.eval_t, "test_error": result.test_error,
         "step_t": result.step_t, "step_region": r.region, "step_family": r.family, "step_lp": r.lp,
         "step_valid": r.valid,

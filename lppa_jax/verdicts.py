@@ -136,9 +136,10 @@ def windows(arrays) -> dict:
 
 
 def strategy_rows(arrays, name: str) -> np.ndarray:
-    """Run rows of strategy ``name``, ordered by seed."""
+    """Run rows of strategy ``name``, ordered by seed (of grid point 0 in a hyper-parameter grid sweep)."""
     rs = np.asarray(arrays["run_strategy"])
-    rows = np.flatnonzero(rs == STRATEGY_IDS[name])
+    point = np.asarray(arrays["run_point"]) if "run_point" in arrays else np.zeros_like(rs)
+    rows = np.flatnonzero((rs == STRATEGY_IDS[name]) & (point == 0))
     seeds = np.asarray(arrays["run_seed"])[rows]
     return rows[np.argsort(seeds, kind="stable")]
 

@@ -135,7 +135,8 @@ def _bad_inputs(tmp):
         ["--interactions", "100", "--bootstrap", "500"], ["--bootstrap", "5"], ["--test", "0"], ["--chunk", "0"],
         ["--seed", "-1"], ["--world", "mars"], ["--backend", "mjx"], ["--hand-models", "tree"],
         ["--hand-interval", "-1"], ["--hand-steps", "0"], ["--checkpoint-every", "-5"], ["--split-threshold", "1"],
-        ["--split-threshold", "100000"], ["--no-such-flag"],
+        ["--split-threshold", "100000"], ["--no-such-flag"], ["--grid", "epsilon"], ["--grid", "gamma=1,2"],
+        ["--grid", "tau=2.5"], ["--grid", "epsilon=0.1 epsilon=0.2"], ["--grid", "epsilon=1.5"],
         ["--config", os.path.join(tmp, "missing.json")],
         ["--config", write("bad.json", "{not json")],
         ["--config", write("list.json", "[1, 2]")],
@@ -185,3 +186,13 @@ def test_help_names_every_option_with_default():
     assert "§" in text and "(default: 250)" in text
     from lppa_jax.strategies import STRATEGY_NAMES
     assert tuple(STRATEGY_NAMES) == sweep.STRATEGY_NAMES
+
+
+def test_grid_is_the_cartesian_product_of_the_listed_values():
+    grid = sweep.parse_grid("epsilon=0.05,0.2 tau=5,10,20")
+    assert len(grid) == 6 and grid[0] == (("epsilon", 0.05), ("tau", 5)) and grid[-1] == (("epsilon", 0.2), ("tau", 20))
+    assert all(isinstance(dict(p)["tau"], int) for p in grid)
+    assert sweep.parse_grid(None) == () and sweep.parse_grid("") == ()
+    args, _ = sweep.resolve_args(["--world", "toy", "--seeds", "3", "--grid", "split_threshold=200,280"])
+    cfg = sweep.make_config(args, ["lppa", "random"])
+    assert cfg.n_runs == 3 * 2 * 2 and len(cfg.points) == 2

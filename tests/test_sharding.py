@@ -1,0 +1,71 @@
+"""The run axis sharded over several (CPU host) devices gives the same sweep as one device."""
+import os
+import subprocess
+import sys
+import textwrap
+
+import jax
+import numpy as np
+
+from lppa_jax.sharding import mesh_size, run_mesh, shard_runs, to_host
+
+SCRIPT = textwrap.dedent("""
+    import dataclasses, sys
+    import jax, numpy as np
+    sys.path.insert(0, "tests")
+    from learner_fixtures import CONFIG, PARAMS
+    from lppa_jax import experiment as ex, toy_world
+    from lppa_jax.hand_model import HandModelConfig
+
+    assert len(jax.devices()) == 4, jax.devices()
+    # A two-point hyper-parameter grid as the extra run axis: 2 seeds × 2 points × 2 strategies = 8 runs.
+    cfg = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=180, n_bootstrap=120,
+                              n_test=60, chunk=30, learner=CONFIG, params=PARAMS,
+                              grid=((("epsilon", 0.1),), (("epsilon", 0.5), ("tau", 8))),
+                              hand=HandModelConfig(hidden_size=8, steps=5, batch_size=8, retrain_interval=60))
+    runs = {}
+    for name, devices in (("one", jax.devices()[:1]), ("four", jax.devices())):
+        runs[name + "_scan"] = ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute), devices=devices)
+    runs["four_host"] = ex.run_experiment(cfg, toy_world.HostToyWorld(ex.world_key(cfg)), devices=jax.devices())
+    assert runs["one_scan"].n_devices == 1 and runs["four_scan"].n_devices == runs["four_host"].n_devices == 4
+    ref = ex.run_arrays(runs["one_scan"])
+    for name in ("four_scan", "four_host"):
+        got = ex.run_arrays(runs[name])
+        for k in ref:
+            if ref[k].dtype.kind in "biu":
+                np.testing.assert_array_equal(ref[k], got[k], err_msg=f"{name}: {k}")
+            elif ref[k].dtype.kind == "f":
+                np.testing.assert_allclose(ref[k], got[k], rtol=1e-5, atol=1e-6, err_msg=f"{name}: {k}")
+        np.testing.assert_allclose(runs[name].hand_error, runs["one_scan"].hand_error, rtol=1e-4, atol=1e-6)
+    r = runs["one_scan"]
+    seed, point, strategy = cfg.run_index()
+    np.testing.assert_array_equal(r.run_point, point)
+    np.testing.assert_allclose(np.asarray(r.states.params.epsilon), np.where(point == 0, 0.1, 0.5))
+    np.testing.assert_array_equal(np.asarray(r.states.params.tau), np.where(point == 0, 5, 8))
+    grid = ex.summarize(r)["grid"]
+    assert [g["point"] for g in grid] == [{"epsilon": 0.1}, {"epsilon": 0.5, "tau": 8}]
+    assert set(grid[1]["strategies"]) == {"lppa", "random"}
+    print("SHARDED-EQUALS-UNSHARDED", int(ref["split_n"].sum()))
+""")
+
+
+def test_sharded_sweep_equals_unsharded():
+    env = dict(os.environ, XLA_FLAGS=os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4",
+               JAX_PLATFORMS="cpu")
+    p = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=900)
+    assert p.returncode == 0, p.stderr[-3000:]
+    assert "SHARDED-EQUALS-UNSHARDED" in p.stdout
+    assert int(p.stdout.split("SHARDED-EQUALS-UNSHARDED")[1].split()[0]) > 0   # the runs did split regions
+
+
+def test_the_mesh_uses_the_most_devices_that_divide_the_runs():
+    assert mesh_size(30, 8) == 6 and mesh_size(1000, 8) == 8 and mesh_size(7, 4) == 1
+    assert run_mesh(8, jax.devices()[:1]) is None
+
+
+def test_shard_runs_is_the_identity_on_one_device_and_to_host_gathers():
+    x = {"runs": np.arange(12.0).reshape(4, 3), "shared": np.ones(5)}
+    assert shard_runs(x, None, 4) is x
+    mesh = run_mesh(4, jax.devices()[:1])
+    assert mesh is None
+    np.testing.assert_array_equal(to_host(jax.numpy.asarray(x["runs"])), x["runs"])
