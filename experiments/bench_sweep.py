@@ -56,6 +56,7 @@ def parse_args(argv):
     p.add_argument("--scale", type=_scale, default=1.0, help="shrink interaction counts by this factor (default 1)")
     p.add_argument("--world", choices=("robot", "toy"), default="robot", help="world of T1/T2/T4 (default robot)")
     p.add_argument("--t3-batch", type=int, default=4096, help="batch width of T3 (default 4096)")
+    p.add_argument("--out", default=None, help="output directory of the T1/T4 sweep (default: a temporary one)")
     args = p.parse_args(argv)
     if args.json is not None and not args.json.parent.is_dir():
         p.error(f"--json {args.json}: directory {args.json.parent} does not exist")
@@ -78,18 +79,30 @@ def _scaled(n: int, scale: float, floor: int) -> int:
 
 
 def thesis_sweep(args) -> dict:
-    """T1 / T4: the default `python -m experiments.sweep --seeds 10` configuration, timed end to end."""
-    from lppa_jax import experiment
+    """T1 / T4: ``python -m experiments.sweep --seeds 10`` itself (figures and report included), timed end to
+    end; its outputs land in ``--out``."""
+    import tempfile
+
+    from experiments import sweep
 
     boot = _scaled(500, args.scale, 20)
-    cfg = experiment.ExperimentConfig(n_seeds=10, n_interactions=boot + _scaled(2500, args.scale, 10),
-                                      n_bootstrap=boot, n_test=_scaled(1000, args.scale, 20))
+    out = args.out or tempfile.mkdtemp(prefix="bench-sweep-")
+    argv = ["--seeds", "10", "--out", out, "--world", args.world]
+    if args.scale != 1.0:
+        argv += ["--bootstrap", str(boot), "--interactions", str(boot + _scaled(2500, args.scale, 10)),
+                 "--test", str(_scaled(1000, args.scale, 20))]
     t0 = time.perf_counter()
-    result = experiment.run_experiment(cfg, _world(args.world), report=lambda line: None)
+    code = sweep.main(argv)
     wall = time.perf_counter() - t0
-    return {"wall_s": wall, "runs": cfg.n_runs, "interactions_per_run": cfg.n_interactions,
-            "loop_interactions_per_s": cfg.n_runs * (cfg.n_interactions - cfg.n_bootstrap) / result.loop_s,
-            "devices": result.n_devices, "hand_models": cfg.hand is not None}
+    if code != 0:
+        raise RuntimeError(f"python -m experiments.sweep {' '.join(argv)} exited with {code}")
+    with open(os.path.join(out, "summary.json")) as f:
+        timing = json.load(f)["timing"]
+    with open(os.path.join(out, "config.json")) as f:
+        config = json.load(f)
+    return {"wall_s": wall, "runs": 10 * len(config["strategies"]), "interactions_per_run": config["interactions"],
+            "loop_interactions_per_s": timing["interactions_per_s"], "devices": timing.get("devices", 1),
+            "hand_models": config["hand"] is not None, "out": out, "command": "python -m experiments.sweep " + " ".join(argv)}
 
 
 def grid_sweep(args) -> dict:

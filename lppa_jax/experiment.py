@@ -374,11 +374,12 @@ def hand_inputs(states: LearnerState, test: TestSet, test_hand: jax.Array, hand_
     return owned, slot, family, mask
 
 
-def retrain_hand(cfg: ExperimentConfig, state: ExperimentState, t: int) -> tuple[dict, np.ndarray]:
+def retrain_hand(cfg: ExperimentConfig, state: ExperimentState, t: int,
+                 place: Callable = lambda x: x) -> tuple[dict, np.ndarray]:
     """One retraining point: all runs × model slots in one vmapped ``hand_model.retrain_and_evaluate``."""
     owned, slot, family, mask = hand_inputs(state.learners, state.test, state.test_hand, cfg.hand_models)
     params, err = hand_model.retrain_and_evaluate(
-        state.hand_params, jax.random.fold_in(_hand_key(cfg), t), state.hand, owned, state.test_hand, slot,
+        state.hand_params, place(jax.random.fold_in(_hand_key(cfg), t)), state.hand, owned, state.test_hand, slot,
         family, mask, cfg.hand)
     return params, to_host(err).astype(np.float32)
 
@@ -524,9 +525,14 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
         state, boots = initial_state(cfg, world)
     mesh = run_mesh(cfg.n_runs, devices)
     R = cfg.n_runs
-    state = state.replace(learners=shard_runs(state.learners, mesh, R), run_keys=shard_runs(state.run_keys, mesh, R),
-                          hand=shard_runs(state.hand, mesh, R), hand_params=shard_runs(state.hand_params, mesh, R))
-    wkey = world_key(cfg)
+
+    def place(tree):   # every jit input: the run axis sharded, the rest replicated (identity on one device)
+        return shard_runs(tree, mesh, R)
+
+    state = state.replace(learners=place(state.learners), run_keys=place(state.run_keys), hand=place(state.hand),
+                          hand_params=place(state.hand_params), test=place(state.test),
+                          test_hand=place(state.test_hand))
+    wkey = place(world_key(cfg))
     t0, t_end = cfg.n_bootstrap, cfg.n_interactions
     chunk_fn = make_scan_chunk(world, cfg.n_seeds, cfg.n_bootstrap) if isinstance(world, JaxWorld) else None
     eval_index = {t: i for i, t in enumerate(sch.eval_t)}
@@ -540,7 +546,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
             err[:, eval_index[t]] = to_host(_eval_jit(state.learners, state.test))
             state = state.replace(test_error=err)
         if t in hand_index:
-            params, err = retrain_hand(cfg, state, t)
+            params, err = retrain_hand(cfg, state, t, place)
             hand_error = state.hand_error.copy()
             hand_error[:, hand_index[t]] = err
             state = state.replace(hand_params=params, hand_error=hand_error)
@@ -557,12 +563,13 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     for t_next in bounds:
         learners, hand = state.learners, state.hand
         if chunk_fn is not None:
-            learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand, jnp.arange(t, t_next, dtype=jnp.int32))
+            learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand,
+                                           place(np.arange(t, t_next, dtype=np.int32)))
             rec = jax.tree.map(to_host, rec)                          # (steps, R, ...)
         else:
             chunk_recs = []
             for step_t in range(t, t_next):
-                t_arr = jnp.asarray(step_t, jnp.int32)
+                t_arr = place(np.asarray(step_t, np.int32))
                 actions, regions, rec = _ask_jit(learners, state.run_keys, t_arr)
                 outcome = _host_call(world, actions, mesh, R)
                 learners, hand = _tell_store_jit(learners, hand, t_arr, actions, regions, outcome)

@@ -58,8 +58,11 @@ def shard_runs(tree, mesh: Mesh | None, n_runs: int):
     def place(x):
         if not hasattr(x, "shape"):
             return x
-        sharding = split if (x.ndim >= 1 and x.shape[0] == n_runs) else whole
-        if jax.process_count() > 1 and not isinstance(x, jax.Array):
+        if jax.dtypes.issubdtype(getattr(x, "dtype", np.float32), jax.dtypes.prng_key):
+            return jax.random.wrap_key_data(place(jax.random.key_data(x)))
+        sharding = split if (np.ndim(x) >= 1 and x.shape[0] == n_runs) else whole
+        if jax.process_count() > 1:
+            # Every process holds the same full value (the driver is deterministic): each supplies its slices.
             host = np.asarray(x)
             return jax.make_array_from_callback(host.shape, sharding, lambda index: host[index])
         return jax.device_put(x, sharding)

@@ -4,3 +4,54 @@ import os
 os.environ.setdefault("XLA_FLAGS", "--xla_cpu_enable_concurrency_optimized_scheduler=false")
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
+
+
+# --- the small toy sweep shared by tests/test_sweep_cli.py and tests/test_plots.py -----------------------
+import signal  # noqa: E402
+import subprocess  # noqa: E402
+import sys  # noqa: E402
+import threading  # noqa: E402
+import time  # noqa: E402
+
+import pytest  # noqa: E402
+
+SMALL = ["--world", "toy", "--seeds", "2", "--interactions", "200",
+         "--bootstrap", "120", "--test", "60", "--chunk", "20", "--hand-interval", "40", "--hand-steps", "10",
+         "--hand-hidden", "8", "--checkpoint-every", "40"]
+
+
+def steps(out):
+    d = os.path.join(out, "checkpoints")
+    return sorted(int(n) for n in os.listdir(d) if n.isdigit()) if os.path.isdir(d) else []
+
+
+@pytest.fixture(scope="session")
+def sweeps(tmp_path_factory):
+    """A: uninterrupted (in-process, figures and report drawn); B: subprocess SIGKILLed once its first
+    checkpoint exists, then resumed.  Shared by the sweep-CLI and the plot tests (one toy sweep, not two)."""
+    root = tmp_path_factory.mktemp("sweeps")
+    out_a, out_b = str(root / "a"), str(root / "b")
+    env = dict(os.environ, PYTHONPATH=os.getcwd())
+    proc = subprocess.Popen([sys.executable, "-m", "experiments.sweep", *SMALL, "--out", out_b],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    killed_at = {}
+
+    def killer():
+        while proc.poll() is None:
+            if steps(out_b):
+                killed_at["steps"] = steps(out_b)
+                os.kill(proc.pid, signal.SIGKILL)
+                return
+            time.sleep(0.05)
+
+    thread = threading.Thread(target=killer)
+    thread.start()
+    from experiments import sweep
+
+    assert sweep.main([*SMALL, "--out", out_a]) == 0
+    thread.join(timeout=600)
+    proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL, "the sweep finished before it could be killed"
+    assert not os.path.exists(os.path.join(out_b, "summary.json"))
+    assert sweep.main(["--resume", out_b]) == 0
+    return out_a, out_b, killed_at

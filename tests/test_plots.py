@@ -1,4 +1,4 @@
-"""Figures and report from a small --world toy sweep's directory (issue 5): every figure file is produced
+"""Figures and report from the small --world toy sweep's directory (issue 5): every figure file is produced
 (8.6 skipped with its note), report.md gives every claim a
 verdict, and the CLI fails in one line on a missing directory."""
 import os
@@ -21,12 +21,10 @@ def _run(*args, timeout=120):
 
 
 @pytest.fixture(scope="module")
-def sweep_dir(tmp_path_factory):
-    out = tmp_path_factory.mktemp("toy") / "sweep"
-    r = _run("-m", "experiments.sweep", "--world", "toy", "--seeds", "2", "--interactions", "200",
-             "--bootstrap", "100", "--test", "50", "--hand-interval", "100", "--hand-steps", "10",
-             "--hand-hidden", "8", "--out", str(out), timeout=540)
-    assert r.returncode == 0, r.stderr[-2000:]
+def sweep_dir(sweeps):
+    """The shared small toy sweep (conftest.py; 2 seeds × 3 strategies, figures drawn by the sweep), redrawn
+    once more from its files alone."""
+    out = Path(sweeps[0])
     r = _run("-m", "experiments.plot", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     return out

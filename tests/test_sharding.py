@@ -23,13 +23,13 @@ SCRIPT = textwrap.dedent("""
                               n_test=60, chunk=30, learner=CONFIG, params=PARAMS,
                               grid=((("epsilon", 0.1),), (("epsilon", 0.5), ("tau", 8))),
                               hand=HandModelConfig(hidden_size=8, steps=5, batch_size=8, retrain_interval=60))
-    runs = {}
-    for name, devices in (("one", jax.devices()[:1]), ("four", jax.devices())):
-        runs[name + "_scan"] = ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute), devices=devices)
-    runs["four_host"] = ex.run_experiment(cfg, toy_world.HostToyWorld(ex.world_key(cfg)), devices=jax.devices())
-    assert runs["one_scan"].n_devices == 1 and runs["four_scan"].n_devices == runs["four_host"].n_devices == 4
+    # The fused-scan path on one device against the host-loop path sharded over four (the scan path sharded
+    # across processes is the next test; scan and host paths agree on one device in test_experiment.py).
+    runs = {"one_scan": ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute), devices=jax.devices()[:1]),
+            "four_host": ex.run_experiment(cfg, toy_world.HostToyWorld(ex.world_key(cfg)), devices=jax.devices())}
+    assert runs["one_scan"].n_devices == 1 and runs["four_host"].n_devices == 4
     ref = ex.run_arrays(runs["one_scan"])
-    for name in ("four_scan", "four_host"):
+    for name in ("four_host",):
         got = ex.run_arrays(runs[name])
         for k in ref:
             if ref[k].dtype.kind in "biu":
@@ -56,6 +56,33 @@ def test_sharded_sweep_equals_unsharded():
     assert p.returncode == 0, p.stderr[-3000:]
     assert "SHARDED-EQUALS-UNSHARDED" in p.stdout
     assert int(p.stdout.split("SHARDED-EQUALS-UNSHARDED")[1].split()[0]) > 0   # the runs did split regions
+
+
+def test_two_processes_give_the_single_process_sweep(tmp_path):
+    """jax.distributed with two local CPU processes (gloo collectives): the run axis spans both."""
+    import socket
+
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        port = sock.getsockname()[1]
+    base = dict(os.environ, JAX_PLATFORMS="cpu", JAX_CPU_COLLECTIVES_IMPLEMENTATION="gloo")
+    script = os.path.join(os.path.dirname(__file__), "multiprocess_sweep.py")
+    procs = [subprocess.Popen([sys.executable, script, str(tmp_path / "multi.npz"), "scan"], stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True,
+                              env=dict(base, JAX_COORDINATOR_ADDRESS=f"localhost:{port}", JAX_NUM_PROCESSES="2",
+                                       JAX_PROCESS_ID=str(i)))
+             for i in range(2)]
+    single = subprocess.run([sys.executable, script, str(tmp_path / "single.npz"), "scan"], capture_output=True,
+                            text=True, env=base, timeout=900)
+    outs = [p.communicate(timeout=900)[0] for p in procs]
+    assert single.returncode == 0 and all(p.returncode == 0 for p in procs), (single.stderr[-2000:], outs)
+    assert all("of 2 devices 2" in o for o in outs) and "of 1 devices 1" in single.stdout
+    a, b = np.load(tmp_path / "single.npz"), np.load(tmp_path / "multi.npz")
+    for k in a.files:
+        if a[k].dtype.kind in "biu":
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+        else:
+            np.testing.assert_allclose(a[k], b[k], rtol=1e-5, atol=1e-6, err_msg=k)
 
 
 def test_the_mesh_uses_the_most_devices_that_divide_the_runs():

@@ -12,12 +12,8 @@ import time
 import numpy as np
 import pytest
 
+from conftest import SMALL, steps as _steps
 from experiments import sweep
-
-SMALL = ["--world", "toy", "--seeds", "1", "--strategies", "lppa,random", "--interactions", "200",
-         "--bootstrap", "120", "--test", "60", "--chunk", "20", "--hand-interval", "40", "--hand-steps", "10",
-         "--hand-hidden", "8", "--checkpoint-every", "40"]
-
 
 def _load(out):
     with open(os.path.join(out, "summary.json")) as f:
@@ -35,40 +31,6 @@ def _assert_identical(a, b):
     for k in ra:
         assert ra[k].dtype == rb[k].dtype and ra[k].shape == rb[k].shape, k
         assert np.array_equal(ra[k], rb[k], equal_nan=ra[k].dtype.kind == "f"), k
-
-
-def _steps(out):
-    d = os.path.join(out, "checkpoints")
-    return sorted(int(n) for n in os.listdir(d) if n.isdigit()) if os.path.isdir(d) else []
-
-
-@pytest.fixture(scope="module")
-def sweeps(tmp_path_factory):
-    """A: uninterrupted (in-process); B: subprocess SIGKILLed once its first checkpoint exists, then resumed."""
-    root = tmp_path_factory.mktemp("sweeps")
-    out_a, out_b = str(root / "a"), str(root / "b")
-    env = dict(os.environ, PYTHONPATH=os.getcwd())
-    proc = subprocess.Popen([sys.executable, "-m", "experiments.sweep", *SMALL, "--out", out_b],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    killed_at = {}
-
-    def killer():
-        while proc.poll() is None:
-            if _steps(out_b):
-                killed_at["steps"] = _steps(out_b)
-                os.kill(proc.pid, signal.SIGKILL)
-                return
-            time.sleep(0.05)
-
-    thread = threading.Thread(target=killer)
-    thread.start()
-    assert sweep.main([*SMALL, "--out", out_a]) == 0
-    thread.join(timeout=600)
-    proc.wait(timeout=60)
-    assert proc.returncode == -signal.SIGKILL, "the sweep finished before it could be killed"
-    assert not os.path.exists(os.path.join(out_b, "summary.json"))
-    assert sweep.main(["--resume", out_b]) == 0
-    return out_a, out_b, killed_at
 
 
 def test_killed_and_resumed_sweep_equals_uninterrupted(sweeps):
@@ -100,13 +62,13 @@ def test_damaged_newest_checkpoint_falls_back(sweeps, capsys):
 def test_hand_error_in_summary_and_runs(sweeps):
     out_a, _, _ = sweeps
     summary, arrays = _load(out_a)
-    for name in ("lppa", "random"):
+    for name in ("lppa", "random", "variance"):
         he = summary["strategies"][name]["hand_error"]
         assert he["t"] == [120, 160, 200]
         for key in ("grasp", "push"):
             assert len(he[key]) == 3 and all(v is not None and np.isfinite(v) and v > 0 for v in he[key])
-            assert np.shape(he[f"per_seed_{key}"]) == (1, 3)
-    assert arrays["hand_error"].shape == (2, 3, 2) and np.all(np.isfinite(arrays["hand_error"]))
+            assert np.shape(he[f"per_seed_{key}"]) == (2, 3)
+    assert arrays["hand_error"].shape == (6, 3, 2) and np.all(np.isfinite(arrays["hand_error"]))
     assert arrays["hand_t"].tolist() == [120, 160, 200] and str(arrays["hand_models"]) == "family"
 
 

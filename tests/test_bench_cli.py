@@ -1,0 +1,34 @@
+"""experiments.bench: the dispatcher, one-line errors, and the T1–T4 table on a CPU-only machine (where T1
+and T3 are reported as skipped rather than measured).  No timing is asserted."""
+import json
+import subprocess
+import sys
+
+from experiments import bench, bench_sweep
+
+
+def test_bench_sweep_on_a_cpu_reports_gpu_targets_as_skipped(tmp_path, capsys):
+    out = tmp_path / "t.json"
+    assert bench.main(["sweep", "--targets", "T1,T3", "--json", str(out)]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["target"] for r in rows] == ["T1", "T3"]
+    assert all("skipped" in r and "value" not in r for r in rows)
+    text = capsys.readouterr().out
+    assert "| T1 | ≤ 300 s | — | — | skipped: needs a GPU machine |" in text
+    assert "| T3 | ≥ 10 × | — | — | skipped: needs a GPU |" in text
+
+
+def test_bench_table_formats_a_measured_row():
+    row = {"target": "T4", "goal": 1800.0, "value": 2000.0, "unit": "s", "met": False, "runs": 30,
+           "loop_interactions_per_s": 40.0, "devices": 1, "hand_models": True}
+    assert bench_sweep.table([row]).splitlines()[-1] == (
+        "| T4 | ≤ 1800 s | 2000 s | no | 30 runs, 40 loop interactions/s, 1 device(s), hand models on |")
+
+
+def test_bench_errors_are_one_line():
+    for args in (["nope"], ["sweep", "--targets", "T9"], ["sweep", "--scale", "2"], ["sweep", "--json", "/no/dir/x.json"],
+                 ["world", "--sizes", "0"]):
+        p = subprocess.run([sys.executable, "-m", "experiments.bench", *args], capture_output=True, text=True, timeout=120)
+        assert p.returncode == 2, (args, p.stderr)
+        err = [line for line in p.stderr.strip().splitlines() if not line.startswith("Failed to import")]
+        assert len(err) == 1 and err[0].startswith("error:") and "Traceback" not in p.stderr, (args, p.stderr)
