@@ -124,16 +124,24 @@ def main(argv=None) -> int:
     print(f"device: {getattr(dev, 'device_kind', dev.platform)}; host cores: {os.cpu_count()}; "
           f"{steps} physics steps per interaction (dt {DEFAULT.timestep} s)", flush=True)
 
+    def partial():   # rows so far, in case a long benchmark is cut off
+        if args.json:
+            args.json.write_text(json.dumps({"device": str(getattr(dev, "device_kind", dev.platform)),
+                                             "host_cores": os.cpu_count(), "partial": True, "rows": rows}, indent=2))
+
     engine = CEngine(DEFAULT)
     for n in c_sizes:
         row, cats[("c", n)] = time_c_engine(engine, plans_for(n))
         rows.append(row)
+        partial()
         print(f"  C engine, batch {n}: {row['interactions_per_s']:.1f} interactions/s", flush=True)
     for n in mjx_sizes:
         row, cats[("mjx", n)] = time_mjx(impl, plans_for(n))
         rows.append(row)
+        partial()
         print(f"  MJX ({impl}), batch {n}: compile {row['compile_s']:.1f} s, {row['interactions_per_s']:.1f} "
-              f"interactions/s", flush=True)
+              f"interactions/s, {row['env_steps_per_s']:.0f} env-steps/s, solver ≤ {row['solver_niter_max']} "
+              f"iterations", flush=True)
 
     limit = engine.model.opt.iterations
     print(f"\n{'engine':28s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}"
