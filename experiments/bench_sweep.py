@@ -201,7 +201,7 @@ def table(rows: list[dict]) -> str:
         if r["target"] == "T3":
             detail = (f"MJX {r['impl']} {r['mjx']['env_steps_per_s']:.3g} vs C engine "
                       f"{r['c_engine']['env_steps_per_s']:.3g} env-steps/s at batch {r['batch']}; categories agree "
-                      f"{100 * r['category_agreement']:.1f} %; solver ≤ {r['mjx']['solver_niter_max']}/{r['solver_limit']} "
+                      f"{100 * r['category_agreement']:.1f} %; solver ≤ {r['mjx']['solver_niter_max'] or '?'}/{r['solver_limit']} "
                       f"iterations; compile {r['mjx']['compile_s']:.0f} s")
             value = f"{r['value']:.2f} ×"
         else:

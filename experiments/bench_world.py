@@ -99,7 +99,8 @@ def time_mjx(impl: str, plans, config=None) -> tuple[dict, "np.ndarray"]:
     wall = time.perf_counter() - t0
     cats = np.asarray(categorize(finalize(jax.numpy, raw, plans.reachable, config)))
     return {"engine": f"mjx ({impl})", "batch": n, "compile_s": compile_s, "wall_s": wall,
-            "solver_niter_max": int(np.max(raw["solver_niter"])), "interactions_per_s": n / wall,
+            "solver_niter_max": (lambda k: None if k < 0 else k)(int(np.max(raw["solver_niter"]))),
+            "interactions_per_s": n / wall,
             "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
 
 
@@ -141,7 +142,7 @@ def main(argv=None) -> int:
         partial()
         print(f"  MJX ({impl}), batch {n}: compile {row['compile_s']:.1f} s, {row['interactions_per_s']:.1f} "
               f"interactions/s, {row['env_steps_per_s']:.0f} env-steps/s, solver ≤ {row['solver_niter_max']} "
-              f"iterations", flush=True)
+              f"iterations (None: not reported by this backend)", flush=True)
 
     limit = engine.model.opt.iterations
     print(f"\n{'engine':28s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}"
@@ -150,7 +151,8 @@ def main(argv=None) -> int:
         print(f"{r['engine']:28s} {r['batch']:6d} {r['compile_s']:10.1f} {r['interactions_per_s']:11.1f} "
               f"{r['env_steps_per_s']:12.0f} {r['ms_per_batched_step']:8.3f} "
               + (f"{r['solver_niter_max']:4d}/{limit}" if r["solver_niter_max"] is not None else "        —"))
-    print("solver it: most constraint-solver iterations any MJX physics step used, against the limit")
+    print("solver it: most constraint-solver iterations any MJX physics step used, against the limit "
+          "(— where the backend does not report it: the C engine here, MJX's JAX backend)")
     c_rate = {r["batch"]: r["env_steps_per_s"] for r in rows if r["engine"].startswith("mujoco")}
     best_c = max(c_rate.values()) if c_rate else 0.0
     for r in rows:

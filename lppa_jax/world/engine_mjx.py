@@ -29,9 +29,8 @@ def _contacts(d):
 
 
 def _solver_niter(d):
-    impl = getattr(d, "_impl", None)
-    n = getattr(impl, "solver_niter", None)
-    return jnp.zeros((), jnp.int32) if n is None else jnp.max(jnp.asarray(n)).astype(jnp.int32)
+    n = getattr(getattr(d, "_impl", None), "solver_niter", None)
+    return jnp.full((), -1, jnp.int32) if n is None else jnp.max(jnp.asarray(n)).astype(jnp.int32)
 
 
 # Warp allocates contacts for all worlds of a vmapped batch at once (``naconmax`` is a total) and
@@ -46,7 +45,8 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
 
     ``batch``: the vmapped width the function will run at (Warp sizes its contact buffer by it).
     The output's ``solver_niter`` is the most constraint-solver iterations any physics step used
-    (compare with ``config``'s iteration limit to see whether the solver hit it).
+    (compare with the model's iteration limit to see whether the solver hit it); −1 where the backend
+    does not report it (MJX's JAX backend counts iterations internally but never writes them to Data).
     """
     scene = build_scene(config)
     mx = mjx.put_model(scene.model, impl=impl)
@@ -69,7 +69,7 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
         def substep(_, carry):
             d, niter = carry
             d = mjx.step(mx, d)
-            return d, jnp.maximum(niter, _solver_niter(d))
+            return d, (jnp.maximum(niter, _solver_niter(d)) if impl == "warp" else niter)
 
         def period(carry, i):
             d, state, hand, niter = carry
@@ -84,7 +84,7 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
             return (d, state, hand, niter), None
 
         hand0 = jnp.zeros((n_wp, 3), dtype)
-        carry = (d, state, hand0, jnp.zeros((), jnp.int32))
+        carry = (d, state, hand0, jnp.full((), -1, jnp.int32))
         (d, state, hand, niter), _ = jax.lax.scan(period, carry, jnp.arange(config.n_periods))
         obj0 = jnp.asarray(scene.qpos0[scene.object_qpos], dtype)
         ok = control.stable(jnp, d.qpos, d.qvel, obj0, scene.object_qpos)
