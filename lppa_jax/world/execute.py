@@ -19,9 +19,10 @@ from lppa_jax.world.scene import build_scene
 BACKENDS = ("auto", "mjx", "mujoco")
 # Where `python -m experiments.bench world --calibrate` stores the measured MJX/C-engine crossover.
 CALIBRATION_FILE = Path(os.environ.get("LPPA_CACHE", Path.home() / ".cache" / "lppa_jax")) / "engine_crossover.json"
-# Used when no calibration exists for this machine: the batch width above which MJX beat the host's C
-# engine in SPEC §11's measurements (Warp backend ≈ 1024; tuned JAX backend ≈ 4096).
-DEFAULT_CROSSOVER = {"warp": 1024, "jax": 4096}
+# Used when no calibration exists for this machine: the batch width from which MJX beats the host's C
+# engine.  Warp: ≈ 1024 (SPEC §11).  JAX backend: never up to 4096 on an H100 with 16 host cores
+# (0.65 M against 0.94 M env-steps/s at 4096 with this scene's solver settings; docs/results/gpu/).
+DEFAULT_CROSSOVER = {"warp": 1024, "jax": 1 << 30}
 
 
 @functools.lru_cache(maxsize=8)
