@@ -394,6 +394,10 @@ def hand_error_order(summary: dict, arrays: dict | None = None) -> Verdict:
                              RULE_HAND)
     conv = lambda rows: np.array([[np.nan if x is None else x for x in r] for r in rows], float)  # noqa: E731
     g, p = conv(g), conv(p)
+    if not np.isfinite(g).any() or not np.isfinite(p).any():
+        missing = "grasp" if not np.isfinite(g).any() else "push"
+        return _inconclusive("9.1", f"no seed has a {missing}-family hand error (no {missing} region to train on)",
+                             RULE_HAND)
     if arrays is not None and "step_t" in arrays:
         w = windows(arrays)
     else:

@@ -103,6 +103,10 @@ def test_hand_rules():
     assert V.hand_error_order(hand(s), a).verdict == V.REPRODUCED
     assert V.hand_error_order(hand(s, grasp_fast=False), a).verdict == V.NOT_REPRODUCED
     assert V.hand_error_order(hand(s, meet=False), a).verdict == V.NOT_REPRODUCED
+    he = hand(s)["strategies"]["lppa"]["hand_error"]
+    he["per_seed_grasp"] = [[None] * len(row) for row in he["per_seed_grasp"]]   # no seed has a grasp family
+    v = V.hand_error_order(s, a)
+    assert v.verdict == V.INCONCLUSIVE and "no seed has a grasp-family" in v.explanation
 
 
 def test_missing_family_or_data_is_inconclusive():
