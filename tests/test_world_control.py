@@ -39,6 +39,21 @@ def test_reflex_pause_then_resume_identical_in_numpy_and_jax():
     np.testing.assert_allclose(np.asarray(s_np.fingers), closed, atol=1e-6)
 
 
+def test_reflex_after_the_last_waypoint_holds_the_last_one_in_numpy_and_jax():
+    """A cylinder rolling into the fingers during the settle phase fires the reflex after waypoint 59: the
+    arm then holds the final waypoint (an index past the trajectory once crashed the numpy engine)."""
+    n = DEFAULT.n_periods
+    late = 70
+    assert late < n
+    touches = [(i >= late, i >= late) for i in range(n)]
+    s_np, t_np, r_np = _run(np, touches)
+    s_j, t_j, r_j = _run(jnp, touches)
+    np.testing.assert_array_equal(t_np, t_j)
+    assert r_np == r_j and bool(s_np.reflex)
+    np.testing.assert_array_equal(t_np[late:], np.repeat(t_np[59:60], n - late, axis=0))
+    assert sorted(r for r in r_np if r >= 0) == list(range(60))
+
+
 def test_period_control_jits():
     arm = jnp.zeros((60, 6))
     pre = jnp.zeros(9)

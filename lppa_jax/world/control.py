@@ -79,7 +79,7 @@ def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_
     max_delta = config.finger_close_speed * config.substeps * config.timestep
     fingers = finger_command(xp, state.fingers, pre_shape, reflex, max_delta)
     w = state.next_waypoint
-    held = xp.maximum(w - 1, 0)
+    held = xp.clip(w - 1, 0, n_wp - 1)   # a reflex after the last waypoint holds the last one
     index = xp.where(paused, held, xp.minimum(w, n_wp - 1))
     record = xp.where(paused | (w >= n_wp), -1, w)
     new = PeriodState(

@@ -54,9 +54,11 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
     grip_table, robot_table = jnp.asarray(grip_np), jnp.asarray(robot_np)
     data = mujoco.MjData(scene.model)
     data.qpos[:] = scene.qpos0
+    # The initial state's derived quantities come from the C engine (≈ 20 ms); an un-jitted mjx.forward
+    # here ran op by op for ≈ 75 s on a 2-core CPU.  Every mjx.step recomputes them from qpos/qvel anyway.
+    mujoco.mj_forward(scene.model, data)
     sizes = {} if impl != "warp" else {"naconmax": CONTACTS_PER_WORLD * batch, "njmax": CONSTRAINTS_PER_WORLD}
     d0 = mjx.put_data(scene.model, data, impl=impl, **sizes)
-    d0 = mjx.forward(mx, d0)
     n_wp, tool = config.n_waypoints, scene.tool_site
 
     def simulate(arm: jax.Array, pre_shape: jax.Array) -> dict[str, jax.Array]:
