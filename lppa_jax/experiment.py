@@ -41,7 +41,7 @@ from lppa_jax.evaluation import TestSet, make_test_set, test_error
 from lppa_jax.learner import LearnerConfig, LearnerParams, LearnerState
 from lppa_jax.outcome import Outcome
 from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH, assign, to_latent
-from lppa_jax.sharding import run_mesh, shard_runs, to_host
+from lppa_jax.sharding import replicate, run_mesh, shard_runs, to_host
 from lppa_jax.strategies import STRATEGY_NAMES, strategy_id
 from lppa_jax.world.action import sample_actions
 
@@ -196,7 +196,7 @@ class ExperimentResult:
     boots: list[BootstrapResult]    # one per seed
     run_seed: np.ndarray            # (R,)
     run_strategy: np.ndarray        # (R,) strategy ids
-    run_point: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0,), np.int64))  # (R,) grid point
+    run_point: np.ndarray           # (R,) grid point
     hand_t: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((0,), np.int64))  # (P,)
     hand_error: np.ndarray | None = None  # (R, P, 2) metres, [..., PUSH] / [..., GRASP]; None: off
     hand_params: dict | None = None       # (R, M, ...) final LSTM parameters
@@ -375,11 +375,11 @@ def hand_inputs(states: LearnerState, test: TestSet, test_hand: jax.Array, hand_
 
 
 def retrain_hand(cfg: ExperimentConfig, state: ExperimentState, t: int,
-                 place: Callable = lambda x: x) -> tuple[dict, np.ndarray]:
+                 whole: Callable = lambda x: x) -> tuple[dict, np.ndarray]:
     """One retraining point: all runs × model slots in one vmapped ``hand_model.retrain_and_evaluate``."""
     owned, slot, family, mask = hand_inputs(state.learners, state.test, state.test_hand, cfg.hand_models)
     params, err = hand_model.retrain_and_evaluate(
-        state.hand_params, place(jax.random.fold_in(_hand_key(cfg), t)), state.hand, owned, state.test_hand, slot,
+        state.hand_params, whole(jax.random.fold_in(_hand_key(cfg), t)), state.hand, owned, state.test_hand, slot,
         family, mask, cfg.hand)
     return params, to_host(err).astype(np.float32)
 
@@ -526,13 +526,16 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     mesh = run_mesh(cfg.n_runs, devices)
     R = cfg.n_runs
 
-    def place(tree):   # every jit input: the run axis sharded, the rest replicated (identity on one device)
+    def split(tree):   # per-run jit inputs: the run axis sharded (identity on one device)
         return shard_runs(tree, mesh, R)
 
-    state = state.replace(learners=place(state.learners), run_keys=place(state.run_keys), hand=place(state.hand),
-                          hand_params=place(state.hand_params), test=place(state.test),
-                          test_hand=place(state.test_hand))
-    wkey = place(world_key(cfg))
+    def whole(tree):   # jit inputs shared by all runs: replicated
+        return replicate(tree, mesh)
+
+    state = state.replace(learners=split(state.learners), run_keys=split(state.run_keys), hand=split(state.hand),
+                          hand_params=split(state.hand_params), test=whole(state.test),
+                          test_hand=whole(state.test_hand))
+    wkey = whole(world_key(cfg))
     t0, t_end = cfg.n_bootstrap, cfg.n_interactions
     chunk_fn = make_scan_chunk(world, cfg.n_seeds, cfg.n_bootstrap) if isinstance(world, JaxWorld) else None
     eval_index = {t: i for i, t in enumerate(sch.eval_t)}
@@ -546,7 +549,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
             err[:, eval_index[t]] = to_host(_eval_jit(state.learners, state.test))
             state = state.replace(test_error=err)
         if t in hand_index:
-            params, err = retrain_hand(cfg, state, t, place)
+            params, err = retrain_hand(cfg, state, t, whole)
             hand_error = state.hand_error.copy()
             hand_error[:, hand_index[t]] = err
             state = state.replace(hand_params=params, hand_error=hand_error)
@@ -564,12 +567,12 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
         learners, hand = state.learners, state.hand
         if chunk_fn is not None:
             learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand,
-                                           place(np.arange(t, t_next, dtype=np.int32)))
+                                           whole(np.arange(t, t_next, dtype=np.int32)))
             rec = jax.tree.map(to_host, rec)                          # (steps, R, ...)
         else:
             chunk_recs = []
             for step_t in range(t, t_next):
-                t_arr = place(np.asarray(step_t, np.int32))
+                t_arr = whole(np.asarray(step_t, np.int32))
                 actions, regions, rec = _ask_jit(learners, state.run_keys, t_arr)
                 outcome = _host_call(world, actions, mesh, R)
                 learners, hand = _tell_store_jit(learners, hand, t_arr, actions, regions, outcome)
@@ -632,7 +635,7 @@ def summarize(result: ExperimentResult) -> dict:
     boot["notes"] = [b.note for b in result.boots]
     out = {"bootstrap": boot, "strategies": {}}
     rec = result.records
-    point = result.run_point if result.run_point.size else np.zeros_like(result.run_seed)
+    point = result.run_point
     if cfg.grid:
         # One entry per grid point and strategy: the final held-out error over seeds.  The per-strategy
         # curves below (and the figures) are those of grid point 0.
@@ -679,7 +682,7 @@ def run_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
     return {
         "strategy_names": np.asarray(result.config.strategies),
         "run_seed": result.run_seed, "run_strategy": result.run_strategy,
-        "run_point": result.run_point if result.run_point.size else np.zeros_like(result.run_seed),
+        "run_point": result.run_point,
         "eval_t": result.eval_t, "test_error": result.test_error,
         "step_t": result.step_t, "step_region": r.region, "step_family": r.family, "step_lp": r.lp,
         "step_valid": r.valid,

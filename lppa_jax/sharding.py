@@ -48,26 +48,40 @@ def run_mesh(n_runs: int, devices=None) -> Mesh | None:
     return Mesh(np.asarray(devices[:n]), (RUNS,))
 
 
+def _put(x, sharding):
+    if jax.dtypes.issubdtype(getattr(x, "dtype", np.float32), jax.dtypes.prng_key):
+        return jax.random.wrap_key_data(_put(jax.random.key_data(x), sharding))
+    if jax.process_count() > 1:
+        # Every process holds the same full value (the driver is deterministic): each supplies its slices.
+        host = np.asarray(x)
+        return jax.make_array_from_callback(host.shape, sharding, lambda index: host[index])
+    return jax.device_put(x, sharding)
+
+
 def shard_runs(tree, mesh: Mesh | None, n_runs: int):
-    """Place each array leaf with leading axis ``n_runs`` split over ``mesh``; others replicated."""
+    """Place every array leaf of ``tree`` — each must have the leading run axis ``n_runs`` — split over
+    ``mesh``.  Arrays shared by all runs go through ``replicate``: which is which is said, never guessed."""
     if mesh is None or tree is None:
         return tree
     split = NamedSharding(mesh, PartitionSpec(RUNS))
-    whole = NamedSharding(mesh, PartitionSpec())
 
     def place(x):
         if not hasattr(x, "shape"):
             return x
-        if jax.dtypes.issubdtype(getattr(x, "dtype", np.float32), jax.dtypes.prng_key):
-            return jax.random.wrap_key_data(place(jax.random.key_data(x)))
-        sharding = split if (np.ndim(x) >= 1 and x.shape[0] == n_runs) else whole
-        if jax.process_count() > 1:
-            # Every process holds the same full value (the driver is deterministic): each supplies its slices.
-            host = np.asarray(x)
-            return jax.make_array_from_callback(host.shape, sharding, lambda index: host[index])
-        return jax.device_put(x, sharding)
+        if np.ndim(x) < 1 or x.shape[0] != n_runs:
+            raise ValueError(f"shard_runs: a leaf of shape {tuple(x.shape)} has no leading run axis of {n_runs}; "
+                             "replicate() is for arrays shared by all runs")
+        return _put(x, split)
 
     return jax.tree.map(place, tree)
+
+
+def replicate(tree, mesh: Mesh | None):
+    """Place every array leaf of ``tree`` whole on every device of ``mesh`` (identity without a mesh)."""
+    if mesh is None or tree is None:
+        return tree
+    whole = NamedSharding(mesh, PartitionSpec())
+    return jax.tree.map(lambda x: _put(x, whole) if hasattr(x, "shape") else x, tree)
 
 
 def to_host(x) -> np.ndarray:

@@ -55,3 +55,36 @@ def sweeps(tmp_path_factory):
     assert not os.path.exists(os.path.join(out_b, "summary.json"))
     assert sweep.main(["--resume", out_b]) == 0
     return out_a, out_b, killed_at
+
+
+# --- two workers (pytest-xdist; `-n 2` in pyproject.toml) ---------------------------------------------------
+# Each worker runs whole groups: one per test file, so that a file's module fixtures and compiled functions
+# are built once, and the sweep-CLI and figure tests together, because they share the `sweeps` fixture.
+# The heaviest groups go first so that no long file is left to run alone at the end.  (A custom scheduler
+# rather than `--dist loadgroup`, whose group marks pytest 9 no longer sees.)
+SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps"}
+HEAVY_FIRST = ("test_world_engines", "test_sharding", "sweeps", "test_preliminary", "test_experiment",
+               "test_hand_model")
+
+
+def _group(path: str) -> str:
+    name = os.path.splitext(os.path.basename(path))[0]
+    return SHARED_GROUPS.get(name, name)
+
+
+def pytest_collection_modifyitems(config, items):
+    rank = {g: i for i, g in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda item: rank.get(_group(str(item.fspath)), len(rank)))   # stable within a group
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    from xdist.scheduler import LoadScopeScheduling
+
+    class FileGroups(LoadScopeScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            return _group(nodeid.split("::", 1)[0])
+
+    config.option.loadscopereorder = False        # keep the heavy-first order above
+    return FileGroups(config, log)
+

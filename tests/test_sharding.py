@@ -45,6 +45,16 @@ SCRIPT = textwrap.dedent("""
     grid = ex.summarize(r)["grid"]
     assert [g["point"] for g in grid] == [{"epsilon": 0.1}, {"epsilon": 0.5, "tau": 8}]
     assert set(grid[1]["strategies"]) == {"lppa", "random"}
+    # Placement is said, not guessed: a shared array is refused by shard_runs and replicated by replicate.
+    from lppa_jax.sharding import replicate, run_mesh, shard_runs
+    mesh = run_mesh(8, jax.devices())
+    try:
+        shard_runs({"shared": np.ones(3)}, mesh, 8)
+        raise AssertionError("shard_runs accepted an array without the run axis")
+    except ValueError as e:
+        assert "no leading run axis of 8" in str(e)
+    assert replicate(np.ones(8), mesh).sharding.is_fully_replicated
+    assert not shard_runs(np.ones((8, 2)), mesh, 8).sharding.is_fully_replicated
     print("SHARDED-EQUALS-UNSHARDED", int(ref["split_n"].sum()))
 """)
 
