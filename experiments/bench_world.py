@@ -49,12 +49,12 @@ def plans_for(n: int, config=None):
     """The reach plans of n uniform actions (key n: every engine and run measures the same ones)."""
     import jax
 
-    from lppa_jax.world import DEFAULT, trajectory
+    from lppa_jax.world import DEFAULT
     from lppa_jax.world.action import sample_actions
+    from lppa_jax.world.execute import plan_batch
 
     config = config or DEFAULT
-    plan = jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
-    return plan(sample_actions(jax.random.key(n), n, config))
+    return plan_batch(sample_actions(jax.random.key(n), n, config), config)
 
 
 def time_c_engine(engine, plans) -> tuple[dict, "np.ndarray"]:

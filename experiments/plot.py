@@ -6,10 +6,11 @@ Writes DIR/figures/*.png, DIR/report.md and DIR/verdicts.json.
 """
 from __future__ import annotations
 
-import os as _os
 
 # Offscreen rendering (Fig. 8.6) must pick its GL back end before mujoco is first imported.
-_os.environ.setdefault("MUJOCO_GL", "egl")
+from lppa_jax.gl import prefer_egl
+
+prefer_egl()
 
 import argparse
 import sys

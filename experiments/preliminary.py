@@ -18,7 +18,9 @@ import os
 import sys
 import time
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+from lppa_jax.gl import prefer_egl  # noqa: E402
+
+prefer_egl()
 
 import jax
 import jax.numpy as jnp

@@ -12,10 +12,11 @@ gives a one-line ``error: ...`` on stderr and exit status 2.
 """
 from __future__ import annotations
 
-import os as _os
 
 # Offscreen rendering (Fig. 8.6) must pick its GL back end before mujoco is first imported.
-_os.environ.setdefault("MUJOCO_GL", "egl")
+from lppa_jax.gl import prefer_egl
+
+prefer_egl()
 
 import argparse
 import json

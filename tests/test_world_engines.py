@@ -69,6 +69,19 @@ def test_execute_rejects_bad_actions():
         choose_backend(4, "bullet")
 
 
+def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
+    from lppa_jax.world.execute import plan_batch, plan_width
+
+    assert [plan_width(n) for n in (1, 16, 17, 256, 257, 5000)] == [16, 16, 32, 256, 320, 5056]
+    a = sample_actions(jax.random.key(3), 3)
+    batch = plan_batch(a)
+    assert batch.arm.shape == (3, 60, 6)
+    # Row 1 alone (padded with copies of itself) equals row 1 padded with copies of row 0.
+    alone = plan_batch(a[1:2])
+    for got, ref in zip(alone, batch):
+        np.testing.assert_array_equal(np.asarray(got[0]), np.asarray(ref[1]))
+
+
 def test_auto_uses_the_c_engine_on_a_cpu():
     assert choose_backend(1) == "mujoco" and choose_backend(100_000) == "mujoco"
 
@@ -94,11 +107,11 @@ def test_mjx_and_c_engine_agree():
 def test_c_engine_results_do_not_depend_on_threads_or_batch_neighbours():
     """Lockstep batching over the rollout pool: each interaction's result is its own, whatever the
     thread count and whichever other interactions share its batch."""
-    from lppa_jax.world import trajectory
     from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.execute import plan_batch
 
     a = sample_actions(jax.random.key(5), 5)
-    plans = jax.vmap(lambda x: trajectory.plan_reach(x, DEFAULT))(a)
+    plans = plan_batch(a)
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
     serial = CEngine(DEFAULT, nthread=1).run(arm, fingers)
     threads = CEngine(DEFAULT, nthread=3).run(arm, fingers)

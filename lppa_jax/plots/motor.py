@@ -1,10 +1,9 @@
 """Figs. 8.5 and 8.6: leaf-region means in motor space, and the robot rendered at those means."""
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
+from lppa_jax.gl import prefer_egl
 from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, plt, save
 
 MOTOR_NAMES = ("x", "y", "z", "θ", "ϑ")
@@ -70,7 +69,7 @@ def _pick(leaves, k=4):
 def fig_8_6(run: Run, path) -> str:
     if run.world != "robot":
         raise Skip(f"world is '{run.world}': snapshots exist only for robot-world runs")
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    prefer_egl()
     try:
         import jax.numpy as jnp
         import mujoco

@@ -33,6 +33,7 @@ import numpy as np
 import optax
 from flax import nnx
 
+from lppa_jax.gl import prefer_egl
 from lppa_jax.preliminary.trajectories import GRASP, PUSH
 
 HAND_XML = os.path.join(os.path.dirname(__file__), "..", "..", "assets", "preliminary_hand.xml")
@@ -88,7 +89,7 @@ def _finger_angles(rng: np.random.Generator, posture: int) -> np.ndarray:
 
 def render_mujoco_images(key: jax.Array, labels: np.ndarray, config: PostureConfig) -> np.ndarray:
     """Render one image per label with MuJoCo's offscreen renderer; raises if no GL context can be made."""
-    os.environ.setdefault("MUJOCO_GL", "egl")
+    prefer_egl()
     import mujoco
 
     rng = np.random.default_rng(np.asarray(jax.random.key_data(key)).ravel().tolist())

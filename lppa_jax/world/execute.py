@@ -26,8 +26,23 @@ DEFAULT_CROSSOVER = {"warp": 1024, "jax": 1 << 30}
 
 
 @functools.lru_cache(maxsize=8)
-def _plan_batch(config: WorldConfig):
+def _plan_jit(config: WorldConfig):
     return jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
+
+
+def plan_width(n: int) -> int:
+    """The batch width plans are computed at: n rounded up to a multiple of 16 (of 64 above 256), so that
+    the IK planner compiles once per bucket, not once per batch size (each compile ≈ 15 s on a CPU)."""
+    step = 16 if n <= 256 else 64
+    return -(-n // step) * step
+
+
+def plan_batch(actions: jax.Array, config: WorldConfig = DEFAULT) -> trajectory.Plan:
+    """``vmap(plan_reach)`` over ``actions`` (n, 5), jitted at ``plan_width(n)``; rows are independent, so
+    the padding (copies of the first action) changes nothing and is cut off."""
+    n = actions.shape[0]
+    padded = jnp.concatenate([actions, jnp.broadcast_to(actions[:1], (plan_width(n) - n, actions.shape[1]))])
+    return jax.tree.map(lambda x: x[:n], _plan_jit(config)(padded))
 
 
 @functools.lru_cache(maxsize=8)
@@ -105,7 +120,7 @@ def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEF
     """``execute`` that also returns the joint plans (IK residuals, reachability) it ran."""
     a = check_actions(actions, config)
     engine = choose_backend(a.shape[0], backend)
-    plans = _plan_batch(config)(jnp.asarray(a))
+    plans = plan_batch(jnp.asarray(a), config)
     if engine == "mujoco":
         raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
         out = finalize(np, raw, np.asarray(plans.reachable), config)
