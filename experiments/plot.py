@@ -6,7 +6,6 @@ Writes DIR/figures/*.png, DIR/report.md and DIR/verdicts.json.
 """
 from __future__ import annotations
 
-
 # Offscreen rendering (Fig. 8.6) must pick its GL back end before mujoco is first imported.
 from lppa_jax.gl import prefer_egl
 

@@ -12,7 +12,6 @@ gives a one-line ``error: ...`` on stderr and exit status 2.
 """
 from __future__ import annotations
 
-
 # Offscreen rendering (Fig. 8.6) must pick its GL back end before mujoco is first imported.
 from lppa_jax.gl import prefer_egl
 

@@ -57,7 +57,7 @@ def sweeps(tmp_path_factory):
     return out_a, out_b, killed_at
 
 
-# --- two workers (pytest-xdist; `-n 2` in pyproject.toml) ---------------------------------------------------
+# --- two workers (pytest-xdist; `-n auto` in pyproject.toml) ------------------------------------------------
 # Each worker runs whole groups: one per test file, so that a file's module fixtures and compiled functions
 # are built once, and the sweep-CLI and figure tests together, because they share the `sweeps` fixture.
 # The heaviest groups go first so that no long file is left to run alone at the end.  (A custom scheduler
