@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 
 from experiments.cli import OneLineParser
+from lppa_jax.timing import render as render_phases
 
 TARGETS = {"T1": 300.0, "T2": 600.0, "T3": 10.0, "T4": 1800.0}
 GRID = "epsilon=0.05,0.1,0.2,0.3,0.5 tau=5,10 omega=15,25 split_threshold=160,200,240,280,320"
@@ -102,7 +103,8 @@ def thesis_sweep(args) -> dict:
         config = json.load(f)
     return {"wall_s": wall, "runs": 10 * len(config["strategies"]), "interactions_per_run": config["interactions"],
             "loop_interactions_per_s": timing["interactions_per_s"], "devices": timing.get("devices", 1),
-            "hand_models": config["hand"] is not None, "out": out, "command": "python -m experiments.sweep " + " ".join(argv)}
+            "hand_models": config["hand"] is not None, "out": out, "phases": timing.get("phases", {}),
+            "command": "python -m experiments.sweep " + " ".join(argv)}
 
 
 def grid_sweep(args) -> dict:
@@ -119,7 +121,8 @@ def grid_sweep(args) -> dict:
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "runs": cfg.n_runs, "grid_points": len(grid), "loop_interactions_per_run":
             cfg.n_interactions - cfg.n_bootstrap, "devices": result.n_devices, "hand_models": cfg.hand is not None,
-            "loop_interactions_per_s": cfg.n_runs * (cfg.n_interactions - cfg.n_bootstrap) / result.loop_s}
+            "loop_interactions_per_s": cfg.n_runs * (cfg.n_interactions - cfg.n_bootstrap) / result.loop_s,
+            "phases": result.phases}
 
 
 def gpu_physics(args) -> dict:
@@ -177,6 +180,8 @@ def main(argv=None) -> int:
                 row.update(r, value=r["ratio"], unit="×", met=r["ratio"] >= TARGETS[name] and args.t3_batch >= 4096)
         rows.append(row)
         _print_row(row)
+        if row.get("phases"):
+            print(render_phases(row["phases"]), flush=True)
     print("\n" + table(rows))
     if args.json:
         args.json.write_text(json.dumps({"machine": where, "scale": args.scale, "world": args.world,

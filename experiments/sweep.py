@@ -356,6 +356,7 @@ def main(argv: list[str] | None = None) -> int:
         "wall_s": result.wall_s, "loop_s": result.loop_s,
         "interactions_per_s": cfg.n_runs * n_steps / max(result.loop_s, 1e-9),
         "device": device, "backend": backend, "resumed_from": result.resumed_from, "devices": result.n_devices,
+        "phases": result.phases,   # wall time per phase of this process (lppa_jax.timing)
     }
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)

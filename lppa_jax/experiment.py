@@ -41,8 +41,9 @@ from lppa_jax.evaluation import TestSet, make_test_set, test_error
 from lppa_jax.learner import LearnerConfig, LearnerParams, LearnerState
 from lppa_jax.outcome import Outcome
 from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH, assign, to_latent
-from lppa_jax.sharding import replicate, run_mesh, shard_runs, to_host
+from lppa_jax.sharding import replicate, run_mesh, shard_runs, to_host, tree_to_host
 from lppa_jax.strategies import STRATEGY_NAMES, strategy_id
+from lppa_jax.timing import PHASES
 from lppa_jax.world.action import sample_actions
 
 
@@ -204,6 +205,7 @@ class ExperimentResult:
     loop_s: float = 0.0
     resumed_from: int | None = None       # t of the checkpoint this run continued from
     n_devices: int = 1                    # devices the run axis was sharded over
+    phases: dict = dataclasses.field(default_factory=dict)  # wall time per phase (lppa_jax.timing)
 
 
 # ---------------------------------------------------------------------------------------------------
@@ -239,23 +241,28 @@ def setup(cfg: ExperimentConfig, world):
         captured["outcome"] = _call(world, k_world, 0, actions)
         return captured["outcome"]
 
-    test = make_test_set(k_test, cfg.n_test, execute_test)
+    with PHASES("setup/test set"):
+        test = make_test_set(k_test, cfg.n_test, execute_test)
     test_hand = np.asarray(captured["outcome"].hand, np.float32)
     lcfg = cfg.resolved_learner()
     boots, states, run_keys, boot_hand = [], [], [], []
     for s in range(cfg.n_seeds):
         k_actions, k_learn, k_propose = jax.random.split(seed_keys[s], 3)
-        actions = sample_actions(k_actions, cfg.n_bootstrap, lcfg.world)
-        outcome = _call(world, k_world, 1 + s, actions)
-        boot = bootstrap(np.asarray(actions), jax.tree.map(np.asarray, outcome), seed=cfg.seed * 1000 + s)
+        with PHASES("setup/bootstrap world"):
+            actions = sample_actions(k_actions, cfg.n_bootstrap, lcfg.world)
+            outcome = jax.tree.map(np.asarray, _call(world, k_world, 1 + s, actions))
+        with PHASES("setup/bootstrap clustering"):
+            boot = bootstrap(np.asarray(actions), outcome, seed=cfg.seed * 1000 + s)
         boots.append(boot)
         boot_hand.append(np.asarray(outcome.hand, np.float32))
-        for point in cfg.points:
-            for name in cfg.strategies:
-                params = dataclasses.replace(cfg.point_params(point), strategy=strategy_id(name))
-                states.append(learner.init(lcfg, boot, params, k_learn))
-                run_keys.append(k_propose)
-    batched = jax.tree.map(lambda *xs: jnp.stack(xs), *states)
+        with PHASES("setup/learner init"):
+            for point in cfg.points:
+                for name in cfg.strategies:
+                    params = dataclasses.replace(cfg.point_params(point), strategy=strategy_id(name))
+                    states.append(learner.init(lcfg, boot, params, k_learn))
+                    run_keys.append(k_propose)
+    with PHASES("setup/learner init"):
+        batched = jax.block_until_ready(jax.tree.map(lambda *xs: jnp.stack(xs), *states))
     return batched, test, boots, jnp.stack(run_keys), test_hand, boot_hand
 
 
@@ -268,23 +275,25 @@ def initial_state(cfg: ExperimentConfig, world) -> tuple[ExperimentState, list[B
     """Setup on the host, then the whole experiment state at t = n_bootstrap (before any evaluation)."""
     states, test, boots, run_keys, test_hand, boot_hand = setup(cfg, world)
     sch = schedule(cfg)
-    R, N, n_steps = cfg.n_runs, cfg.n_interactions, cfg.n_interactions - cfg.n_bootstrap
-    records = StepRecord(region=np.zeros((R, n_steps), np.int32), family=np.zeros((R, n_steps), np.int32),
-                         lp=np.zeros((R, n_steps, 2), np.float32), valid=np.zeros((R, n_steps), bool))
-    hand = hand_params = hand_error = None
-    if cfg.hand is not None:
-        hand = np.full((R, N, 60, 3), np.nan, cfg.hand_dtype)
-        for r, s in enumerate(cfg.run_index()[0]):
-            hand[r, :cfg.n_bootstrap] = boot_hand[s]
-        hand = jnp.asarray(hand)
-        hand_params = hand_model.init_params(jax.random.fold_in(_hand_key(cfg), 2**31 - 1), cfg.hand,
-                                             (R, cfg.n_hand_slots))
-        hand_error = np.full((R, len(sch.hand_t), 2), np.nan, np.float32)
-    state = ExperimentState(
-        t=np.asarray(cfg.n_bootstrap, np.int32), learners=states, run_keys=run_keys, records=records,
-        test_error=np.full((R, len(sch.eval_t)), np.nan, np.float32), test=test,
-        test_hand=None if cfg.hand is None else jnp.asarray(test_hand), hand=hand, hand_params=hand_params,
-        hand_error=hand_error)
+    with PHASES("setup/state"):
+        R, N, n_steps = cfg.n_runs, cfg.n_interactions, cfg.n_interactions - cfg.n_bootstrap
+        records = StepRecord(region=np.zeros((R, n_steps), np.int32), family=np.zeros((R, n_steps), np.int32),
+                             lp=np.zeros((R, n_steps, 2), np.float32), valid=np.zeros((R, n_steps), bool))
+        hand = hand_params = hand_error = None
+        if cfg.hand is not None:
+            hand = np.full((R, N, 60, 3), np.nan, cfg.hand_dtype)
+            for r, s in enumerate(cfg.run_index()[0]):
+                hand[r, :cfg.n_bootstrap] = boot_hand[s]
+            hand = jnp.asarray(hand)
+            hand_params = hand_model.init_params(jax.random.fold_in(_hand_key(cfg), 2**31 - 1), cfg.hand,
+                                                 (R, cfg.n_hand_slots))
+            hand_error = np.full((R, len(sch.hand_t), 2), np.nan, np.float32)
+        state = ExperimentState(
+            t=np.asarray(cfg.n_bootstrap, np.int32), learners=states, run_keys=run_keys, records=records,
+            test_error=np.full((R, len(sch.eval_t)), np.nan, np.float32), test=test,
+            test_hand=None if cfg.hand is None else jnp.asarray(test_hand), hand=hand, hand_params=hand_params,
+            hand_error=hand_error)
+        state = jax.block_until_ready(state)
     return state, boots
 
 
@@ -508,6 +517,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     """
     cfg.validate()
     start = time.perf_counter()
+    PHASES.reset()
     sch = schedule(cfg)
     store = None
     if checkpoint_dir is not None and (cfg.checkpoint_every > 0 or resume):
@@ -545,16 +555,19 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
 
     def at_boundary(state: ExperimentState, t: int) -> ExperimentState:
         if t in eval_index:
-            err = state.test_error.copy()
-            err[:, eval_index[t]] = to_host(_eval_jit(state.learners, state.test))
-            state = state.replace(test_error=err)
+            with PHASES("boundary/test error"):
+                err = state.test_error.copy()
+                err[:, eval_index[t]] = to_host(_eval_jit(state.learners, state.test))
+                state = state.replace(test_error=err)
         if t in hand_index:
-            params, err = retrain_hand(cfg, state, t, whole)
-            hand_error = state.hand_error.copy()
-            hand_error[:, hand_index[t]] = err
-            state = state.replace(hand_params=params, hand_error=hand_error)
+            with PHASES("boundary/hand models"):
+                params, err = retrain_hand(cfg, state, t, whole)
+                hand_error = state.hand_error.copy()
+                hand_error[:, hand_index[t]] = err
+                state = state.replace(hand_params=params, hand_error=hand_error)
         if store is not None and t in ckpt_t and cfg.checkpoint_every > 0:
-            save_checkpoint(store, cfg, state, boots)
+            with PHASES("boundary/checkpoint"):
+                save_checkpoint(store, cfg, state, boots)
         return state
 
     if resumed_from is None:
@@ -566,17 +579,24 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     for t_next in bounds:
         learners, hand = state.learners, state.hand
         if chunk_fn is not None:
-            learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand,
-                                           whole(np.arange(t, t_next, dtype=np.int32)))
-            rec = jax.tree.map(to_host, rec)                          # (steps, R, ...)
+            with PHASES("loop/scan chunk"):
+                learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand,
+                                               whole(np.arange(t, t_next, dtype=np.int32)))
+                rec = tree_to_host(rec)                                   # (steps, R, ...)
         else:
             chunk_recs = []
             for step_t in range(t, t_next):
-                t_arr = whole(np.asarray(step_t, np.int32))
-                actions, regions, rec = _ask_jit(learners, state.run_keys, t_arr)
-                outcome = _host_call(world, actions, mesh, R)
-                learners, hand = _tell_store_jit(learners, hand, t_arr, actions, regions, outcome)
-                chunk_recs.append(jax.tree.map(to_host, rec.replace(valid=outcome.valid)))
+                # Each phase waits for its device work, where the next one would wait anyway (timing.py).
+                with PHASES("loop/ask"):
+                    t_arr = whole(np.asarray(step_t, np.int32))
+                    actions, regions, rec = jax.block_until_ready(_ask_jit(learners, state.run_keys, t_arr))
+                with PHASES("loop/world"):
+                    outcome = jax.block_until_ready(_host_call(world, actions, mesh, R))
+                with PHASES("loop/tell"):
+                    learners, hand = jax.block_until_ready(
+                        _tell_store_jit(learners, hand, t_arr, actions, regions, outcome))
+                with PHASES("loop/records"):
+                    chunk_recs.append(tree_to_host(rec.replace(valid=outcome.valid)))
             rec = jax.tree.map(lambda *xs: np.stack(xs), *chunk_recs)
         records = jax.tree.map(np.copy, state.records)
         for full, part in zip(jax.tree.leaves(records), jax.tree.leaves(rec)):
@@ -598,7 +618,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
         hand_t=np.asarray(sch.hand_t, np.int64), hand_error=state.hand_error,
         hand_params=None if state.hand_params is None else _gathered(state.hand_params),
         wall_s=end - start, loop_s=end - loop_start, resumed_from=resumed_from,
-        n_devices=1 if mesh is None else int(mesh.devices.size),
+        n_devices=1 if mesh is None else int(mesh.devices.size), phases=PHASES.table(),
     )
 
 

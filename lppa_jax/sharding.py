@@ -93,6 +93,14 @@ def to_host(x) -> np.ndarray:
     return np.asarray(x)
 
 
+def tree_to_host(tree):
+    """``to_host`` of every leaf; one batched device-to-host copy when every leaf is addressable here."""
+    leaves = jax.tree.leaves(tree)
+    if all(not isinstance(x, jax.Array) or x.is_fully_addressable for x in leaves):
+        return jax.tree.map(np.asarray, jax.device_get(tree))
+    return jax.tree.map(to_host, tree)
+
+
 def describe(mesh: Mesh | None) -> str:
     if mesh is None:
         return f"1 device ({jax.devices()[0].platform})"

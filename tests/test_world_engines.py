@@ -72,7 +72,7 @@ def test_execute_rejects_bad_actions():
 def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
     from lppa_jax.world.execute import plan_batch, plan_width
 
-    assert [plan_width(n) for n in (1, 16, 17, 256, 257, 5000)] == [16, 16, 32, 256, 320, 5056]
+    assert [plan_width(n) for n in (0, 1, 16, 17, 256, 257, 5000)] == [16, 16, 16, 32, 256, 256, 256]
     a = sample_actions(jax.random.key(3), 3)
     batch = plan_batch(a)
     assert batch.arm.shape == (3, 60, 6)
@@ -80,6 +80,20 @@ def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
     alone = plan_batch(a[1:2])
     for got, ref in zip(alone, batch):
         np.testing.assert_array_equal(np.asarray(got[0]), np.asarray(ref[1]))
+    assert plan_batch(np.zeros((0, 5), np.float32)).arm.shape == (0, 60, 6)
+
+
+def test_wide_batches_are_planned_in_chunks(monkeypatch):
+    import importlib
+
+    ex = importlib.import_module("lppa_jax.world.execute")   # the module (lppa_jax.world.execute is also the function)
+    a = sample_actions(jax.random.key(4), 20)
+    whole = ex.plan_batch(a)                       # one call at width 32
+    monkeypatch.setattr(ex, "PLAN_CHUNK", 16)
+    chunked = ex.plan_batch(a)                     # two calls at width 16
+    assert chunked.arm.shape == (20, 60, 6)
+    for got, ref in zip(chunked, whole):
+        np.testing.assert_allclose(np.asarray(got), np.asarray(ref), atol=1e-5)
 
 
 def test_auto_uses_the_c_engine_on_a_cpu():

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from lppa_jax.world.config import DEFAULT, WorldConfig
 
@@ -50,15 +51,16 @@ def action_features(action: jax.Array) -> jax.Array:
     return jnp.concatenate([action[..., :3], jnp.cos(theta), jnp.sin(theta), action[..., 4:5]], axis=-1)
 
 
-def in_action_space(action: jax.Array, config: WorldConfig = DEFAULT, tol: float = 1e-4) -> jax.Array:
-    """True where an action lies in the §7.2 sampling domain (radius, height band, θ and ϑ ranges)."""
-    radius = jnp.linalg.norm(action[..., :2], axis=-1)
+def in_action_space(action: jax.Array, config: WorldConfig = DEFAULT, tol: float = 1e-4, xp=jnp) -> jax.Array:
+    """True where an action lies in the §7.2 sampling domain (radius, height band, θ and ϑ ranges).
+    ``xp=np`` checks host arrays without a device round trip."""
+    radius = xp.linalg.norm(action[..., :2], axis=-1)
     height = config.object_center[2] - action[..., 2]
     return (
-        (jnp.abs(radius - config.approach_radius) < tol + 1e-3)
+        (xp.abs(radius - config.approach_radius) < tol + 1e-3)
         & (height >= config.approach_band_bottom - tol)
         & (height <= config.approach_band_bottom + config.approach_band_height + tol)
-        & (jnp.abs(action[..., 3]) <= jnp.pi + tol)
+        & (xp.abs(action[..., 3]) <= np.pi + tol)
         & (action[..., 4] >= -tol)
         & (action[..., 4] <= APERTURE_MAX + tol)
     )

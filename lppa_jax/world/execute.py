@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from lppa_jax.outcome import Outcome
+from lppa_jax.timing import PHASES
 from lppa_jax.world import control, trajectory
 from lppa_jax.world.action import ACTION_DIM, in_action_space
 from lppa_jax.world.config import DEFAULT, WorldConfig
@@ -30,19 +31,28 @@ def _plan_jit(config: WorldConfig):
     return jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
 
 
+PLAN_CHUNK = 256   # widest jitted plan call; wider batches are planned in chunks of this width
+
+
 def plan_width(n: int) -> int:
-    """The batch width plans are computed at: n rounded up to a multiple of 16 (of 64 above 256), so that
-    the IK planner compiles once per bucket, not once per batch size (each compile ≈ 15 s on a CPU)."""
-    step = 16 if n <= 256 else 64
-    return -(-n // step) * step
+    """The width plans are computed at: n rounded up to a multiple of 16, at most ``PLAN_CHUNK`` (wider
+    batches go in chunks), so that the IK planner compiles for a few widths only (each compile takes
+    ≈ 4–15 s on a CPU, ≈ 6 s on a GPU host) whatever the batch sizes of a sweep."""
+    return min(PLAN_CHUNK, max(16, -(-n // 16) * 16))
 
 
-def plan_batch(actions: jax.Array, config: WorldConfig = DEFAULT) -> trajectory.Plan:
-    """``vmap(plan_reach)`` over ``actions`` (n, 5), jitted at ``plan_width(n)``; rows are independent, so
-    the padding (copies of the first action) changes nothing and is cut off."""
-    n = actions.shape[0]
-    padded = jnp.concatenate([actions, jnp.broadcast_to(actions[:1], (plan_width(n) - n, actions.shape[1]))])
-    return jax.tree.map(lambda x: x[:n], _plan_jit(config)(padded))
+def plan_batch(actions, config: WorldConfig = DEFAULT) -> trajectory.Plan:
+    """``vmap(plan_reach)`` over ``actions`` (n, 5) in chunks jitted at ``plan_width(n)``; rows are
+    independent, so the padding of the last chunk (copies of its first action) changes nothing and is cut."""
+    a = np.asarray(actions, np.float32)
+    n, w, plan = a.shape[0], plan_width(a.shape[0]), _plan_jit(config)
+    pieces = []
+    for start in range(0, max(n, 1), w):
+        part = a[start:start + w] if n else np.zeros((1, a.shape[1]), np.float32)
+        k = part.shape[0] if n else 0
+        padded = np.concatenate([part, np.broadcast_to(part[:1], (w - part.shape[0], part.shape[1]))])
+        pieces.append(jax.tree.map(lambda x: x[:k], plan(padded)))
+    return pieces[0] if len(pieces) == 1 else jax.tree.map(lambda *xs: jnp.concatenate(xs), *pieces)
 
 
 @functools.lru_cache(maxsize=8)
@@ -87,8 +97,9 @@ def check_actions(actions, config: WorldConfig = DEFAULT) -> np.ndarray:
         raise ValueError(f"actions must have shape (n, {ACTION_DIM}) = (x, y, z, θ, ϑ); got {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError("actions contain NaN or inf")
-    if not bool(np.all(in_action_space(jnp.asarray(a), config))):
-        bad = int(np.argmin(np.asarray(in_action_space(jnp.asarray(a), config))))
+    inside = in_action_space(a, config, xp=np)
+    if not bool(np.all(inside)):
+        bad = int(np.argmin(inside))
         raise ValueError(f"action {bad} = {a[bad].tolist()} lies outside the §7.2 action space "
                          f"(approach radius {config.approach_radius} m, height band, θ ∈ [−π, π], ϑ ∈ [0, 5])")
     return a
@@ -118,17 +129,20 @@ def execute(actions, backend: str = "auto", config: WorldConfig = DEFAULT) -> Ou
 
 def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEFAULT):
     """``execute`` that also returns the joint plans (IK residuals, reachability) it ran."""
-    a = check_actions(actions, config)
-    engine = choose_backend(a.shape[0], backend)
-    plans = plan_batch(jnp.asarray(a), config)
-    if engine == "mujoco":
-        raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
-        out = finalize(np, raw, np.asarray(plans.reachable), config)
-    else:
-        from lppa_jax.world.engine_mjx import batched_simulate, warp_available
+    with PHASES("world/check"):
+        a = check_actions(actions, config)
+        engine = choose_backend(a.shape[0], backend)
+    with PHASES("world/plan"):
+        plans = jax.block_until_ready(plan_batch(a, config))
+    with PHASES("world/physics"):
+        if engine == "mujoco":
+            raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
+            out = finalize(np, raw, np.asarray(plans.reachable), config)
+        else:
+            from lppa_jax.world.engine_mjx import batched_simulate, warp_available
 
-        raw = batched_simulate(config, "warp" if warp_available() else None, a.shape[0])(plans.arm, plans.fingers)
-        out = finalize(jnp, raw, plans.reachable, config)
+            raw = batched_simulate(config, "warp" if warp_available() else None, a.shape[0])(plans.arm, plans.fingers)
+            out = jax.block_until_ready(finalize(jnp, raw, plans.reachable, config))
     return Outcome(
         effect=jnp.asarray(out.effect, jnp.float32), hand=jnp.asarray(out.hand, jnp.float32),
         contact=jnp.asarray(out.contact, bool), contact_time=jnp.asarray(out.contact_time, jnp.int32),

@@ -81,6 +81,26 @@ def _pose_error(p, r, position, rotation):
     return jnp.concatenate([position - p, rot_err])
 
 
+def spd_solve(a: jax.Array, b: jax.Array) -> jax.Array:
+    """x with a x = b for a small symmetric positive-definite a (n, n): Cholesky written out element by
+    element, so that under ``vmap`` it is a few fused elementwise kernels rather than a batched LAPACK /
+    cuSOLVER call per DLS iteration (the IK planner's cost on a GPU is kernel launches, not flops)."""
+    n = a.shape[-1]
+    low = [[None] * n for _ in range(n)]
+    for j in range(n):
+        d = a[j, j] - sum(low[j][k] * low[j][k] for k in range(j))
+        low[j][j] = jnp.sqrt(d)
+        for i in range(j + 1, n):
+            low[i][j] = (a[i, j] - sum(low[i][k] * low[j][k] for k in range(j))) / low[j][j]
+    y = [None] * n
+    for i in range(n):
+        y[i] = (b[i] - sum(low[i][k] * y[k] for k in range(i))) / low[i][i]
+    x = [None] * n
+    for i in reversed(range(n)):
+        x[i] = (y[i] - sum(low[k][i] * x[k] for k in range(i + 1, n))) / low[i][i]
+    return jnp.stack(x)
+
+
 def solve_ik(q_seed: jax.Array, position: jax.Array, rotation: jax.Array, iterations: int = 15,
              damping: float = 1e-2, tolerance: float = 1e-3) -> IKResult:
     """Damped-least-squares IK for one tool pose, started from ``q_seed`` (continuity with the seed).
@@ -93,7 +113,7 @@ def solve_ik(q_seed: jax.Array, position: jax.Array, rotation: jax.Array, iterat
         err = _pose_error(p, r, position, rotation)
         jac = jnp.concatenate([jnp.cross(axes, p - origins).T, axes.T], axis=0)   # (6, 6)
         lam = damping * (1.0 + 10.0 * jnp.linalg.norm(err))
-        step = jac.T @ jnp.linalg.solve(jac @ jac.T + lam**2 * jnp.eye(6, dtype=q.dtype), err)
+        step = jac.T @ spd_solve(jac @ jac.T + lam**2 * jnp.eye(6, dtype=q.dtype), err)
         norm = jnp.linalg.norm(step)
         step = step * jnp.minimum(1.0, 0.5 / (norm + 1e-12))   # trust region: ≤ 0.5 rad per iteration
         return q + step, None

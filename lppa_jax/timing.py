@@ -1,0 +1,60 @@
+"""Wall time per phase of a sweep (host side): where the seconds of a run go, measured in the run itself.
+
+    with PHASES("loop/tell"):
+        states = jax.block_until_ready(tell_jit(...))
+
+``PHASES`` accumulates, per phase name, the total time, the number of entries and the first entry's time
+(which holds the compile of a jitted phase).  Only host code is timed: a phase that launches device work
+must wait for it (``block_until_ready``) inside the ``with``, or its time shows up in the next phase that
+waits.  The driver's phases block where the next step would wait anyway, so timing costs nothing.
+"""
+from __future__ import annotations
+
+import contextlib
+import time
+
+
+class Phases:
+    def __init__(self):
+        self.reset()
+
+    def reset(self) -> None:
+        self.total: dict[str, float] = {}
+        self.count: dict[str, int] = {}
+        self.first: dict[str, float] = {}
+
+    @contextlib.contextmanager
+    def __call__(self, name: str):
+        start = time.perf_counter()
+        try:
+            yield
+        finally:
+            dt = time.perf_counter() - start
+            if name not in self.total:
+                self.total[name], self.count[name], self.first[name] = 0.0, 0, dt
+            self.total[name] += dt
+            self.count[name] += 1
+
+    def table(self) -> dict[str, dict[str, float]]:
+        """{phase: {total_s, count, first_s, rest_mean_s}} (rest_mean_s: mean of the entries after the first)."""
+        out = {}
+        for name, total in self.total.items():
+            n = self.count[name]
+            rest = (total - self.first[name]) / (n - 1) if n > 1 else float("nan")
+            out[name] = {"total_s": total, "count": n, "first_s": self.first[name], "rest_mean_s": rest}
+        return out
+
+    def render(self) -> str:
+        return render(self.table())
+
+
+def render(table: dict[str, dict[str, float]]) -> str:
+    """A ``Phases.table()`` (also as read back from summary.json) as a markdown table."""
+    rows = ["| phase | total s | calls | first s | mean of the rest, ms |", "| --- | --- | --- | --- | --- |"]
+    for name, r in table.items():
+        rest = "—" if r["count"] < 2 else f"{1e3 * r['rest_mean_s']:.1f}"
+        rows.append(f"| {name} | {r['total_s']:.1f} | {r['count']} | {r['first_s']:.2f} | {rest} |")
+    return "\n".join(rows)
+
+
+PHASES = Phases()
