@@ -27,7 +27,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     try:
         module = importlib.import_module(f"experiments.bench_{argv[0]}")
-    except ModuleNotFoundError:
+    except ModuleNotFoundError as e:
+        if e.name != f"experiments.bench_{argv[0]}":
+            raise                      # a missing dependency, not a missing benchmark: say which
         print(f"error: benchmark {argv[0]!r} is not implemented yet", file=sys.stderr)
         return 2
     return module.main(argv[1:])

@@ -19,12 +19,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
+import threading
 import time
 from pathlib import Path
 
 from experiments.cli import OneLineParser
-from lppa_jax.timing import render as render_phases
+from lppa_jax.timing import PHASES, render as render_phases
 
 TARGETS = {"T1": 300.0, "T2": 600.0, "T3": 10.0, "T4": 1800.0}
 GRID = "epsilon=0.05,0.1,0.2,0.3,0.5 tau=5,10 omega=15,25 split_threshold=160,200,240,280,320"
@@ -144,8 +146,29 @@ def gpu_physics(args) -> dict:
             "impl": impl, "batch": args.t3_batch}
 
 
+def stop_handler(start: float):
+    """The SIGTERM handler (``timeout``, a batch scheduler's limit): print where the time went so far, then
+    exit 124, so that a benchmark stopped before its end still says which phase held it."""
+    def handler(signum, frame):
+        print(f"\nstopped by signal {signum} after {time.perf_counter() - start:.0f} s; phases so far:\n"
+              + PHASES.render(), flush=True)
+        sys.exit(124)
+
+    return handler
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if threading.current_thread() is not threading.main_thread():   # signals can only be set there
+        return _run(args)
+    before = signal.signal(signal.SIGTERM, stop_handler(time.perf_counter()))
+    try:
+        return _run(args)
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def _run(args) -> int:
     import jax
 
     dev = jax.devices()[0]

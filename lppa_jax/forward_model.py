@@ -15,6 +15,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from lppa_jax.linalg import spd_solve
 from lppa_jax.world.action import action_features
 
 POS_TOL_M = 0.02     # position tolerance and position unit (m)
@@ -55,30 +56,6 @@ def fit(design: jax.Array, effects: jax.Array, weights: jax.Array, ridge: jax.Ar
     gram = xw.T @ x + jnp.diag(penalty)
     rhs = xw.T @ y
     return LinearModel(weights=spd_solve(gram, rhs))
-
-
-def spd_solve(a: jax.Array, b: jax.Array) -> jax.Array:
-    """Solve a x = b for a small symmetric positive definite a (n, n), b (n, k): an unrolled Cholesky.
-
-    Written with elementwise jnp ops (n static steps) instead of a LAPACK call, because under vmap the
-    split scoring solves 120 systems of size 7 per run per step and per-matrix LAPACK dispatch dominated
-    (≈ 25 µs per 7×7 solve on CPU against well under 1 µs here).
-    """
-    n = a.shape[-1]
-    lower = [[None] * n for _ in range(n)]
-    for j in range(n):
-        d = a[j, j] - sum(lower[j][k] * lower[j][k] for k in range(j))
-        ljj = jnp.sqrt(jnp.maximum(d, 1e-12))
-        lower[j][j] = ljj
-        for i in range(j + 1, n):
-            lower[i][j] = (a[i, j] - sum(lower[i][k] * lower[j][k] for k in range(j))) / ljj
-    y = [None] * n  # forward: L y = b
-    for i in range(n):
-        y[i] = (b[i] - sum(lower[i][k] * y[k] for k in range(i))) / lower[i][i]
-    x = [None] * n  # backward: Lᵀ x = y
-    for i in reversed(range(n)):
-        x[i] = (y[i] - sum(lower[k][i] * x[k] for k in range(i + 1, n))) / lower[i][i]
-    return jnp.stack(x)
 
 
 def predict(model: LinearModel, design: jax.Array) -> jax.Array:

@@ -1,7 +1,12 @@
 import os
 
-# vmapped mjx.step deadlocks XLA's CPU thread pool on small machines without this flag (see README).
-os.environ.setdefault("XLA_FLAGS", "--xla_cpu_enable_concurrency_optimized_scheduler=false")
+# vmapped mjx.step deadlocks XLA's CPU thread pool on small machines without the first flag (see README).
+# The second compiles at XLA's optimisation level 0: most of the suite's time is compiling small programs
+# that then run for milliseconds, and level 0 compiles them in about half the time (docs/DESIGN.md, "test
+# compile level").  The MJX parity test, whose programs run for minutes, uses the default level in a
+# process of its own (tests/mjx_parity.py).
+XLA_FLAGS_DEFAULT_OPT = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
+os.environ.setdefault("XLA_FLAGS", XLA_FLAGS_DEFAULT_OPT + " --xla_backend_optimization_level=0")
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
 

@@ -32,3 +32,19 @@ def test_bench_errors_are_one_line():
         assert p.returncode == 2, (args, p.stderr)
         err = [line for line in p.stderr.strip().splitlines() if not line.startswith("Failed to import")]
         assert len(err) == 1 and err[0].startswith("error:") and "Traceback" not in p.stderr, (args, p.stderr)
+
+
+def test_a_stopped_bench_sweep_still_reports_its_phases(capsys):
+    """`timeout` (SIGTERM) mid-sweep: the handler prints the per-phase table measured so far and exits 124."""
+    import pytest
+
+    from lppa_jax.timing import PHASES
+
+    PHASES.reset()
+    with PHASES("setup/test set"):
+        pass
+    with pytest.raises(SystemExit) as stop:
+        bench_sweep.stop_handler(0.0)(15, None)
+    assert stop.value.code == 124
+    text = capsys.readouterr().out
+    assert "stopped by signal 15" in text and "| setup/test set | 0.0 | 1 |" in text

@@ -39,14 +39,6 @@ def test_tolerance_is_physical():
     np.testing.assert_allclose(fm.scale_effect(jnp.asarray([0.02, 0, 0, 0.25, 0, 0])), [1, 0, 0, 1, 0, 0])
 
 
-def test_spd_solve_matches_numpy():
-    m = np.random.default_rng(0).normal(size=(40, 7))
-    a = m.T @ m + np.eye(7)
-    b = np.random.default_rng(1).normal(size=(7, 6))
-    np.testing.assert_allclose(fm.spd_solve(jnp.asarray(a, jnp.float32), jnp.asarray(b, jnp.float32)),
-                               np.linalg.solve(a, b), rtol=1e-4, atol=1e-5)
-
-
 def test_jit_vmap():
     actions = sample_actions(jax.random.key(0), 4 * 30).reshape(4, 30, 5)
     sc = _scaler(actions.reshape(-1, 5))

@@ -101,21 +101,30 @@ def test_auto_uses_the_c_engine_on_a_cpu():
 
 
 @pytest.mark.slow
-def test_mjx_and_c_engine_agree():
-    """Parity on the same actions: category for ≥ 90%, grasp end positions within 1 cm."""
-    a = jnp.concatenate([aligned_actions([-1.5, 2.0, 0.5]), sample_actions(jax.random.key(11), 7)])
-    c = execute(a, backend="mujoco")
-    m = execute(a, backend="mjx")
-    cat_c, cat_m = np.asarray(categorize(c)), np.asarray(categorize(m))
+def test_mjx_and_c_engine_agree(tmp_path):
+    """Parity on the same actions: category for ≥ 90%, grasp end positions within 1 cm (both engines run in
+    tests/mjx_parity.py, a process of its own that compiles at XLA's default optimisation level)."""
+    import os
+    import subprocess
+    import sys
+
+    from conftest import XLA_FLAGS_DEFAULT_OPT
+
+    env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_DEFAULT_OPT, PYTHONPATH=os.getcwd())
+    p = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_parity.py"),
+                        str(tmp_path / "parity.npz")], capture_output=True, text=True, env=env, timeout=1200)
+    assert p.returncode == 0, p.stderr[-3000:]
+    r = np.load(tmp_path / "parity.npz")
+    cat_c, cat_m = r["c_category"], r["m_category"]
     assert np.mean(cat_c == cat_m) >= 0.9
     both = (cat_c == GRASP) & (cat_m == GRASP)
     assert both.sum() >= 2
-    diff = np.linalg.norm(np.asarray(c.effect[:, :3]) - np.asarray(m.effect[:, :3]), axis=-1)
+    diff = np.linalg.norm(r["c_effect"][:, :3] - r["m_effect"][:, :3], axis=-1)
     assert diff[both].max() < 0.01
     # The hand follows the same plan in both engines until the object is touched.
-    first = int(min(np.asarray(c.contact_time).min(), 19))
-    assert np.abs(np.asarray(c.hand[:, :first]) - np.asarray(m.hand[:, :first])).max() < 0.01
-    np.testing.assert_array_equal(np.asarray(c.contact), np.asarray(m.contact))
+    first = int(min(r["c_contact_time"].min(), 19))
+    assert np.abs(r["c_hand"][:, :first] - r["m_hand"][:, :first]).max() < 0.01
+    np.testing.assert_array_equal(r["c_contact"], r["m_contact"])
 
 
 def test_c_engine_results_do_not_depend_on_threads_or_batch_neighbours():

@@ -11,6 +11,8 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
+from lppa_jax.linalg import spd_solve
+
 # Published UR10 DH parameters (m, rad).
 DH_D = (0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922)
 DH_A = (0.0, -0.612, -0.5723, 0.0, 0.0, 0.0)
@@ -79,26 +81,6 @@ def _pose_error(p, r, position, rotation):
     rot_err = 0.5 * (jnp.cross(r[:, 0], rotation[:, 0]) + jnp.cross(r[:, 1], rotation[:, 1])
                      + jnp.cross(r[:, 2], rotation[:, 2]))
     return jnp.concatenate([position - p, rot_err])
-
-
-def spd_solve(a: jax.Array, b: jax.Array) -> jax.Array:
-    """x with a x = b for a small symmetric positive-definite a (n, n): Cholesky written out element by
-    element, so that under ``vmap`` it is a few fused elementwise kernels rather than a batched LAPACK /
-    cuSOLVER call per DLS iteration (the IK planner's cost on a GPU is kernel launches, not flops)."""
-    n = a.shape[-1]
-    low = [[None] * n for _ in range(n)]
-    for j in range(n):
-        d = a[j, j] - sum(low[j][k] * low[j][k] for k in range(j))
-        low[j][j] = jnp.sqrt(d)
-        for i in range(j + 1, n):
-            low[i][j] = (a[i, j] - sum(low[i][k] * low[j][k] for k in range(j))) / low[j][j]
-    y = [None] * n
-    for i in range(n):
-        y[i] = (b[i] - sum(low[i][k] * y[k] for k in range(i))) / low[i][i]
-    x = [None] * n
-    for i in reversed(range(n)):
-        x[i] = (y[i] - sum(low[k][i] * x[k] for k in range(i + 1, n))) / low[i][i]
-    return jnp.stack(x)
 
 
 def solve_ik(q_seed: jax.Array, position: jax.Array, rotation: jax.Array, iterations: int = 15,
