@@ -49,8 +49,25 @@ def test_schedule_bounds_include_hand_points_and_not_checkpoints():
     assert ex.schedule(dataclasses.replace(cfg, checkpoint_every=0)).bounds == sch.bounds
 
 
+def _assert_phases(phases, names, steps):
+    assert names <= set(phases), set(phases)
+    for name in names:
+        row = phases[name]
+        assert row["count"] >= 1 and 0.0 <= row["first_s"] <= row["total_s"]
+    loop = [n for n in names if n.startswith("loop/") and n != "loop/scan chunk"]
+    assert all(phases[n]["count"] == steps for n in loop)          # once per loop step
+
+
 def test_scan_path_equals_host_path(scan_result):
     host = ex.run_experiment(CFG, toy_world.HostToyWorld(ex.world_key(CFG)))
+    # Each result carries its own wall time per phase (lppa_jax.timing): the fused scan times its chunks,
+    # the host loop each of its four steps.
+    steps = CFG.n_interactions - CFG.n_bootstrap
+    _assert_phases(scan_result.phases, {"setup/test set", "setup/bootstrap world", "setup/state",
+                                        "loop/scan chunk", "boundary/test error", "boundary/hand models"}, steps)
+    _assert_phases(host.phases, {"setup/test set", "loop/ask", "loop/world", "loop/tell", "loop/records",
+                                 "boundary/hand models"}, steps)
+    assert "loop/ask" not in scan_result.phases
     a, b = ex.run_arrays(scan_result), ex.run_arrays(host)
     for k in a:
         if a[k].dtype.kind in "biu":

@@ -106,3 +106,14 @@ def test_shard_runs_is_the_identity_on_one_device_and_to_host_gathers():
     mesh = run_mesh(4, jax.devices()[:1])
     assert mesh is None
     np.testing.assert_array_equal(to_host(jax.numpy.asarray(x["runs"])), x["runs"])
+
+
+def test_tree_to_host_gives_numpy_leaves_in_one_copy():
+    from lppa_jax.sharding import tree_to_host
+
+    tree = {"a": jax.numpy.arange(6.0).reshape(2, 3), "b": (np.ones(2), jax.numpy.zeros((), jax.numpy.int32))}
+    got = tree_to_host(tree)
+    assert jax.tree.structure(got) == jax.tree.structure(tree)
+    assert all(isinstance(x, np.ndarray) for x in jax.tree.leaves(got))
+    np.testing.assert_array_equal(got["a"], np.arange(6.0).reshape(2, 3))
+    assert got["b"][1].dtype == np.int32

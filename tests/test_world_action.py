@@ -42,3 +42,16 @@ def test_action_features_represent_theta_on_the_circle():
     f = A.action_features(a)
     assert f.shape == (2, A.FEATURE_DIM)
     np.testing.assert_allclose(np.asarray(f[0]), np.asarray(f[1]), atol=1e-6)
+
+
+def test_in_action_space_is_the_same_check_in_numpy_and_under_jit_and_vmap():
+    a = np.asarray(A.sample_actions(jax.random.key(3), 64))
+    bad = a.copy()
+    bad[0, 0] *= 1.5            # off the approach cylinder
+    bad[1, 2] -= 0.2            # above the height band
+    bad[2, 3] = 4.0             # wrist angle out of (−π, π]
+    bad[3, 4] = 5.5             # aperture above 5
+    host = A.in_action_space(bad, xp=np)
+    assert isinstance(host, np.ndarray) and host.tolist() == [False] * 4 + [True] * 60
+    jitted = jax.jit(jax.vmap(A.in_action_space))(jnp.asarray(bad))
+    np.testing.assert_array_equal(np.asarray(jitted), host)
