@@ -81,7 +81,7 @@ def score_candidates(dims, values, latent, design, effects, mask, pos_tol, rot_t
     penalty = jnp.concatenate([jnp.full((n_par - 1,), 1.0), jnp.full((1,), 1e-4)]) * ridge
     gram = (weights @ xx).reshape(-1, n_par, n_par) + jnp.diag(penalty)
     rhs = (weights @ xy).reshape(-1, n_par, n_out)
-    coef = jax.vmap(spd_solve)(gram, rhs)                             # (2K, 7, 6)
+    coef = jax.vmap(spd_solve)(gram, rhs)                                # (2K, 7, 6)
     pred_all = jnp.einsum("ci,bie->bce", x, coef)                        # (2K, C, 6)
     k = dims.shape[0]
     pred = jnp.where(high[..., None], pred_all[k:], pred_all[:k])        # (K, C, 6)
