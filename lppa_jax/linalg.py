@@ -5,6 +5,19 @@ import jax
 import jax.numpy as jnp
 
 
+def small_matmul(a: jax.Array, b: jax.Array) -> jax.Array:
+    """a (m, k) @ b, for b (k,) or (k, n), as a broadcast multiply and a sum over k.
+
+    For the same reason as ``spd_solve``: under ``vmap`` a batch of tiny dots is lowered as a batched dot
+    (per-matrix calls on a CPU, a kernel of its own on a GPU), while a multiply-and-sum fuses with the
+    elementwise work around it.  The IK planner (6 chained 4×4 products and two 6×6 products per DLS
+    iteration) at width 32 on a 2-core CPU: 35 → 9 ms (docs/DESIGN.md, "IK linear algebra").
+    """
+    if b.ndim == 1:
+        return jnp.sum(a * b, axis=-1)
+    return jnp.sum(a[:, :, None] * b[None, :, :], axis=1)
+
+
 def spd_solve(a: jax.Array, b: jax.Array) -> jax.Array:
     """x with a x = b for a small symmetric positive-definite a (n, n) and b (n,) or (n, k).
 

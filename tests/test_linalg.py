@@ -1,10 +1,10 @@
 """The written-out Cholesky solve shared by the split scoring (7×7, matrix right-hand side) and the IK
-planner (6×6 damped normal equations, vector right-hand side)."""
+planner (6×6 damped normal equations, vector right-hand side), and the IK planner's written-out products."""
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax.linalg import spd_solve
+from lppa_jax.linalg import small_matmul, spd_solve
 
 
 def _spd(rng, n, batch=()):
@@ -28,3 +28,13 @@ def test_spd_solve_under_jit_and_vmap():
     got = jax.jit(jax.vmap(spd_solve))(jnp.asarray(a, jnp.float32), jnp.asarray(b, jnp.float32))
     assert got.shape == (4, 6)
     np.testing.assert_allclose(got, np.linalg.solve(a, b[..., None])[..., 0], rtol=1e-4, atol=1e-5)
+
+
+def test_small_matmul_matches_matmul_for_matrices_and_vectors_under_jit_and_vmap():
+    rng = np.random.default_rng(2)
+    a, b, v = (jnp.asarray(rng.normal(size=s), jnp.float32) for s in ((3, 4, 6), (3, 6, 5), (3, 6)))
+    mat = jax.jit(jax.vmap(small_matmul))(a, b)
+    vec = jax.jit(jax.vmap(small_matmul))(a, v)
+    assert mat.shape == (3, 4, 5) and vec.shape == (3, 4)
+    np.testing.assert_allclose(mat, np.asarray(a) @ np.asarray(b), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(vec, np.einsum("bij,bj->bi", np.asarray(a), np.asarray(v)), rtol=1e-5, atol=1e-5)

@@ -81,6 +81,11 @@ def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
     for got, ref in zip(alone, batch):
         np.testing.assert_array_equal(np.asarray(got[0]), np.asarray(ref[1]))
     assert plan_batch(np.zeros((0, 5), np.float32)).arm.shape == (0, 60, 6)
+    cpu = jax.devices("cpu")[0]
+    placed = plan_batch(a, device=cpu)              # where the C engine's plans are computed
+    assert placed.arm.devices() == {cpu}
+    for got, ref in zip(placed, batch):
+        np.testing.assert_array_equal(np.asarray(got), np.asarray(ref))
 
 
 def test_wide_batches_are_planned_in_chunks(monkeypatch):

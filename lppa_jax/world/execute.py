@@ -41,9 +41,10 @@ def plan_width(n: int) -> int:
     return min(PLAN_CHUNK, max(16, -(-n // 16) * 16))
 
 
-def plan_batch(actions, config: WorldConfig = DEFAULT) -> trajectory.Plan:
+def plan_batch(actions, config: WorldConfig = DEFAULT, device: jax.Device | None = None) -> trajectory.Plan:
     """``vmap(plan_reach)`` over ``actions`` (n, 5) in chunks jitted at ``plan_width(n)``; rows are
-    independent, so the padding of the last chunk (copies of its first action) changes nothing and is cut."""
+    independent, so the padding of the last chunk (copies of its first action) changes nothing and is cut.
+    ``device``: where the plans are computed (default: JAX's default device)."""
     a = np.asarray(actions, np.float32)
     n, w, plan = a.shape[0], plan_width(a.shape[0]), _plan_jit(config)
     pieces = []
@@ -51,6 +52,8 @@ def plan_batch(actions, config: WorldConfig = DEFAULT) -> trajectory.Plan:
         part = a[start:start + w] if n else np.zeros((1, a.shape[1]), np.float32)
         k = part.shape[0] if n else 0
         padded = np.concatenate([part, np.broadcast_to(part[:1], (w - part.shape[0], part.shape[1]))])
+        if device is not None:
+            padded = jax.device_put(padded, device)
         pieces.append(jax.tree.map(lambda x: x[:k], plan(padded)))
     return pieces[0] if len(pieces) == 1 else jax.tree.map(lambda *xs: jnp.concatenate(xs), *pieces)
 
@@ -133,7 +136,10 @@ def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEF
         a = check_actions(actions, config)
         engine = choose_backend(a.shape[0], backend)
     with PHASES("world/plan"):
-        plans = jax.block_until_ready(plan_batch(a, config))
+        # Plans are computed where they are consumed: on the host CPU for the C engine (no GPU round trip,
+        # and 32 tiny IK problems are launch-bound on a GPU), on the default device for MJX.
+        host = jax.devices("cpu")[0] if engine == "mujoco" else None
+        plans = jax.block_until_ready(plan_batch(a, config, host))
     with PHASES("world/physics"):
         if engine == "mujoco":
             raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))

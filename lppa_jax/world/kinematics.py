@@ -11,7 +11,7 @@ from typing import NamedTuple
 import jax
 import jax.numpy as jnp
 
-from lppa_jax.linalg import spd_solve
+from lppa_jax.linalg import small_matmul, spd_solve
 
 # Published UR10 DH parameters (m, rad).
 DH_D = (0.1273, 0.0, 0.0, 0.163941, 0.1157, 0.0922)
@@ -37,7 +37,7 @@ def flange_pose(q: jax.Array) -> jax.Array:
     """(6,) DH joint angles -> (4, 4) flange pose in the robot base frame."""
     pose = jnp.eye(4, dtype=q.dtype)
     for i in range(6):
-        pose = pose @ _dh(q[i], DH_D[i], DH_A[i], DH_ALPHA[i]).astype(q.dtype)
+        pose = small_matmul(pose, _dh(q[i], DH_D[i], DH_A[i], DH_ALPHA[i]).astype(q.dtype))
     return pose
 
 
@@ -71,7 +71,7 @@ def _frames(q):
     for i in range(6):
         axes.append(pose[:3, 2])
         origins.append(pose[:3, 3])
-        pose = pose @ _dh(q[i], DH_D[i], DH_A[i], DH_ALPHA[i]).astype(q.dtype)
+        pose = small_matmul(pose, _dh(q[i], DH_D[i], DH_A[i], DH_ALPHA[i]).astype(q.dtype))
     rotation = pose[:3, :3]
     return jnp.stack(axes), jnp.stack(origins), pose[:3, 3] + TOOL_OFFSET * rotation[:, 2], rotation
 
@@ -95,7 +95,7 @@ def solve_ik(q_seed: jax.Array, position: jax.Array, rotation: jax.Array, iterat
         err = _pose_error(p, r, position, rotation)
         jac = jnp.concatenate([jnp.cross(axes, p - origins).T, axes.T], axis=0)   # (6, 6)
         lam = damping * (1.0 + 10.0 * jnp.linalg.norm(err))
-        step = jac.T @ spd_solve(jac @ jac.T + lam**2 * jnp.eye(6, dtype=q.dtype), err)
+        step = small_matmul(jac.T, spd_solve(small_matmul(jac, jac.T) + lam**2 * jnp.eye(6, dtype=q.dtype), err))
         norm = jnp.linalg.norm(step)
         step = step * jnp.minimum(1.0, 0.5 / (norm + 1e-12))   # trust region: ≤ 0.5 rad per iteration
         return q + step, None
