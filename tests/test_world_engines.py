@@ -101,6 +101,25 @@ def test_wide_batches_are_planned_in_chunks(monkeypatch):
         np.testing.assert_allclose(np.asarray(got), np.asarray(ref), atol=1e-5)
 
 
+def test_plan_placement_is_measured_once_per_width_on_an_accelerator_machine(monkeypatch):
+    import importlib
+
+    ex = importlib.import_module("lppa_jax.world.execute")
+    ex.plan_device.cache_clear()
+    assert ex.plan_device(DEFAULT, 16) is None        # CPU-only machine: plans on the default device, unmeasured
+    ex.plan_device.cache_clear()
+    monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
+    real, calls = ex._plan_jit, []
+    monkeypatch.setattr(ex, "_plan_jit", lambda config: calls.append(config) or real(config))
+    try:
+        chosen = ex.plan_device(DEFAULT, 16)
+        assert chosen in (None, jax.devices("cpu")[0])
+        assert len(calls) == 2 * (1 + 3)              # each device: a compiling call, then three timed ones
+        assert ex.plan_device(DEFAULT, 16) is chosen and len(calls) == 8   # once per width
+    finally:
+        ex.plan_device.cache_clear()
+
+
 def test_auto_uses_the_c_engine_on_a_cpu():
     assert choose_backend(1) == "mujoco" and choose_backend(100_000) == "mujoco"
 

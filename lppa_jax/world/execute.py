@@ -4,6 +4,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import time
 from pathlib import Path
 
 import jax
@@ -39,6 +40,31 @@ def plan_width(n: int) -> int:
     batches go in chunks), so that the IK planner compiles for a few widths only (each compile takes
     ≈ 4–15 s on a CPU, ≈ 6 s on a GPU host) whatever the batch sizes of a sweep."""
     return min(PLAN_CHUNK, max(16, -(-n // 16) * 16))
+
+
+@functools.lru_cache(maxsize=64)
+def plan_device(config: WorldConfig, width: int) -> jax.Device | None:
+    """Where plans of ``width`` actions are computed: JAX's default device (None), or on a GPU machine the
+    host CPU where it measured faster.  A plan is 60 dependent DLS iterations of tiny arithmetic, so on a
+    GPU its cost is kernel launches, not width, while a CPU's grows with the width; which wins at a width
+    is measured here, once per width and machine (both compiled, the faster of three calls each)."""
+    if jax.default_backend() == "cpu":
+        return None
+    from lppa_jax.world.action import sample_actions
+
+    with PHASES("world/plan placement"):
+        probe = np.asarray(sample_actions(jax.random.key(0), width, config), np.float32)
+        cpu, best = jax.devices("cpu")[0], {}
+        for name, device in (("default", None), ("cpu", cpu)):
+            x = probe if device is None else jax.device_put(probe, device)
+            jax.block_until_ready(_plan_jit(config)(x))
+            times = []
+            for _ in range(3):
+                t = time.perf_counter()
+                np.asarray(_plan_jit(config)(x).arm)
+                times.append(time.perf_counter() - t)
+            best[name] = min(times)
+    return cpu if best["cpu"] < best["default"] else None
 
 
 def plan_batch(actions, config: WorldConfig = DEFAULT, device: jax.Device | None = None) -> trajectory.Plan:
@@ -136,10 +162,7 @@ def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEF
         a = check_actions(actions, config)
         engine = choose_backend(a.shape[0], backend)
     with PHASES("world/plan"):
-        # Plans are computed where they are consumed: on the host CPU for the C engine (no GPU round trip,
-        # and 32 tiny IK problems are launch-bound on a GPU), on the default device for MJX.
-        host = jax.devices("cpu")[0] if engine == "mujoco" else None
-        plans = jax.block_until_ready(plan_batch(a, config, host))
+        plans = jax.block_until_ready(plan_batch(a, config, plan_device(config, plan_width(a.shape[0]))))
     with PHASES("world/physics"):
         if engine == "mujoco":
             raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
