@@ -1,10 +1,11 @@
 """Physics throughput of both engines at several batch widths (SPEC §11).
 
-    python -m experiments.bench world [--sizes 1,30,1024,4096] [--c-sizes 1,30,256] [--json FILE]
-                                      [--calibrate] [--mjx-cpu]
+    python -m experiments.bench world [--sizes 1,30,1024,4096] [--c-sizes 1,30,256] [--plan-sizes 32,256]
+                                      [--json FILE] [--calibrate] [--mjx-cpu]
 
 Reports, per engine and batch width, interactions/s and physics env-steps/s of whole reach interactions
-(the same plans on both engines), with MJX's compile time measured separately.  ``--calibrate`` stores
+(the same plans on both engines), with MJX's compile time measured separately, and the IK planner's time per batch of plans on each
+device (JAX's default device and, on a GPU machine, the host CPU).  ``--calibrate`` stores
 the smallest measured width at which MJX beat the C engine, which ``backend="auto"`` then uses on this
 machine.  MJX on a CPU is ~100× slower than the C engine and is skipped there unless ``--mjx-cpu``.
 """
@@ -21,6 +22,8 @@ from experiments.cli import OneLineParser
 
 
 def _sizes(text: str) -> list[int]:
+    if text.strip().lower() == "none":
+        return []
     try:
         sizes = [int(s) for s in text.split(",") if s]
     except ValueError:
@@ -34,9 +37,11 @@ def parse_args(argv):
     p = OneLineParser(prog="python -m experiments.bench world", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--sizes", type=_sizes, default=None,
-                   help="MJX batch widths (default 1,30,1024,4096 on a GPU; 1,4 with --mjx-cpu)")
+                   help="MJX batch widths, or none (default 1,30,1024,4096 on a GPU; 1,4 with --mjx-cpu)")
     p.add_argument("--c-sizes", type=_sizes, default=None,
-                   help="C-engine batch widths (default 1,30,256; on a GPU host also 1024)")
+                   help="C-engine batch widths, or none (default 1,30,256; on a GPU host also 1024)")
+    p.add_argument("--plan-sizes", type=_sizes, default=[32, 256],
+                   help="widths the IK planner is timed at on each device, or none (default 32,256)")
     p.add_argument("--json", type=Path, default=None, help="write the table as JSON")
     p.add_argument("--calibrate", action="store_true", help="store the measured MJX/C crossover for auto")
     p.add_argument("--mjx-cpu", action="store_true", help="also time MJX when JAX runs on the CPU")
@@ -104,6 +109,37 @@ def time_mjx(impl: str, plans, config=None) -> tuple[dict, "np.ndarray"]:
             "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
 
 
+def time_plans(widths, repeats: int = 20) -> list[dict]:
+    """``plan_batch`` per width on JAX's default device and, where that is not the CPU, the host CPU:
+    first call (compile included) and the median of ``repeats`` timed calls, arm targets fetched."""
+    import jax
+    import numpy as np
+
+    from lppa_jax.world import DEFAULT
+    from lppa_jax.world.action import sample_actions
+    from lppa_jax.world.execute import plan_batch
+
+    devices = [("default", None)] + ([("host cpu", jax.devices("cpu")[0])] if jax.default_backend() != "cpu" else [])
+    rows = []
+    for n in widths:
+        actions = np.asarray(sample_actions(jax.random.key(n), n, DEFAULT), np.float32)
+        for name, device in devices:
+            t0 = time.perf_counter()
+            np.asarray(plan_batch(actions, DEFAULT, device).arm)
+            first = time.perf_counter() - t0
+            times = []
+            for _ in range(repeats):
+                t0 = time.perf_counter()
+                np.asarray(plan_batch(actions, DEFAULT, device).arm)
+                times.append(time.perf_counter() - t0)
+            where = jax.devices()[0].platform if device is None else "cpu"
+            rows.append({"width": n, "device": f"{name} ({where})", "first_s": first,
+                         "median_ms": 1e3 * float(np.median(times))})
+            print(f"  IK plans, width {n} on {name} ({where}): first call {first:.1f} s, "
+                  f"then {rows[-1]['median_ms']:.1f} ms (median of {repeats})", flush=True)
+    return rows
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     import jax
@@ -117,8 +153,9 @@ def main(argv=None) -> int:
 
     gpu = jax.default_backend() != "cpu"
     impl = {"auto": "warp" if warp_available() else "jax"}.get(args.impl, args.impl)
-    mjx_sizes = args.sizes or ([1, 30, 1024, 4096] if gpu else ([1, 4] if args.mjx_cpu else []))
-    c_sizes = args.c_sizes or ([1, 30, 256, 1024] if gpu else [1, 30, 256])
+    mjx_sizes = args.sizes if args.sizes is not None else (
+        [1, 30, 1024, 4096] if gpu else ([1, 4] if args.mjx_cpu else []))
+    c_sizes = args.c_sizes if args.c_sizes is not None else ([1, 30, 256, 1024] if gpu else [1, 30, 256])
     steps = DEFAULT.steps_per_interaction
     rows, cats = [], {}
     dev = jax.devices()[0]
@@ -130,6 +167,7 @@ def main(argv=None) -> int:
             args.json.write_text(json.dumps({"device": str(getattr(dev, "device_kind", dev.platform)),
                                              "host_cores": os.cpu_count(), "partial": True, "rows": rows}, indent=2))
 
+    plan_rows = time_plans(args.plan_sizes)
     engine = CEngine(DEFAULT)
     for n in c_sizes:
         row, cats[("c", n)] = time_c_engine(engine, plans_for(n))
@@ -167,7 +205,7 @@ def main(argv=None) -> int:
     for n, a in sorted(agreement.items()):
         print(f"  same {n} actions on both engines: categories agree on {100 * a:.1f} %")
     result = {"device": str(getattr(dev, "device_kind", dev.platform)), "host_cores": os.cpu_count(),
-              "steps_per_interaction": steps, "rows": rows, "category_agreement": agreement}
+              "steps_per_interaction": steps, "rows": rows, "category_agreement": agreement, "plans": plan_rows}
     if args.calibrate:
         wins = sorted(r["batch"] for r in rows if r.get("speedup_vs_best_c", 0) > 1.0)
         crossover = wins[0] if wins else 1 << 30
