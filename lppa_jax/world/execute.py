@@ -47,23 +47,24 @@ def plan_device(config: WorldConfig, width: int) -> jax.Device | None:
     """Where plans of ``width`` actions are computed: JAX's default device (None), or on a GPU machine the
     host CPU where it measured faster.  A plan is 60 dependent DLS iterations of tiny arithmetic, so on a
     GPU its cost is kernel launches, not width, while a CPU's grows with the width; which wins at a width
-    is measured here, once per width and machine (both compiled, the faster of three calls each)."""
+    is measured here, once per width and machine (both compiled, the faster of three calls each; the
+    calls are timed as phases ``world/plan placement: width W on gpu|cpu``)."""
     if jax.default_backend() == "cpu":
         return None
     from lppa_jax.world.action import sample_actions
 
-    with PHASES("world/plan placement"):
-        probe = np.asarray(sample_actions(jax.random.key(0), width, config), np.float32)
-        cpu, best = jax.devices("cpu")[0], {}
-        for name, device in (("default", None), ("cpu", cpu)):
-            x = probe if device is None else jax.device_put(probe, device)
-            jax.block_until_ready(_plan_jit(config)(x))
-            times = []
-            for _ in range(3):
-                t = time.perf_counter()
+    probe = np.asarray(sample_actions(jax.random.key(0), width, config), np.float32)
+    cpu, best = jax.devices("cpu")[0], {}
+    for name, device in (("default", None), ("cpu", cpu)):
+        x = probe if device is None else jax.device_put(probe, device)
+        label = f"world/plan placement: width {width} on {jax.devices()[0].platform if device is None else 'cpu'}"
+        times = []
+        for k in range(4):   # the first call compiles; the phase's "mean of the rest" is the steady cost
+            t = time.perf_counter()
+            with PHASES(label):
                 np.asarray(_plan_jit(config)(x).arm)
-                times.append(time.perf_counter() - t)
-            best[name] = min(times)
+            times.append(time.perf_counter() - t)
+        best[name] = min(times[1:])
     return cpu if best["cpu"] < best["default"] else None
 
 
