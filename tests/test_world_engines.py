@@ -151,19 +151,23 @@ def test_mjx_and_c_engine_agree(tmp_path):
     np.testing.assert_array_equal(r["c_contact"], r["m_contact"])
 
 
-def test_c_engine_results_do_not_depend_on_threads_or_batch_neighbours():
-    """Lockstep batching over the rollout pool: each interaction's result is its own, whatever the
-    thread count and whichever other interactions share its batch."""
+def test_c_engine_results_do_not_depend_on_threads_lanes_or_batch_neighbours():
+    """Lockstep batching over the rollout pools: each interaction's result is its own, whatever the
+    thread and lane counts and whichever other interactions share its batch."""
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import plan_batch
 
     a = sample_actions(jax.random.key(5), 5)
     plans = plan_batch(a)
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
-    serial = CEngine(DEFAULT, nthread=1).run(arm, fingers)
-    threads = CEngine(DEFAULT, nthread=3).run(arm, fingers)
+    serial = CEngine(DEFAULT, nthread=1)
+    assert serial.lanes == 1 and CEngine(DEFAULT, nthread=3).lanes == 2
+    serial = serial.run(arm, fingers)
+    lanes = CEngine(DEFAULT, nthread=3).run(arm, fingers)          # 2 lanes (rows 0–2 and 3–4), 1 thread each
+    threads = CEngine(DEFAULT, nthread=3, lanes=1).run(arm, fingers)   # 1 lane of 3 threads
     alone = CEngine(DEFAULT, nthread=2).run(arm[3:4], fingers[3:4])
     for key in serial:
+        np.testing.assert_array_equal(serial[key], lanes[key])
         np.testing.assert_array_equal(serial[key], threads[key])
         np.testing.assert_array_equal(serial[key][3:4], alone[key])
     assert serial["hand"].shape == (5, 60, 3) and serial["contact_time"].dtype == np.int32

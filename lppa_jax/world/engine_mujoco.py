@@ -1,8 +1,10 @@
-"""MuJoCo's C engine: the whole batch advances in lockstep, one control period at a time.
+"""MuJoCo's C engine: the batch advances in lockstep, one control period at a time, in two lanes.
 
 Each control period is one ``mujoco.rollout`` call: the C thread pool steps every interaction of the
 batch ``substeps`` times (no Python, no GIL), and between periods the control law of ``control.py`` runs
-once, vectorised over the batch, in numpy.  The reflex reads contact sensors (one per object contact
+once, vectorised over the batch, in numpy.  The batch is split into lanes (two by default), each a Python
+thread with its own rollout pool of ``nthread / lanes`` threads: while one lane's Python runs its control
+law, the other's physics keeps the cores busy.  The reflex reads contact sensors (one per object contact
 pair, "found") and the hand position a ``framepos`` sensor of the tool site; both are evaluated in the
 last physics step of the period, which is what ``mjData.contact`` / ``site_xpos`` hold after
 ``mj_step`` and what the MJX engine reads.  The sensors are added to a copy of the model; they do not
@@ -16,6 +18,7 @@ from __future__ import annotations
 
 import functools
 import os
+from concurrent.futures import ThreadPoolExecutor
 
 import mujoco
 import numpy as np
@@ -48,16 +51,23 @@ def sensor_model(config: WorldConfig) -> tuple[mujoco.MjModel, np.ndarray, np.nd
 
 
 class CEngine:
-    """Runs planned reaches on the C engine.  Results do not depend on ``nthread`` (each interaction is
-    simulated from the same initial state by one thread at a time)."""
+    """Runs planned reaches on the C engine.  Results do not depend on ``nthread`` or ``lanes`` (each
+    interaction is simulated from the same initial state by one thread at a time).
 
-    def __init__(self, config: WorldConfig, nthread: int | None = None):
+    ``lanes``: Python threads the batch is split over, each with a rollout pool of ``nthread // lanes``
+    threads (default 2 where ``nthread`` ≥ 2: on the 2-core machine 2 lanes of 1 thread ran a batch of 30 in
+    ≈ 208 ms against ≈ 235 ms for 1 lane of 2 threads; docs/DESIGN.md, "C-engine lanes")."""
+
+    def __init__(self, config: WorldConfig, nthread: int | None = None, lanes: int | None = None):
         self.config = config
         self.scene = build_scene(config)
         self.model, self._grip_cols, self._robot_cols, self._tool_cols = sensor_model(config)
         self.nthread = max(1, nthread or os.cpu_count() or 1)
-        self._pool = rollout.Rollout(nthread=self.nthread if self.nthread > 1 else 0)
-        self._datas = [mujoco.MjData(self.model) for _ in range(self.nthread)]
+        self.lanes = max(1, min(lanes or (2 if self.nthread >= 2 else 1), self.nthread))
+        per_lane = self.nthread // self.lanes
+        self._pools = [rollout.Rollout(nthread=per_lane if per_lane > 1 else 0) for _ in range(self.lanes)]
+        self._datas = [[mujoco.MjData(self.model) for _ in range(per_lane)] for _ in range(self.lanes)]
+        self._executor = ThreadPoolExecutor(self.lanes, "c-engine-lane") if self.lanes > 1 else None
         d = mujoco.MjData(self.model)
         d.qpos[:] = self.scene.qpos0
         mujoco.mj_forward(self.model, d)
@@ -69,13 +79,25 @@ class CEngine:
         self._qvel = slice(1 + nq, 1 + nq + nv)
 
     def close(self) -> None:
-        self._pool.close()
+        if self._executor is not None:
+            self._executor.shutdown()
+        for pool in self._pools:
+            pool.close()
 
     def run(self, arm: np.ndarray, pre_shape: np.ndarray) -> dict[str, np.ndarray]:
         """arm (n, 60, 6), pre_shape (n, 9) → final object qpos, hand, contact, contact_time, stable."""
-        cfg, scene, m = self.config, self.scene, self.model
         arm = np.asarray(arm, dtype=np.float64)
         pre_shape = np.asarray(pre_shape, dtype=np.float64)
+        parts = [p for p in np.array_split(np.arange(arm.shape[0]), self.lanes) if len(p)]
+        if self._executor is None or len(parts) < 2:
+            return self._run_lane(0, arm, pre_shape)
+        futures = [self._executor.submit(self._run_lane, lane, arm[p], pre_shape[p]) for lane, p in enumerate(parts)]
+        results = [f.result() for f in futures]
+        return {key: np.concatenate([r[key] for r in results]) for key in results[0]}
+
+    def _run_lane(self, lane: int, arm: np.ndarray, pre_shape: np.ndarray) -> dict[str, np.ndarray]:
+        cfg, scene, m = self.config, self.scene, self.model
+        pool, datas = self._pools[lane], self._datas[lane]
         n = arm.shape[0]
         state = np.tile(self._state0, (n, 1))
         sensors = np.tile(self._sensor0, (n, 1))
@@ -93,8 +115,8 @@ class CEngine:
             ps, target, record = control.period_control(np, i, ps, arm, pre_shape, grip, robot, cfg)
             ctrl[:] = np.concatenate([target, ps.fingers], axis=1)[:, None, :]
             if n:
-                self._pool.rollout(models, self._datas, state, ctrl, control_spec=CONTROL.value, skip_checks=True,
-                                   nstep=cfg.substeps, state=out_state, sensordata=out_sensor)
+                pool.rollout(models, datas, state, ctrl, control_spec=CONTROL.value, skip_checks=True,
+                             nstep=cfg.substeps, state=out_state, sensordata=out_sensor)
             state, sensors = out_state[:, -1].copy(), out_sensor[:, -1].copy()   # rollout writes out_* next period
             rec = record >= 0
             hand[rows[rec], record[rec]] = sensors[rec, self._tool_cols]
