@@ -1,7 +1,7 @@
 """Physics throughput of both engines at several batch widths (SPEC §11).
 
-    python -m experiments.bench world [--sizes 1,30,1024,4096] [--c-sizes 1,30,256] [--plan-sizes 32,256]
-                                      [--json FILE] [--calibrate] [--mjx-cpu]
+    python -m experiments.bench world [--sizes 1,30,1024,4096] [--c-sizes 1,30,256] [--c-lanes 1,2]
+                                      [--plan-sizes 32,256] [--json FILE] [--calibrate] [--mjx-cpu]
 
 Reports, per engine and batch width, interactions/s and physics env-steps/s of whole reach interactions
 (the same plans on both engines), with MJX's compile time measured separately, and the IK planner's time per batch of plans on each
@@ -40,6 +40,8 @@ def parse_args(argv):
                    help="MJX batch widths, or none (default 1,30,1024,4096 on a GPU; 1,4 with --mjx-cpu)")
     p.add_argument("--c-sizes", type=_sizes, default=None,
                    help="C-engine batch widths, or none (default 1,30,256; on a GPU host also 1024)")
+    p.add_argument("--c-lanes", type=_sizes, default=None,
+                   help="lane counts the C engine is timed with, e.g. 1,2 (default: its default, 2 lanes)")
     p.add_argument("--plan-sizes", type=_sizes, default=[32, 256],
                    help="widths the IK planner is timed at on each device, or none (default 32,256)")
     p.add_argument("--json", type=Path, default=None, help="write the table as JSON")
@@ -62,8 +64,8 @@ def plans_for(n: int, config=None):
     return plan_batch(sample_actions(jax.random.key(n), n, config), config)
 
 
-def time_c_engine(engine, plans) -> tuple[dict, "np.ndarray"]:
-    """One timed C-engine batch (after a warm-up) → (table row, categories)."""
+def time_c_engine(engine, plans, repeats: int = 3) -> tuple[dict, "np.ndarray"]:
+    """The median of ``repeats`` timed C-engine batches (after a warm-up) → (table row, categories)."""
     import numpy as np
 
     from lppa_jax.outcome import categorize
@@ -73,11 +75,14 @@ def time_c_engine(engine, plans) -> tuple[dict, "np.ndarray"]:
     n, steps = plans.arm.shape[0], cfg.steps_per_interaction
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
     engine.run(arm[:min(n, engine.nthread)], fingers[:min(n, engine.nthread)])
-    t0 = time.perf_counter()
-    raw = engine.run(arm, fingers)
-    wall = time.perf_counter() - t0
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        raw = engine.run(arm, fingers)
+        walls.append(time.perf_counter() - t0)
+    wall = float(np.median(walls))
     cats = np.asarray(categorize(finalize(np, raw, np.asarray(plans.reachable), cfg)))
-    return {"engine": f"mujoco C ({engine.nthread} threads)", "batch": n, "compile_s": 0.0, "solver_niter_max": None,
+    return {"engine": f"mujoco C ({engine.nthread} threads, {engine.lanes} lane{'s' if engine.lanes > 1 else ''})", "batch": n, "compile_s": 0.0, "solver_niter_max": None,
             "wall_s": wall, "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
             "ms_per_batched_step": 1e3 * wall / steps}, cats
 
@@ -168,12 +173,14 @@ def main(argv=None) -> int:
                                              "host_cores": os.cpu_count(), "partial": True, "rows": rows}, indent=2))
 
     plan_rows = time_plans(args.plan_sizes)
-    engine = CEngine(DEFAULT)
-    for n in c_sizes:
-        row, cats[("c", n)] = time_c_engine(engine, plans_for(n))
-        rows.append(row)
-        partial()
-        print(f"  C engine, batch {n}: {row['interactions_per_s']:.1f} interactions/s", flush=True)
+    for lanes in args.c_lanes or [None]:
+        engine = CEngine(DEFAULT, lanes=lanes)
+        for n in c_sizes:
+            row, cats[("c", n)] = time_c_engine(engine, plans_for(n))
+            rows.append(row)
+            partial()
+            print(f"  C engine, {engine.lanes} lane(s), batch {n}: {row['interactions_per_s']:.1f} interactions/s",
+                  flush=True)
     for n in mjx_sizes:
         row, cats[("mjx", n)] = time_mjx(impl, plans_for(n))
         rows.append(row)
@@ -183,10 +190,10 @@ def main(argv=None) -> int:
               f"iterations (None: not reported by this backend)", flush=True)
 
     limit = engine.model.opt.iterations
-    print(f"\n{'engine':28s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}"
+    print(f"\n{'engine':34s} {'batch':>6s} {'compile s':>10s} {'interact/s':>11s} {'env-steps/s':>12s} {'ms/step':>8s}"
           f" {'solver it':>9s}")
     for r in rows:
-        print(f"{r['engine']:28s} {r['batch']:6d} {r['compile_s']:10.1f} {r['interactions_per_s']:11.1f} "
+        print(f"{r['engine']:34s} {r['batch']:6d} {r['compile_s']:10.1f} {r['interactions_per_s']:11.1f} "
               f"{r['env_steps_per_s']:12.0f} {r['ms_per_batched_step']:8.3f} "
               + (f"{r['solver_niter_max']:4d}/{limit}" if r["solver_niter_max"] is not None else "        —"))
     print("solver it: most constraint-solver iterations any MJX physics step used, against the limit "

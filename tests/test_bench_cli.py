@@ -54,11 +54,12 @@ def test_bench_world_times_plans_and_the_c_engine_on_a_cpu(tmp_path):
     from experiments import bench_world
 
     out = tmp_path / "w.json"
-    assert bench.main(["world", "--sizes", "none", "--c-sizes", "2", "--plan-sizes", "16", "--json", str(out)]) == 0
+    assert bench.main(["world", "--sizes", "none", "--c-sizes", "2", "--c-lanes", "1,2", "--plan-sizes", "16",
+                       "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert [(r["width"], r["device"]) for r in result["plans"]] == [(16, "default (cpu)")]   # no second device here
     assert result["plans"][0]["median_ms"] > 0
-    (row,) = result["rows"]
-    assert row["engine"].startswith("mujoco C") and row["batch"] == 2
-    assert abs(sum(row["fractions"].values()) - 1.0) < 1e-9
+    assert [r["engine"].split(", ")[-1] for r in result["rows"]] == ["1 lane)", "2 lanes)"]
+    for row in result["rows"]:
+        assert row["batch"] == 2 and abs(sum(row["fractions"].values()) - 1.0) < 1e-9
     assert bench_world.time_plans([16], repeats=2)[0]["width"] == 16

@@ -55,8 +55,8 @@ class CEngine:
     interaction is simulated from the same initial state by one thread at a time).
 
     ``lanes``: Python threads the batch is split over, each with a rollout pool of ``nthread // lanes``
-    threads (default 2 where ``nthread`` ≥ 2: on the 2-core machine 2 lanes of 1 thread ran a batch of 30 in
-    ≈ 208 ms against ≈ 235 ms for 1 lane of 2 threads; docs/DESIGN.md, "C-engine lanes")."""
+    threads (default 2 where ``nthread`` ≥ 2: on the 2-core machine 2 lanes of 1 thread ran 10–30 % more
+    interactions per second than 1 lane of 2 threads; docs/DESIGN.md, "C-engine lanes")."""
 
     def __init__(self, config: WorldConfig, nthread: int | None = None, lanes: int | None = None):
         self.config = config
