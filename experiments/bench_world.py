@@ -4,10 +4,11 @@
                                       [--plan-sizes 32,256] [--json FILE] [--calibrate] [--mjx-cpu]
 
 Reports, per engine and batch width, interactions/s and physics env-steps/s of whole reach interactions
-(the same plans on both engines), with MJX's compile time measured separately, and the IK planner's time per batch of plans on each
-device (JAX's default device and, on a GPU machine, the host CPU).  ``--calibrate`` stores
-the smallest measured width at which MJX beat the C engine, which ``backend="auto"`` then uses on this
-machine.  MJX on a CPU is ~100× slower than the C engine and is skipped there unless ``--mjx-cpu``.
+(the same plans on both engines), with MJX's compile time measured separately, and the IK planner's
+time per batch of plans on each device (JAX's default device and, on a GPU machine, the host CPU).
+``--calibrate`` stores the smallest measured width at which MJX beat the C engine, which
+``backend="auto"`` then uses on this machine.  MJX on a CPU is ~100× slower than the C engine and is
+skipped there unless ``--mjx-cpu``.
 """
 from __future__ import annotations
 
@@ -82,9 +83,10 @@ def time_c_engine(engine, plans, repeats: int = 3) -> tuple[dict, "np.ndarray"]:
         walls.append(time.perf_counter() - t0)
     wall = float(np.median(walls))
     cats = np.asarray(categorize(finalize(np, raw, np.asarray(plans.reachable), cfg)))
-    return {"engine": f"mujoco C ({engine.nthread} threads, {engine.lanes} lane{'s' if engine.lanes > 1 else ''})", "batch": n, "compile_s": 0.0, "solver_niter_max": None,
-            "wall_s": wall, "interactions_per_s": n / wall, "env_steps_per_s": n * steps / wall,
-            "ms_per_batched_step": 1e3 * wall / steps}, cats
+    lanes = f"{engine.lanes} lane{'s' if engine.lanes > 1 else ''}"
+    return {"engine": f"mujoco C ({engine.nthread} threads, {lanes})", "batch": n, "compile_s": 0.0,
+            "solver_niter_max": None, "wall_s": wall, "interactions_per_s": n / wall,
+            "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
 
 
 def time_mjx(impl: str, plans, config=None) -> tuple[dict, "np.ndarray"]:
