@@ -1,4 +1,4 @@
-"""Throughput benchmarks: ``python -m experiments.bench {world,split,sweep} [--json FILE]``.
+"""Throughput benchmarks: ``python -m experiments.bench {world,split,hand,sweep} [--json FILE]``.
 
 Each subcommand lives in its own module (experiments/bench_<name>.py) exposing ``main(argv)``.
 Timings are printed as tables and ratios measured in the same run; tests never assert them.
@@ -11,6 +11,7 @@ import sys
 SUBCOMMANDS = {
     "world": "physics throughput of each engine at several batch widths (SPEC §11)",
     "split": "jitted 60-candidate split scoring vs a numpy/sklearn loop (SPEC §5.5)",
+    "hand": "hand-model LSTM training against the matrix products it is made of",
     "sweep": "targets T1–T4 of the speed-and-scale work",
 }
 
@@ -18,7 +19,7 @@ SUBCOMMANDS = {
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in SUBCOMMANDS:
-        print("usage: python -m experiments.bench {world,split,sweep} [--json FILE] [options]\n")
+        print("usage: python -m experiments.bench {world,split,hand,sweep} [--json FILE] [options]\n")
         for name, what in SUBCOMMANDS.items():
             print(f"  {name:6s} {what}")
         if argv and argv[0] not in ("-h", "--help"):

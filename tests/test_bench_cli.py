@@ -63,3 +63,14 @@ def test_bench_world_times_plans_and_the_c_engine_on_a_cpu(tmp_path):
     for row in result["rows"]:
         assert row["batch"] == 2 and abs(sum(row["fractions"].values()) - 1.0) < 1e-9
     assert bench_world.time_plans([16], repeats=2)[0]["width"] == 16
+
+
+def test_bench_hand_reports_training_beside_its_products(tmp_path, capsys):
+    out = tmp_path / "h.json"
+    assert bench.main(["hand", "--models", "2", "--steps", "2", "--rows", "8", "--json", str(out)]) == 0
+    result = json.loads(out.read_text())
+    assert (result["models"], result["batch"], result["hidden"]) == (2, 32, 64)
+    for key in ("step_ms", "train_gflops", "batched_gflops", "matmul_gflops"):
+        assert result[key] > 0
+    assert "of the batched product" in capsys.readouterr().out
+    assert bench.main(["hand", "--models", "0"]) == 2
