@@ -7,8 +7,9 @@ Times ``hand_model.train`` for a stack of ``--models`` LSTMs (the sweep retrains
 with the count of the LSTM's recurrent products (forward ≈ 2·T·B·(F+H)·4H per model and step, backward
 twice that).  Beside it, on the same device in the same run: one large matmul (what the cores give at
 best) and the batched product of one LSTM step (``models`` × (B × (F+H)) @ ((F+H) × 4H), the shape that
-training repeats).  The gap between the training figure and the batched product is what a better
-formulation could win; the batched product itself is the floor of this model size.
+training repeats).  The gap between the training figure and the batched product bounds what a better
+formulation could win (the bound leaves out the gates' elementwise work and the backward's transposed
+products, so it is not a target).
 """
 from __future__ import annotations
 
@@ -76,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  one {n}² matmul:  {big_gflops:6.1f} GFLOP/s")
     print(f"  training reaches {train_gflops / batched_gflops:.2f} of the batched product, "
           f"{train_gflops / big_gflops:.2f} of the large matmul; a 600-step retraining point ≈ "
-          f"{600 * step_s:.0f} s (floor at the batched product ≈ {600 * step_flops / batched_gflops / 1e9:.0f} s)")
+          f"{600 * step_s:.0f} s (products alone at that rate ≈ {600 * step_flops / batched_gflops / 1e9:.0f} s)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"device": where, "models": M, "batch": B, "hidden": H, "step_ms": 1e3 * step_s,
