@@ -48,7 +48,7 @@ def main(argv: list[str] | None = None) -> int:
     cfg = hm.HandModelConfig(steps=args.steps)
     M, B, T, F, H = args.models, cfg.batch_size, hm.N_OBSERVED, hm.N_FEATURES, cfg.hidden_size
     params = hm.init_params(jax.random.key(0), cfg, (M,))
-    traj = 0.1 * jax.random.normal(jax.random.key(1), (M, args.rows, 60, 3))
+    traj = 0.1 * jax.random.normal(jax.random.key(1), (M, args.rows, hm.N_OBSERVED + hm.N_PREDICTED, 3))
     mask = jnp.ones((M, args.rows), bool)
     train = jax.jit(lambda p_, k, x, m: hm.train(p_, k, x, m, cfg))
     t = time.perf_counter()
@@ -68,6 +68,7 @@ def main(argv: list[str] | None = None) -> int:
     batched = jax.jit(lambda x, y: jnp.einsum("mbk,mkn->mbn", x, y))
     batched_gflops = _rate(batched, (a, w), 2.0 * M * B * (F + H) * 4 * H, 200)
 
+    sweep_steps = hm.HandModelConfig().steps           # Adam steps of one retraining point in the sweep
     device = jax.devices()[0]
     where = f"{getattr(device, 'device_kind', device.platform)} ({device.platform})"
     print(f"hand-model training on {where}: {M} models, batch {B}, {T} observed steps, hidden {H}")
@@ -76,8 +77,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"  batched product {M} × ({B}×{F + H} @ {F + H}×{4 * H}): {batched_gflops:6.1f} GFLOP/s")
     print(f"  one {n}² matmul:  {big_gflops:6.1f} GFLOP/s")
     print(f"  training reaches {train_gflops / batched_gflops:.2f} of the batched product, "
-          f"{train_gflops / big_gflops:.2f} of the large matmul; a 600-step retraining point ≈ "
-          f"{600 * step_s:.0f} s (products alone at that rate ≈ {600 * step_flops / batched_gflops / 1e9:.0f} s)")
+          f"{train_gflops / big_gflops:.2f} of the large matmul; a {sweep_steps}-step retraining point ≈ "
+          f"{sweep_steps * step_s:.0f} s (products alone at that rate ≈ "
+          f"{sweep_steps * step_flops / batched_gflops / 1e9:.0f} s)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump({"device": where, "models": M, "batch": B, "hidden": H, "step_ms": 1e3 * step_s,

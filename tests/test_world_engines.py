@@ -160,10 +160,10 @@ def test_c_engine_results_do_not_depend_on_threads_lanes_or_batch_neighbours():
     a = sample_actions(jax.random.key(5), 5)
     plans = plan_batch(a)
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
-    serial = CEngine(DEFAULT, nthread=1)
-    assert serial.lanes == 1 and CEngine(DEFAULT, nthread=3).lanes == 2
-    serial = serial.run(arm, fingers)
-    lanes = CEngine(DEFAULT, nthread=3).run(arm, fingers)          # 2 lanes (rows 0–2 and 3–4), 1 thread each
+    one, two_lanes = CEngine(DEFAULT, nthread=1), CEngine(DEFAULT, nthread=3)
+    assert one.lanes == 1 and two_lanes.lanes == 2
+    serial = one.run(arm, fingers)
+    lanes = two_lanes.run(arm, fingers)                            # 2 lanes (rows 0–2 and 3–4), 1 thread each
     threads = CEngine(DEFAULT, nthread=3, lanes=1).run(arm, fingers)   # 1 lane of 3 threads
     alone = CEngine(DEFAULT, nthread=2).run(arm[3:4], fingers[3:4])
     for key in serial:

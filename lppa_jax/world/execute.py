@@ -59,7 +59,7 @@ def plan_device(config: WorldConfig, width: int) -> jax.Device | None:
         x = probe if device is None else jax.device_put(probe, device)
         label = f"world/plan placement: width {width} on {jax.devices()[0].platform if device is None else 'cpu'}"
         times = []
-        for k in range(4):   # the first call compiles; the phase's "mean of the rest" is the steady cost
+        for _ in range(4):   # the first call compiles; the phase's "mean of the rest" is the steady cost
             t = time.perf_counter()
             with PHASES(label):
                 np.asarray(_plan_jit(config)(x).arm)
