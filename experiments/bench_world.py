@@ -59,7 +59,7 @@ def plans_for(n: int, config=None):
 
     from lppa_jax.world import DEFAULT
     from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.execute import plan_batch
+    from lppa_jax.world.execute import plan_batch, plan_device, plan_width
 
     config = config or DEFAULT
     return plan_batch(sample_actions(jax.random.key(n), n, config), config)
@@ -118,18 +118,20 @@ def time_mjx(impl: str, plans, config=None) -> tuple[dict, "np.ndarray"]:
 
 def time_plans(widths, repeats: int = 20) -> list[dict]:
     """``plan_batch`` per width on JAX's default device and, where that is not the CPU, the host CPU:
-    first call (compile included) and the median of ``repeats`` timed calls, arm targets fetched."""
+    first call (compile included) and the median of ``repeats`` timed calls, arm targets fetched; each row
+    also names the device ``execute.plan_device`` picks for that width at run time (its own timing)."""
     import jax
     import numpy as np
 
     from lppa_jax.world import DEFAULT
     from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.execute import plan_batch
+    from lppa_jax.world.execute import plan_batch, plan_device, plan_width
 
     devices = [("default", None)] + ([("host cpu", jax.devices("cpu")[0])] if jax.default_backend() != "cpu" else [])
     rows = []
     for n in widths:
         actions = np.asarray(sample_actions(jax.random.key(n), n, DEFAULT), np.float32)
+        choice = "host cpu" if plan_device(DEFAULT, plan_width(n)) is not None else "default"
         for name, device in devices:
             t0 = time.perf_counter()
             np.asarray(plan_batch(actions, DEFAULT, device).arm)
@@ -141,9 +143,10 @@ def time_plans(widths, repeats: int = 20) -> list[dict]:
                 times.append(time.perf_counter() - t0)
             where = jax.devices()[0].platform if device is None else "cpu"
             rows.append({"width": n, "device": f"{name} ({where})", "first_s": first,
-                         "median_ms": 1e3 * float(np.median(times))})
+                         "median_ms": 1e3 * float(np.median(times)), "runtime_choice": name == choice})
             print(f"  IK plans, width {n} on {name} ({where}): first call {first:.1f} s, "
-                  f"then {rows[-1]['median_ms']:.1f} ms (median of {repeats})", flush=True)
+                  f"then {rows[-1]['median_ms']:.1f} ms (median of {repeats})"
+                  + ("; the sweep plans here" if name == choice else ""), flush=True)
     return rows
 
 
