@@ -2,7 +2,7 @@
 
     python -m experiments.sweep --seeds 10 [--interactions 3000] [--bootstrap 500]
         [--strategies lppa,random,variance] [--world robot|toy] [--backend auto|mjx|mujoco] [--out DIR]
-        [--hand-interval 250] [--hand-models family|leaf] [--checkpoint-every 250] [--config FILE]
+        [--hand-interval 250] [--hand-models family|leaf] [--checkpoint-every 250] [--batch 1] [--config FILE]
     python -m experiments.sweep --resume DIR
 
 Writes DIR/config.json (resolved configuration; its ``args`` entry is what ``--resume`` and ``--config``
@@ -49,6 +49,9 @@ OPTIONS: dict[str, tuple] = {
     "grid": (None, str, "hyper-parameter grid as one more run axis, e.g. \"epsilon=0.05,0.1,0.2 tau=5,10\": the "
                         "Cartesian product of the listed values of learner parameters (epsilon, tau, omega, "
                         "pos_tol, rot_tol, ridge, split_threshold, min_child); runs = seeds × points × strategies"),
+    "batch": (1, int, "interactions per run per loop step, proposed from one learning-progress snapshot and "
+                      "simulated together (wider physics); 1 is the thesis's exact one-at-a-time loop; must divide "
+                      "--chunk and --hand-interval"),
     "checkpoint_every": (250, int, "write an orbax checkpoint every N loop steps into OUT/checkpoints (keeps the "
                                    "last 2); 0: none (SPEC §9)"),
 }
@@ -136,7 +139,8 @@ def validate(args) -> list[str]:
     if len(set(strategies)) != len(strategies):
         raise UsageError(f"--strategies: duplicates in {args.strategies}")
     lower = {"seeds": 1, "bootstrap": 10, "test": 1, "chunk": 1, "seed": 0, "hand_interval": 0, "hand_steps": 1,
-             "hand_hidden": 1, "checkpoint_every": 0}
+             "hand_hidden": 1, "checkpoint_every": 0,
+             "batch": 1}
     for name, low in lower.items():
         if getattr(args, name) < low:
             raise UsageError(f"{_flag(name)} must be ≥ {low} (got {getattr(args, name)})")
@@ -232,6 +236,7 @@ def make_config(args, strategies):
         n_seeds=args.seeds, strategies=tuple(strategies), n_interactions=args.interactions,
         n_bootstrap=args.bootstrap, n_test=args.test, chunk=args.chunk, seed=args.seed, params=params,
         hand=hand, hand_models=args.hand_models, checkpoint_every=args.checkpoint_every, grid=parse_grid(args.grid),
+        batch=args.batch,
     )
 
 
@@ -319,6 +324,7 @@ def main(argv: list[str] | None = None) -> int:
             "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
             "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
             "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,
+            "batch": cfg.batch,
             "learner": {k: v for k, v in dataclasses.asdict(cfg.resolved_learner()).items() if k != "world"},
             "params": {f.name: np.asarray(getattr(cfg.params, f.name)).tolist() for f in dataclasses.fields(cfg.params)},
             "hand": None if cfg.hand is None else dict(dataclasses.asdict(cfg.hand), models=cfg.hand_models),

@@ -21,6 +21,12 @@
 
 World calls are numbered: call 0 draws the shared test set, calls 1..S the bootstrap of each seed, call
 S + 1 + j the j-th loop step.  A pure world gets ``fold_in(world_key, call)`` as its key.
+
+``batch = K > 1`` groups K consecutive interactions into one loop step: each run proposes K actions from
+the same learner state (keys folded with t, t + 1, …, t + K − 1, as K single steps would use), the world
+runs all R·K of them in one call, and the K outcomes are told in order, so memory time, hand rows and
+records stay per interaction.  An action whose region was split by an earlier outcome of its group is
+credited to the leaf that now contains it.  K = 1 is the one-at-a-time loop, unchanged.
 """
 from __future__ import annotations
 
@@ -40,7 +46,7 @@ from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.evaluation import TestSet, make_test_set, test_error
 from lppa_jax.learner import LearnerConfig, LearnerParams, LearnerState
 from lppa_jax.outcome import Outcome
-from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH, assign, to_latent
+from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH, assign, subtree, to_latent
 from lppa_jax.sharding import replicate, run_mesh, shard_runs, to_host, tree_to_host
 from lppa_jax.strategies import STRATEGY_NAMES, strategy_id
 from lppa_jax.timing import PHASES
@@ -75,6 +81,9 @@ class ExperimentConfig:
     # A hyper-parameter grid as one more run axis: each point is ((LearnerParams field, value), ...),
     # applied on top of ``params``; () is the single point ``params``.  Runs = seeds × points × strategies.
     grid: tuple[tuple[tuple[str, float], ...], ...] = ()
+    # K interactions per run per loop step, all proposed from one LP snapshot and executed in one world call
+    # of R·K actions, then told in order.  1 (the default) is the thesis's exact one-at-a-time loop.
+    batch: int = 1
 
     def validate(self) -> "ExperimentConfig":
         if self.n_seeds < 1:
@@ -99,6 +108,15 @@ class ExperimentConfig:
             raise ValueError(f"hand_dtype must be float16 or float32 (got {self.hand_dtype!r})")
         if self.checkpoint_every < 0:
             raise ValueError(f"--checkpoint-every must be ≥ 0 (got {self.checkpoint_every})")
+        if self.batch < 1:
+            raise ValueError(f"--batch must be ≥ 1 (got {self.batch})")
+        if self.batch > 1:
+            bounds = schedule(self).bounds
+            gaps = sorted({b - a for a, b in zip(bounds[:-1], bounds[1:])})
+            if any(g % self.batch for g in gaps):
+                raise ValueError(f"--batch {self.batch} must divide every stretch between evaluation and hand-"
+                                 f"retraining points (here {', '.join(map(str, gaps))} steps; see --chunk, "
+                                 f"--hand-interval, --interactions)")
         self.resolved_learner().validate()
         self.params.validate(self.resolved_learner())
         fields = {f.name for f in dataclasses.fields(LearnerParams)} - {"strategy"}
@@ -315,6 +333,59 @@ def tell(states: LearnerState, actions: jax.Array, regions: jax.Array, outcome: 
     return jax.lax.cond(jnp.any(need), lambda s: jax.vmap(learner.maybe_split)(s, regions, need), lambda s: s, states)
 
 
+def ask_group(states: LearnerState, run_keys: jax.Array, t: jax.Array, k: int):
+    """``ask`` at memory times t … t + k − 1, all from the same states: run axis first, then the k
+    interactions ((R, k, 5), (R, k), records (R, k, …)).  k = 1 is ``ask`` itself."""
+    if k == 1:
+        return jax.tree.map(lambda x: x[:, None], ask(states, run_keys, t))
+    return jax.vmap(lambda tj: ask(states, run_keys, tj), out_axes=1)(t + jnp.arange(k, dtype=jnp.int32))
+
+
+def _current_leaf(states: LearnerState, actions: jax.Array, regions: jax.Array) -> jax.Array:
+    """The proposed region, or where an earlier told outcome split it, the leaf of its subtree that now
+    holds the action."""
+    def one(state, action, region):
+        z = to_latent(state.latent_map, action[None])[0]
+        now = assign(state.regions, z, subtree(state.regions, region))
+        return jnp.where(state.regions.leaf[region], region, now)
+    return jax.vmap(one)(states, actions, regions)
+
+
+def tell_group(states: LearnerState, hand, t: jax.Array, actions: jax.Array, regions: jax.Array,
+               outcome: Outcome):
+    """``tell`` + ``_store_hand`` for the k interactions of ``ask_group`` ((R, k, …)), in order."""
+    k = regions.shape[1]
+    if k == 1:
+        first = lambda x: x[:, 0]
+        return (tell(states, first(actions), first(regions), jax.tree.map(first, outcome)),
+                _store_hand(hand, t, outcome.hand[:, 0]))
+
+    def one(carry, j):
+        states, hand = carry
+        at = lambda x: x[:, j]
+        out = jax.tree.map(at, outcome)
+        states = tell(states, at(actions), _current_leaf(states, at(actions), at(regions)), out)
+        return (states, _store_hand(hand, t + j, out.hand)), None
+
+    (states, hand), _ = jax.lax.scan(one, (states, hand), jnp.arange(k, dtype=jnp.int32))
+    return states, hand
+
+
+def _flat(tree):
+    """(R, k, …) → (R·k, …): one world call for the group (rows run-major)."""
+    return jax.tree.map(lambda x: x.reshape((-1,) + x.shape[2:]), tree)
+
+
+def _grouped(tree, k: int):
+    """(R·k, …) → (R, k, …)."""
+    return jax.tree.map(lambda x: x.reshape((-1, k) + x.shape[1:]), tree)
+
+
+def _per_step(recs):
+    """Records stacked per group (G, R, k, …) → per interaction (G·k, R, …)."""
+    return jax.tree.map(lambda x: np.swapaxes(x, 1, 2).reshape((-1, x.shape[1]) + x.shape[3:]), recs)
+
+
 def _as_outcome(out) -> Outcome:
     return Outcome(effect=jnp.asarray(out.effect, jnp.float32), hand=jnp.asarray(out.hand, jnp.float32),
                    contact=jnp.asarray(out.contact, bool), contact_time=jnp.asarray(out.contact_time, jnp.int32),
@@ -329,15 +400,17 @@ def _store_hand(hand: jax.Array | None, t: jax.Array, outcome_hand: jax.Array) -
 
 
 @functools.lru_cache(maxsize=8)
-def make_scan_chunk(world: JaxWorld, n_seeds: int, n_bootstrap: int):
-    """jit(chunk(states, run_keys, world_key, hand, ts) -> (states, hand, records)): lax.scan over ts."""
+def make_scan_chunk(world: JaxWorld, n_seeds: int, n_bootstrap: int, k: int = 1):
+    """jit(chunk(states, run_keys, world_key, hand, ts) -> (states, hand, records)): lax.scan over the
+    group starts ts (every k-th memory time); records (G, R, k, …)."""
 
     def step(carry, t):
         states, run_keys, wkey, hand = carry
-        actions, regions, rec = ask(states, run_keys, t)
-        outcome = _as_outcome(world.execute(jax.random.fold_in(wkey, 1 + n_seeds + (t - n_bootstrap)), actions))
-        states = tell(states, actions, regions, outcome)
-        return (states, run_keys, wkey, _store_hand(hand, t, outcome.hand)), rec.replace(valid=outcome.valid)
+        actions, regions, rec = ask_group(states, run_keys, t, k)
+        call = jax.random.fold_in(wkey, 1 + n_seeds + (t - n_bootstrap) // k)
+        outcome = _grouped(_as_outcome(world.execute(call, _flat(actions))), k)
+        states, hand = tell_group(states, hand, t, actions, regions, outcome)
+        return (states, run_keys, wkey, hand), rec.replace(valid=outcome.valid)
 
     @jax.jit
     def chunk(states, run_keys, wkey, hand, ts):
@@ -347,12 +420,8 @@ def make_scan_chunk(world: JaxWorld, n_seeds: int, n_bootstrap: int):
     return chunk
 
 
-_ask_jit = jax.jit(ask)
-
-
-@jax.jit
-def _tell_store_jit(states, hand, t, actions, regions, outcome):
-    return tell(states, actions, regions, outcome), _store_hand(hand, t, outcome.hand)
+_ask_jit = jax.jit(ask_group, static_argnums=3)
+_tell_store_jit = jax.jit(tell_group)
 
 
 _eval_jit = jax.jit(jax.vmap(test_error, in_axes=(0, None)))
@@ -497,8 +566,10 @@ def _gathered(tree):
 
 
 def _host_call(world, actions, mesh, n_runs: int) -> Outcome:
-    """A host world on every run's action (gathered to this host); the outcome placed like the runs."""
-    out = _as_outcome(world(to_host(actions)))
+    """A host world on every run's k actions (R, k, 5), gathered to this host and run as one call of R·k;
+    the outcome (R, k, …) placed like the runs."""
+    a = to_host(actions)
+    out = _grouped(_as_outcome(world(a.reshape(-1, a.shape[-1]))), a.shape[1])
     return out if mesh is None else shard_runs(jax.tree.map(np.asarray, out), mesh, n_runs)
 
 
@@ -530,7 +601,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
         state, boots = load_checkpoint(store, cfg, report)
         resumed_from = int(state.t)
         if hasattr(world, "calls"):
-            world.calls = 1 + cfg.n_seeds + (resumed_from - cfg.n_bootstrap)
+            world.calls = 1 + cfg.n_seeds + (resumed_from - cfg.n_bootstrap) // cfg.batch
     else:
         state, boots = initial_state(cfg, world)
     mesh = run_mesh(cfg.n_runs, devices)
@@ -547,7 +618,8 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
                           test_hand=whole(state.test_hand))
     wkey = whole(world_key(cfg))
     t0, t_end = cfg.n_bootstrap, cfg.n_interactions
-    chunk_fn = make_scan_chunk(world, cfg.n_seeds, cfg.n_bootstrap) if isinstance(world, JaxWorld) else None
+    k = cfg.batch
+    chunk_fn = make_scan_chunk(world, cfg.n_seeds, cfg.n_bootstrap, k) if isinstance(world, JaxWorld) else None
     eval_index = {t: i for i, t in enumerate(sch.eval_t)}
     hand_index = {t: i for i, t in enumerate(sch.hand_t)}
     ckpt_t = set(sch.checkpoint_t)
@@ -581,15 +653,15 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
         if chunk_fn is not None:
             with PHASES("loop/scan chunk"):
                 learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand,
-                                               whole(np.arange(t, t_next, dtype=np.int32)))
-                rec = tree_to_host(rec)                                   # (steps, R, ...)
+                                               whole(np.arange(t, t_next, k, dtype=np.int32)))
+                rec = _per_step(tree_to_host(rec))                        # (steps, R, ...)
         else:
             chunk_recs = []
-            for step_t in range(t, t_next):
+            for step_t in range(t, t_next, k):
                 # Each phase waits for its device work, where the next one would wait anyway (timing.py).
                 with PHASES("loop/ask"):
                     t_arr = whole(np.asarray(step_t, np.int32))
-                    actions, regions, rec = jax.block_until_ready(_ask_jit(learners, state.run_keys, t_arr))
+                    actions, regions, rec = jax.block_until_ready(_ask_jit(learners, state.run_keys, t_arr, k))
                 with PHASES("loop/world"):
                     outcome = jax.block_until_ready(_host_call(world, actions, mesh, R))
                 with PHASES("loop/tell"):
@@ -597,7 +669,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
                         _tell_store_jit(learners, hand, t_arr, actions, regions, outcome))
                 with PHASES("loop/records"):
                     chunk_recs.append(tree_to_host(rec.replace(valid=outcome.valid)))
-            rec = jax.tree.map(lambda *xs: np.stack(xs), *chunk_recs)
+            rec = _per_step(jax.tree.map(lambda *xs: np.stack(xs), *chunk_recs))
         records = jax.tree.map(np.copy, state.records)
         for full, part in zip(jax.tree.leaves(records), jax.tree.leaves(rec)):
             full[:, t - t0:t_next - t0] = np.swapaxes(part, 0, 1)

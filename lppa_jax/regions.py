@@ -118,19 +118,35 @@ def in_box(z: jax.Array, lo: jax.Array, hi: jax.Array) -> jax.Array:
     return jnp.all((z >= lo) & (z <= hi), axis=-1)
 
 
-def assign(regions: Regions, z: jax.Array) -> jax.Array:
+def assign(regions: Regions, z: jax.Array, among: jax.Array | None = None) -> jax.Array:
     """Leaf slot (int32) for one latent point z (2,).
 
     A point inside one leaf goes there.  Leaves can overlap only where the two initial bounding boxes do;
     there the point goes to the leaf in which it is most central (smallest box-normalised L∞ distance to
     the centre).  A point outside every leaf goes to the nearest leaf box (Euclidean distance).
+    ``among``: (R,) bool, consider only these slots' leaves (e.g. ``subtree``'s).
     """
     out = box_distance(z[None], regions.lo, regions.hi)                      # (R,)
     centre = 0.5 * (regions.lo + regions.hi)
     half = jnp.maximum(0.5 * (regions.hi - regions.lo), 1e-9)
     central = jnp.max(jnp.abs(z[None] - centre) / half, axis=-1)            # ≤ 1 inside
     rank = jnp.where(out > 0, 2.0 + out, central)
-    return jnp.argmin(jnp.where(regions.leaf, rank, jnp.inf)).astype(jnp.int32)
+    leaf = regions.leaf if among is None else regions.leaf & among
+    return jnp.argmin(jnp.where(leaf, rank, jnp.inf)).astype(jnp.int32)
+
+
+def subtree(regions: Regions, node: jax.Array) -> jax.Array:
+    """(R,) bool: the slots in ``node``'s subtree, ``node`` included (walks every slot's parent chain)."""
+    slots = regions.parent.shape[0]
+
+    def up(_, carry):
+        inside, at = carry
+        at = jnp.where(at >= 0, regions.parent[jnp.maximum(at, 0)], -1)
+        return inside | (at == node), at
+
+    start = jnp.arange(slots, dtype=jnp.int32)
+    inside, _ = jax.lax.fori_loop(0, slots, up, (start == node, start))
+    return inside & regions.used
 
 
 # ---------------------------------------------------------------------------------------------------

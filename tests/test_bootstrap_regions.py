@@ -46,6 +46,27 @@ def test_assign_inside_and_nearest():
     np.testing.assert_array_equal(reg.members[1], [-1] * 6 + [3, 4])
 
 
+def test_subtree_and_assign_among_a_subtree():
+    """Slot 0 split into 2 (low x) and 3; 2 split into 4 and 5; slot 6 unused.  The two roots overlap at
+    x in [1, 2], where plain ``assign`` prefers root 1; restricted to 0's subtree the point stays there."""
+    reg = rg.make_regions(np.asarray([[0, 0], [1, 0]], np.float32), np.asarray([[2, 1], [3, 1]], np.float32),
+                          np.asarray([0, 1]), [np.arange(3), np.arange(3, 5)], 7, 8, 8)
+    lo = np.asarray([[0, 0], [1, 0], [0, 0], [1, 0], [0, 0], [0, 0.5], [0, 0]], np.float32)
+    hi = np.asarray([[2, 1], [3, 1], [1, 1], [2, 1], [1, 0.5], [1, 1], [0, 0]], np.float32)
+    reg = reg.replace(lo=jnp.asarray(lo), hi=jnp.asarray(hi),
+                      parent=jnp.asarray([-1, -1, 0, 0, 2, 2, -1], jnp.int32),
+                      used=jnp.asarray([1, 1, 1, 1, 1, 1, 0], bool), leaf=jnp.asarray([0, 1, 0, 1, 1, 1, 0], bool))
+    masks = jax.jit(jax.vmap(rg.subtree, in_axes=(None, 0)))(reg, jnp.arange(7))
+    want = np.zeros((7, 7), bool)
+    for node, members in {0: [0, 2, 3, 4, 5], 1: [1], 2: [2, 4, 5], 3: [3], 4: [4], 5: [5], 6: []}.items():
+        want[node, members] = True
+    np.testing.assert_array_equal(masks, want)
+    z = jnp.asarray([1.9, 0.2])                        # in 3 (child of 0) and deep inside root 1
+    assert int(rg.assign(reg, z)) == 1
+    assert int(jax.jit(rg.assign)(reg, z, masks[0])) == 3
+    assert int(rg.assign(reg, jnp.asarray([0.5, 0.7]), masks[2])) == 5
+
+
 def test_sample_in_box_inside_and_fallback():
     b = boot(0)
     lmap = rg.LatentMap(jnp.asarray(b.matrix), jnp.asarray(b.offset))

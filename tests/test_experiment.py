@@ -99,3 +99,49 @@ def test_sweep_cli_rejects_bad_input_in_one_line():
                            capture_output=True, text=True, timeout=60)
         assert p.returncode == 2 and p.stderr.startswith("error:") and "Traceback" not in p.stderr
         assert len(p.stderr.strip().splitlines()) == 1
+
+
+def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_result):
+    """K = 4 interactions per run per step from one LP snapshot: the fused scan and the host loop still
+    give identical decisions, every interaction has its record and hand row, and the groups are real (the
+    regions drawn within a group come from one snapshot, so K = 4 differs from K = 1)."""
+    import dataclasses
+
+    cfg = dataclasses.replace(CFG, batch=4)
+    scan = ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute))
+    host = ex.run_experiment(cfg, toy_world.HostToyWorld(ex.world_key(cfg)))
+    a, b = ex.run_arrays(scan), ex.run_arrays(host)
+    for k in a:
+        if a[k].dtype.kind == "f":
+            np.testing.assert_allclose(a[k], b[k], rtol=1e-5, atol=1e-6, err_msg=k)
+        else:
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    steps = cfg.n_interactions - cfg.n_bootstrap
+    assert scan.records.region.shape == (cfg.n_runs, steps)
+    assert host.phases["loop/ask"]["count"] == steps // 4          # one ask and one world call per group
+    assert np.all(np.asarray(scan.states.t) == cfg.n_interactions)  # memory time advanced per interaction
+    lp = scan.records.lp.reshape(cfg.n_runs, steps // 4, 4, 2)
+    np.testing.assert_array_equal(lp, np.broadcast_to(lp[:, :, :1], lp.shape))   # one snapshot per group
+    assert scan_result.records.region.shape == scan.records.region.shape
+    assert not np.array_equal(scan_result.records.region, scan.records.region)
+    assert np.all(np.isfinite(scan.hand_error)) and np.all(np.isfinite(scan.test_error))
+    # An action whose region split earlier in its group is credited to the child that holds it.
+    t0 = cfg.n_bootstrap
+    credited, drawn, valid = a["memory_region"][:, t0:], a["step_region"], a["memory_valid"][:, t0:]
+    moved = valid & (credited != drawn)
+    assert moved.any()
+    for run, slot, root in zip(np.nonzero(moved)[0], credited[moved], drawn[moved]):
+        while slot != root and slot >= 0:
+            slot = a["region_parent"][run, slot]
+        assert slot == root
+    k1 = ex.run_arrays(scan_result)
+    assert np.all((k1["memory_region"][:, t0:] == k1["step_region"])[k1["memory_valid"][:, t0:]])
+
+
+def test_batch_must_divide_every_stretch_between_boundaries():
+    import dataclasses
+
+    with pytest.raises(ValueError, match="--batch 3 must divide"):
+        dataclasses.replace(CFG, batch=3).validate()
+    with pytest.raises(ValueError, match="--batch must be ≥ 1"):
+        dataclasses.replace(CFG, batch=0).validate()

@@ -99,6 +99,7 @@ def _bad_inputs(tmp):
         ["--hand-interval", "-1"], ["--hand-steps", "0"], ["--checkpoint-every", "-5"], ["--split-threshold", "1"],
         ["--split-threshold", "100000"], ["--no-such-flag"], ["--grid", "epsilon"], ["--grid", "gamma=1,2"],
         ["--grid", "tau=2.5"], ["--grid", "epsilon=0.1 epsilon=0.2"], ["--grid", "epsilon=1.5"],
+        ["--batch", "0"], ["--batch", "7"],   # 7 divides neither the chunk (100) nor the hand interval (250)
         ["--config", os.path.join(tmp, "missing.json")],
         ["--config", write("bad.json", "{not json")],
         ["--config", write("list.json", "[1, 2]")],
