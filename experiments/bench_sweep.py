@@ -1,6 +1,7 @@
 """Targets T1–T4 of the speed-and-scale work, each measured in this run beside its target.
 
     python -m experiments.bench sweep [--targets T1,T2,T3,T4] [--json FILE] [--scale F] [--world robot|toy]
+        [--batch K]
 
 T1  the whole thesis sweep (3 strategies × 10 seeds × 3000 interactions, 500 bootstrap, hand models on,
     one interaction per run per step), compile included            — target ≤ 300 s on one GPU machine
@@ -13,6 +14,8 @@ T4  T1 on a CPU-only machine with the C engine                      — target �
 T1 and T4 are the same measurement: on a machine with a GPU it is reported as T1, on a CPU-only machine
 as T4.  T3 needs a GPU.  ``--scale F`` shrinks the interaction counts of T1/T2/T4 by F (bootstrap and loop
 alike; for trying the script, not for the table), ``--world toy`` runs them on the analytic toy world.
+``--batch K`` runs T1/T2/T4 with K interactions per run per loop step (``sweep --batch``); T1 and T4 ask
+for the exact one-at-a-time loop, so with K > 1 they are reported but never counted as met.
 """
 from __future__ import annotations
 
@@ -59,10 +62,14 @@ def parse_args(argv):
     p.add_argument("--scale", type=_scale, default=1.0, help="shrink interaction counts by this factor (default 1)")
     p.add_argument("--world", choices=("robot", "toy"), default="robot", help="world of T1/T2/T4 (default robot)")
     p.add_argument("--t3-batch", type=int, default=4096, help="batch width of T3 (default 4096)")
+    p.add_argument("--batch", type=int, default=1,
+                   help="interactions per run per loop step for T1/T2/T4 (sweep --batch; default 1, exact)")
     p.add_argument("--out", default=None, help="output directory of the T1/T4 sweep (default: a temporary one)")
     args = p.parse_args(argv)
     if args.json is not None and not args.json.parent.is_dir():
         p.error(f"--json {args.json}: directory {args.json.parent} does not exist")
+    if args.batch < 1:
+        p.error(f"--batch must be ≥ 1 (got {args.batch})")
     if not 1 <= args.t3_batch <= 65536:
         p.error(f"--t3-batch must be in [1, 65536] (got {args.t3_batch})")
     return args
@@ -90,7 +97,7 @@ def thesis_sweep(args) -> dict:
 
     boot = _scaled(500, args.scale, 20)
     out = args.out or tempfile.mkdtemp(prefix="bench-sweep-")
-    argv = ["--seeds", "10", "--out", out, "--world", args.world]
+    argv = ["--seeds", "10", "--out", out, "--world", args.world] + (["--batch", str(args.batch)] if args.batch > 1 else [])
     if args.scale != 1.0:
         argv += ["--bootstrap", str(boot), "--interactions", str(boot + _scaled(2500, args.scale, 10)),
                  "--test", str(_scaled(1000, args.scale, 20))]
@@ -105,7 +112,7 @@ def thesis_sweep(args) -> dict:
         config = json.load(f)
     return {"wall_s": wall, "runs": 10 * len(config["strategies"]), "interactions_per_run": config["interactions"],
             "loop_interactions_per_s": timing["interactions_per_s"], "devices": timing.get("devices", 1),
-            "hand_models": config["hand"] is not None, "out": out, "phases": timing.get("phases", {}),
+            "hand_models": config["hand"] is not None, "batch": args.batch, "out": out, "phases": timing.get("phases", {}),
             "command": "python -m experiments.sweep " + " ".join(argv)}
 
 
@@ -117,12 +124,14 @@ def grid_sweep(args) -> dict:
     boot = _scaled(500, args.scale, 20)
     grid = parse_grid(GRID)
     cfg = experiment.ExperimentConfig(n_seeds=10, strategies=("lppa",), n_interactions=boot + _scaled(300, args.scale, 10),
-                                      n_bootstrap=boot, n_test=_scaled(1000, args.scale, 20), grid=grid)
+                                      n_bootstrap=boot, n_test=_scaled(1000, args.scale, 20), grid=grid,
+                                      batch=args.batch).validate()
     t0 = time.perf_counter()
     result = experiment.run_experiment(cfg, _world(args.world), report=lambda line: None)
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "runs": cfg.n_runs, "grid_points": len(grid), "loop_interactions_per_run":
             cfg.n_interactions - cfg.n_bootstrap, "devices": result.n_devices, "hand_models": cfg.hand is not None,
+            "batch": cfg.batch,
             "loop_interactions_per_s": cfg.n_runs * (cfg.n_interactions - cfg.n_bootstrap) / result.loop_s,
             "phases": result.phases}
 
@@ -189,7 +198,7 @@ def _run(args) -> int:
                     print(f"{name}: the thesis sweep …", flush=True)
                     measured_sweep = thesis_sweep(args)
                 row.update(measured_sweep, value=measured_sweep["wall_s"], unit="s",
-                           met=measured_sweep["wall_s"] <= TARGETS[name] and args.scale == 1.0)
+                           met=measured_sweep["wall_s"] <= TARGETS[name] and args.scale == 1.0 and args.batch == 1)
         elif name == "T2":
             print("T2: the 1000-run grid sweep …", flush=True)
             r = grid_sweep(args)
@@ -234,7 +243,8 @@ def table(rows: list[dict]) -> str:
             value = f"{r['value']:.2f} ×"
         else:
             detail = (f"{r['runs']} runs, {r['loop_interactions_per_s']:.0f} loop interactions/s, "
-                      f"{r['devices']} device(s), hand models {'on' if r['hand_models'] else 'off'}")
+                      f"{r['devices']} device(s), hand models {'on' if r['hand_models'] else 'off'}"
+                      + (f", {r['batch']} interactions per run per step" if r.get("batch", 1) > 1 else ""))
             value = f"{r['value']:.0f} s"
         lines.append(f"| {r['target']} | {goal} | {value} | {'yes' if r['met'] else 'no'} | {detail} |")
     return "\n".join(lines)

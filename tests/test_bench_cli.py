@@ -23,11 +23,13 @@ def test_bench_table_formats_a_measured_row():
            "loop_interactions_per_s": 40.0, "devices": 1, "hand_models": True}
     assert bench_sweep.table([row]).splitlines()[-1] == (
         "| T4 | ≤ 1800 s | 2000 s | no | 30 runs, 40 loop interactions/s, 1 device(s), hand models on |")
+    assert bench_sweep.table([dict(row, batch=10)]).splitlines()[-1].endswith(
+        "hand models on, 10 interactions per run per step |")
 
 
 def test_bench_errors_are_one_line():
     for args in (["nope"], ["sweep", "--targets", "T9"], ["sweep", "--scale", "2"], ["sweep", "--json", "/no/dir/x.json"],
-                 ["world", "--sizes", "0"]):
+                 ["sweep", "--batch", "0"], ["world", "--sizes", "0"]):
         p = subprocess.run([sys.executable, "-m", "experiments.bench", *args], capture_output=True, text=True, timeout=120)
         assert p.returncode == 2, (args, p.stderr)
         err = [line for line in p.stderr.strip().splitlines() if not line.startswith("Failed to import")]
