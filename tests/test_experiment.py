@@ -101,7 +101,7 @@ def test_sweep_cli_rejects_bad_input_in_one_line():
         assert len(p.stderr.strip().splitlines()) == 1
 
 
-def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_result):
+def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_result, tmp_path):
     """K = 4 interactions per run per step from one LP snapshot: the fused scan and the host loop still
     give identical decisions, every interaction has its record and hand row, and the groups are real (the
     regions drawn within a group come from one snapshot, so K = 4 differs from K = 1)."""
@@ -136,6 +136,22 @@ def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_resu
         assert slot == root
     k1 = ex.run_arrays(scan_result)
     assert np.all((k1["memory_region"][:, t0:] == k1["step_region"])[k1["memory_valid"][:, t0:]])
+
+    # Killed after the first chunk and resumed: the host world continues at the right call (one per group).
+    class Killed(Exception):
+        pass
+
+    def kill(done):
+        if done >= 40:
+            raise Killed
+
+    ckpt = dataclasses.replace(cfg, checkpoint_every=40)
+    with pytest.raises(Killed):
+        ex.run_experiment(ckpt, toy_world.HostToyWorld(ex.world_key(cfg)), progress=kill, checkpoint_dir=str(tmp_path))
+    resumed = ex.run_arrays(ex.run_experiment(ckpt, toy_world.HostToyWorld(ex.world_key(cfg)),
+                                              checkpoint_dir=str(tmp_path), resume=True, report=lambda line: None))
+    for k in b:
+        np.testing.assert_array_equal(resumed[k], b[k], err_msg=k)
 
 
 def test_batch_must_divide_every_stretch_between_boundaries():
