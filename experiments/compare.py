@@ -1,0 +1,104 @@
+"""Two sweep directories side by side: each thesis claim's verdict, and the numbers behind the headline.
+
+    python -m experiments.compare DIR_A DIR_B [--out FILE.md]
+
+For asking whether a change of configuration (``--batch K``, a new engine, another seed range) changes the
+findings: one row per claim of ``verdicts.json`` (A's verdict, B's, and whether they differ), then the final
+generalisation error, the number of leaves and the final grasp share of every strategy (mean ± std over
+seeds, from ``summary.json``), and the configurations' differing options (``config.json`` ``args``).
+Reads the files only; run ``python -m experiments.plot DIR`` first for a directory without verdicts.json.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from experiments.cli import OneLineParser
+
+IGNORED_ARGS = ("out",)   # options that name where a sweep went, not what it computed
+
+
+def _read(run_dir: Path, name: str) -> dict:
+    path = run_dir / name
+    if not path.is_file():
+        hint = " (draw it with python -m experiments.plot DIR)" if name == "verdicts.json" else ""
+        raise FileNotFoundError(f"{path}: no such file{hint}")
+    try:
+        return json.loads(path.read_text())
+    except ValueError as err:
+        raise ValueError(f"{path}: not valid JSON ({str(err).splitlines()[0]})") from None
+
+
+def load(run_dir: str) -> dict:
+    d = Path(run_dir)
+    if not d.is_dir():
+        raise FileNotFoundError(f"{d}: no such sweep directory")
+    return {"verdicts": _read(d, "verdicts.json"), "summary": _read(d, "summary.json"),
+            "args": _read(d, "config.json").get("args", {})}
+
+
+def _mean_std(values) -> str:
+    import numpy as np
+
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    return "—" if v.size == 0 else f"{v.mean():.3g} ± {v.std():.2g}"
+
+
+def headline(summary: dict) -> dict[str, tuple[str, str, str]]:
+    """Per strategy: (final test error, leaves, final grasp share), each mean ± std over seeds."""
+    out = {}
+    for name, st in summary["strategies"].items():
+        error = [seed[-1] for seed in st["test_error"]["per_seed"]]
+        share = st["family_share"]
+        out[name] = (_mean_std(error), _mean_std(st["counts"]["leaves"]),
+                     f"{share['grasp'][-1]:.2f} ± {share['grasp_std'][-1]:.2f}")
+    return out
+
+
+def compare(a: dict, b: dict, names: tuple[str, str]) -> tuple[str, int]:
+    """(markdown, number of claims whose verdict differs); ``names``: how A and B are introduced."""
+    na, nb = "A", "B"
+    lines = [f"A = {names[0]}, B = {names[1]}", "", "| claim | A | B | same |", "| --- | --- | --- | --- |"]
+    changed = 0
+    for claim in sorted(set(a["verdicts"]) | set(b["verdicts"])):
+        va = a["verdicts"].get(claim, {}).get("verdict", "—")
+        vb = b["verdicts"].get(claim, {}).get("verdict", "—")
+        changed += va != vb
+        lines.append(f"| {claim} | {va} | {vb} | {'yes' if va == vb else '**no**'} |")
+    lines += ["", f"| strategy | final test error ({na}) | ({nb}) | leaves ({na}) | ({nb}) | grasp share ({na}) | ({nb}) |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
+    ha, hb = headline(a["summary"]), headline(b["summary"])
+    for name in sorted(set(ha) | set(hb)):
+        ra, rb = ha.get(name, ("—",) * 3), hb.get(name, ("—",) * 3)
+        lines.append(f"| {name} | {ra[0]} | {rb[0]} | {ra[1]} | {rb[1]} | {ra[2]} | {rb[2]} |")
+    keys = sorted((set(a["args"]) | set(b["args"])) - set(IGNORED_ARGS))
+    diff = [f"{k}: {a['args'].get(k)} → {b['args'].get(k)}" for k in keys if a["args"].get(k) != b["args"].get(k)]
+    lines += ["", "options that differ: " + ("; ".join(diff) if diff else "none"),
+              f"verdicts that differ: {changed} of {len(set(a['verdicts']) | set(b['verdicts']))}"]
+    return "\n".join(lines), changed
+
+
+def main(argv=None) -> int:
+    p = OneLineParser(prog="python -m experiments.compare", description=__doc__,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("a", help="first sweep directory (e.g. the reference, --batch 1)")
+    p.add_argument("b", help="second sweep directory")
+    p.add_argument("--out", type=Path, default=None, help="also write the tables to this markdown file")
+    args = p.parse_args(sys.argv[1:] if argv is None else argv)
+    try:
+        a, b = load(args.a), load(args.b)
+    except (FileNotFoundError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    text, _ = compare(a, b, (args.a, args.b))
+    print(text)
+    if args.out is not None:
+        args.out.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,41 @@
+"""experiments.compare: two sweep directories' verdicts and headline numbers side by side (on the committed
+10-seed robot results and an edited copy of them)."""
+import json
+import shutil
+from pathlib import Path
+
+from experiments import compare
+
+RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "robot-seeds10"
+
+
+def test_identical_directories_agree_and_a_changed_verdict_is_flagged(tmp_path, capsys):
+    other = tmp_path / "k10"
+    other.mkdir()
+    for name in ("verdicts.json", "summary.json", "config.json"):
+        shutil.copy(RESULTS / name, other / name)
+    verdicts = json.loads((other / "verdicts.json").read_text())
+    verdicts["9.4"]["verdict"] = "reproduced"
+    (other / "verdicts.json").write_text(json.dumps(verdicts))
+    config = json.loads((other / "config.json").read_text())
+    config["args"]["batch"] = 10
+    (other / "config.json").write_text(json.dumps(config))
+
+    same, n_same = compare.compare(compare.load(RESULTS), compare.load(RESULTS), ("a", "a"))
+    assert n_same == 0 and "options that differ: none" in same
+    assert compare.main([str(RESULTS), str(other), "--out", str(tmp_path / "c.md")]) == 0
+    text = capsys.readouterr().out
+    assert "| 9.4 | not reproduced | reproduced | **no** |" in text
+    assert "batch: None → 10" in text and f"verdicts that differ: 1 of {len(verdicts)}" in text
+    final = json.loads((RESULTS / "summary.json").read_text())["strategies"]["lppa"]["test_error"]["mean"][-1]
+    assert f"| lppa | {final:.3g} ± " in text
+    assert (tmp_path / "c.md").read_text().strip() == text.strip()
+
+
+def test_missing_inputs_are_one_line_errors(tmp_path, capsys):
+    assert compare.main([str(RESULTS), str(tmp_path / "nowhere")]) == 2
+    (tmp_path / "empty").mkdir()
+    assert compare.main([str(RESULTS), str(tmp_path / "empty")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].startswith("error:") and "no such sweep directory" in err[0]
+    assert err[1].startswith("error:") and "verdicts.json: no such file" in err[1]
