@@ -74,8 +74,11 @@ def compare(a: dict, b: dict, names: tuple[str, str]) -> tuple[str, int]:
     for name in sorted(set(ha) | set(hb)):
         ra, rb = ha.get(name, ("—",) * 3), hb.get(name, ("—",) * 3)
         lines.append(f"| {name} | {ra[0]} | {rb[0]} | {ra[1]} | {rb[1]} | {ra[2]} | {rb[2]} |")
+    from experiments.sweep import OPTIONS   # an option a sweep's config.json predates had its default
+
     keys = sorted((set(a["args"]) | set(b["args"])) - set(IGNORED_ARGS))
-    diff = [f"{k}: {a['args'].get(k)} → {b['args'].get(k)}" for k in keys if a["args"].get(k) != b["args"].get(k)]
+    arg = lambda run, k: run["args"].get(k, OPTIONS.get(k, (None,))[0])
+    diff = [f"{k}: {arg(a, k)} → {arg(b, k)}" for k in keys if arg(a, k) != arg(b, k)]
     lines += ["", "options that differ: " + ("; ".join(diff) if diff else "none"),
               f"verdicts that differ: {changed} of {len(set(a['verdicts']) | set(b['verdicts']))}"]
     return "\n".join(lines), changed

@@ -26,7 +26,7 @@ def test_identical_directories_agree_and_a_changed_verdict_is_flagged(tmp_path, 
     assert compare.main([str(RESULTS), str(other), "--out", str(tmp_path / "c.md")]) == 0
     text = capsys.readouterr().out
     assert "| 9.4 | not reproduced | reproduced | **no** |" in text
-    assert "batch: None → 10" in text and f"verdicts that differ: 1 of {len(verdicts)}" in text
+    assert "batch: 1 → 10" in text and f"verdicts that differ: 1 of {len(verdicts)}" in text
     final = json.loads((RESULTS / "summary.json").read_text())["strategies"]["lppa"]["test_error"]["mean"][-1]
     assert f"| lppa | {final:.3g} ± " in text
     assert (tmp_path / "c.md").read_text().strip() == text.strip()
