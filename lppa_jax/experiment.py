@@ -26,7 +26,8 @@ S + 1 + j the j-th loop step.  A pure world gets ``fold_in(world_key, call)`` as
 the same learner state (keys folded with t, t + 1, …, t + K − 1, as K single steps would use), the world
 runs all R·K of them in one call, and the K outcomes are told in order, so memory time, hand rows and
 records stay per interaction.  An action whose region was split by an earlier outcome of its group is
-credited to the leaf that now contains it.  K = 1 is the one-at-a-time loop, unchanged.
+credited to the leaf of that region's subtree that now contains it.  K = 1 is the one-at-a-time loop,
+unchanged.
 """
 from __future__ import annotations
 
