@@ -97,7 +97,9 @@ def thesis_sweep(args) -> dict:
 
     boot = _scaled(500, args.scale, 20)
     out = args.out or tempfile.mkdtemp(prefix="bench-sweep-")
-    argv = ["--seeds", "10", "--out", out, "--world", args.world] + (["--batch", str(args.batch)] if args.batch > 1 else [])
+    argv = ["--seeds", "10", "--out", out, "--world", args.world]
+    if args.batch > 1:
+        argv += ["--batch", str(args.batch)]
     if args.scale != 1.0:
         argv += ["--bootstrap", str(boot), "--interactions", str(boot + _scaled(2500, args.scale, 10)),
                  "--test", str(_scaled(1000, args.scale, 20))]
@@ -112,7 +114,8 @@ def thesis_sweep(args) -> dict:
         config = json.load(f)
     return {"wall_s": wall, "runs": 10 * len(config["strategies"]), "interactions_per_run": config["interactions"],
             "loop_interactions_per_s": timing["interactions_per_s"], "devices": timing.get("devices", 1),
-            "hand_models": config["hand"] is not None, "batch": args.batch, "out": out, "phases": timing.get("phases", {}),
+            "hand_models": config["hand"] is not None, "batch": args.batch, "out": out,
+            "phases": timing.get("phases", {}),
             "command": "python -m experiments.sweep " + " ".join(argv)}
 
 

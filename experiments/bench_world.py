@@ -59,7 +59,7 @@ def plans_for(n: int, config=None):
 
     from lppa_jax.world import DEFAULT
     from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.execute import plan_batch, plan_device, plan_width
+    from lppa_jax.world.execute import plan_batch
 
     config = config or DEFAULT
     return plan_batch(sample_actions(jax.random.key(n), n, config), config)
@@ -131,7 +131,6 @@ def time_plans(widths, repeats: int = 20) -> list[dict]:
     rows = []
     for n in widths:
         actions = np.asarray(sample_actions(jax.random.key(n), n, DEFAULT), np.float32)
-        choice = "host cpu" if plan_device(DEFAULT, plan_width(n)) is not None else "default"
         for name, device in devices:
             t0 = time.perf_counter()
             np.asarray(plan_batch(actions, DEFAULT, device).arm)
@@ -143,9 +142,13 @@ def time_plans(widths, repeats: int = 20) -> list[dict]:
                 times.append(time.perf_counter() - t0)
             where = jax.devices()[0].platform if device is None else "cpu"
             rows.append({"width": n, "device": f"{name} ({where})", "first_s": first,
-                         "median_ms": 1e3 * float(np.median(times)), "runtime_choice": name == choice})
-            print(f"  IK plans, width {n} on {name} ({where}): first call {first:.1f} s, "
-                  f"then {rows[-1]['median_ms']:.1f} ms (median of {repeats})"
+                         "median_ms": 1e3 * float(np.median(times))})
+        # After the timings, so that each device's first call above still includes its compile.
+        choice = "host cpu" if plan_device(DEFAULT, plan_width(n)) is not None else "default"
+        for row, (name, _) in zip(rows[-len(devices):], devices):
+            row["runtime_choice"] = name == choice
+            print(f"  IK plans, width {n} on {row['device']}: first call {row['first_s']:.1f} s, "
+                  f"then {row['median_ms']:.1f} ms (median of {repeats})"
                   + ("; the sweep plans here" if name == choice else ""), flush=True)
     return rows
 

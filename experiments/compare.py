@@ -16,6 +16,7 @@ import sys
 from pathlib import Path
 
 from experiments.cli import OneLineParser
+from experiments.sweep import OPTIONS
 
 IGNORED_ARGS = ("out",)   # options that name where a sweep went, not what it computed
 
@@ -60,7 +61,6 @@ def headline(summary: dict) -> dict[str, tuple[str, str, str]]:
 
 def compare(a: dict, b: dict, names: tuple[str, str]) -> tuple[str, int]:
     """(markdown, number of claims whose verdict differs); ``names``: how A and B are introduced."""
-    na, nb = "A", "B"
     lines = [f"A = {names[0]}, B = {names[1]}", "", "| claim | A | B | same |", "| --- | --- | --- | --- |"]
     changed = 0
     for claim in sorted(set(a["verdicts"]) | set(b["verdicts"])):
@@ -68,16 +68,14 @@ def compare(a: dict, b: dict, names: tuple[str, str]) -> tuple[str, int]:
         vb = b["verdicts"].get(claim, {}).get("verdict", "—")
         changed += va != vb
         lines.append(f"| {claim} | {va} | {vb} | {'yes' if va == vb else '**no**'} |")
-    lines += ["", f"| strategy | final test error ({na}) | ({nb}) | leaves ({na}) | ({nb}) | grasp share ({na}) | ({nb}) |",
+    lines += ["", "| strategy | final test error (A) | (B) | leaves (A) | (B) | grasp share (A) | (B) |",
               "| --- | --- | --- | --- | --- | --- | --- |"]
     ha, hb = headline(a["summary"]), headline(b["summary"])
     for name in sorted(set(ha) | set(hb)):
         ra, rb = ha.get(name, ("—",) * 3), hb.get(name, ("—",) * 3)
         lines.append(f"| {name} | {ra[0]} | {rb[0]} | {ra[1]} | {rb[1]} | {ra[2]} | {rb[2]} |")
-    from experiments.sweep import OPTIONS   # an option a sweep's config.json predates had its default
-
     keys = sorted((set(a["args"]) | set(b["args"])) - set(IGNORED_ARGS))
-    arg = lambda run, k: run["args"].get(k, OPTIONS.get(k, (None,))[0])
+    arg = lambda run, k: run["args"].get(k, OPTIONS.get(k, (None,))[0])   # absent: predates the option
     diff = [f"{k}: {arg(a, k)} → {arg(b, k)}" for k in keys if arg(a, k) != arg(b, k)]
     lines += ["", "options that differ: " + ("; ".join(diff) if diff else "none"),
               f"verdicts that differ: {changed} of {len(set(a['verdicts']) | set(b['verdicts']))}"]

@@ -139,8 +139,7 @@ def validate(args) -> list[str]:
     if len(set(strategies)) != len(strategies):
         raise UsageError(f"--strategies: duplicates in {args.strategies}")
     lower = {"seeds": 1, "bootstrap": 10, "test": 1, "chunk": 1, "seed": 0, "hand_interval": 0, "hand_steps": 1,
-             "hand_hidden": 1, "checkpoint_every": 0,
-             "batch": 1}
+             "hand_hidden": 1, "checkpoint_every": 0, "batch": 1}
     for name, low in lower.items():
         if getattr(args, name) < low:
             raise UsageError(f"{_flag(name)} must be ≥ {low} (got {getattr(args, name)})")
