@@ -47,7 +47,7 @@
     <camera name="overview" pos="1.9 -1.4 1.2" xyaxes="0.6 0.8 0 -0.35 0.26 0.9"/>
     <geom name="table" type="plane" size="1.5 1.5 0.02" material="table"/>
 
-    <body name="object" pos="0.65 0 0.06">
+    <body name="object" pos="0.68 0 0.06">
       <freejoint name="object"/>
       <geom name="object" type="cylinder" size="0.035 0.06" mass="0.3" rgba="0.85 0.2 0.15 1"/>
     </body>

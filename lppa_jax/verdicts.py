@@ -38,7 +38,7 @@ LATE_FRAC = 0.8                    # last 20 % of the loop: t ∈ [2500, 3000)
 RATIO_TARGET, RATIO_FACTOR = 2.0, 1.5   # "push ≈ 2 × grasp": ratio within a factor 1.5 of 2 → [1.33, 3]
 MEET_REL_GAP = 0.25                # hand errors "meet": |push − grasp| / mean(push, grasp) < 25 %
 FAR_SIDE_RATIO = 0.5               # "die out": late far-side share below half the uniform (bootstrap) share
-DEFAULT_OBJECT_XY = (0.65, 0.0)    # lppa_jax.world.config.WorldConfig.object_xy; robot base at the origin
+DEFAULT_OBJECT_XY = (0.68, 0.0)    # lppa_jax.world.config.WorldConfig.object_xy; robot base at the origin
 
 
 @dataclasses.dataclass(frozen=True)

@@ -17,7 +17,9 @@ FEATURE_DIM = 6  # (x, y, z, cos θ, sin θ, ϑ): the linear-model representatio
 
 
 def sample_actions(key: jax.Array, n: int, config: WorldConfig = DEFAULT) -> jax.Array:
-    """n uniform actions (n, 5) per §7.2: P uniform on the lateral surface of the approach cylinder."""
+    """n actions (n, 5) per §7.2: P uniform on the lateral surface of the approach cylinder, ϑ uniform
+    in [0, 5], θ uniform in [−π, π] (``config.theta_concentration`` = 0) or drawn around facing the
+    motion (> 0, see ``palm_offset``)."""
     key_az, key_h, key_theta, key_ap = jax.random.split(key, 4)
     azimuth = jax.random.uniform(key_az, (n,), minval=-jnp.pi, maxval=jnp.pi)
     height = config.approach_band_bottom + config.approach_band_height * jax.random.uniform(key_h, (n,))
@@ -27,9 +29,31 @@ def sample_actions(key: jax.Array, n: int, config: WorldConfig = DEFAULT) -> jax
         axis=-1,
     )
     vector = jnp.asarray([cx, cy, cz]) - approach
-    theta = jax.random.uniform(key_theta, (n, 1), minval=-jnp.pi, maxval=jnp.pi)
+    theta = wrap_angle(jnp.arctan2(vector[:, 1], vector[:, 0])
+                       + palm_offset(key_theta, n, config.theta_concentration))[:, None]
     aperture = jax.random.uniform(key_ap, (n, 1), minval=0.0, maxval=APERTURE_MAX)
     return jnp.concatenate([vector, theta, aperture], axis=-1).astype(jnp.float32)
+
+
+def wrap_angle(angle: jax.Array) -> jax.Array:
+    """Angle(s) wrapped into [−π, π)."""
+    return (angle + jnp.pi) % (2 * jnp.pi) - jnp.pi
+
+
+def palm_offset(key: jax.Array, n: int, concentration) -> jax.Array:
+    """n angles of the palm normal to the direction of motion, from a wrapped Cauchy distribution of
+    concentration ρ (inverse-CDF, closed form): density (1 − ρ²) / (2π (1 + ρ² − 2ρ cos φ)) on the whole
+    circle.  ρ = 0 is uniform, so θ = heading + offset is uniform in [−π, π] as in §7.2, bit for bit
+    in distribution; ρ → 1 concentrates the palm on facing the motion."""
+    u = jax.random.uniform(key, (n,), minval=-0.5, maxval=0.5)
+    rho = jnp.asarray(concentration, jnp.float32)
+    return 2.0 * jnp.arctan((1.0 - rho) / (1.0 + rho) * jnp.tan(jnp.pi * u))
+
+
+def palm_offset_mass(concentration: float, half_width: float) -> float:
+    """P(|offset| ≤ half_width) under ``palm_offset``'s distribution (radians; for reports)."""
+    rho = float(concentration)
+    return float(2.0 / np.pi * np.arctan((1 + rho) / (1 - rho) * np.tan(half_width / 2)))
 
 
 def approach_position(action: jax.Array, config: WorldConfig = DEFAULT) -> jax.Array:

@@ -8,6 +8,8 @@ from __future__ import annotations
 import dataclasses
 import math
 
+REFLEX_TRIGGERS = ("gripper", "inner")
+
 
 @dataclasses.dataclass(frozen=True)
 class WorldConfig:
@@ -15,10 +17,25 @@ class WorldConfig:
     object_radius: float = 0.035          # m; the gripper (15.5 cm max opening) encloses it
     object_height: float = 0.12           # m
     object_mass: float = 0.3              # kg
-    object_xy: tuple[float, float] = (0.65, 0.0)  # m, in front of the robot base (base at origin, facing +x)
-    object_friction: float = 1.0          # rubber-padded fingertips on a plastic/cardboard cylinder
+    object_xy: tuple[float, float] = (0.68, 0.0)  # m, in front of the robot base (base at origin, facing +x);
+                                          # the x of the 1 cm grid 0.65–0.69 that keeps most uniform
+                                          # approach positions in reach (99.6 %, docs/DESIGN.md)
+
+    # --- contacts: every object contact is an explicit <pair>, and a pair inherits nothing from the
+    # MJCF's default classes, so scene.py writes these into every pair (tests read them back) -------
+    object_friction: float = 1.0          # robot (fingers, palm, wrist, forearm) on the object: sliding
+    table_friction: float = 1.0           # object on the table: sliding
+    torsional_friction: float = 0.005     # m (both pairs)
+    rolling_friction: float = 0.0001      # m (both pairs)
+    contact_timeconst: float = 0.005      # s: solref[0]; MuJoCo floors it at 2 × timestep
+    contact_dampratio: float = 1.0        # solref[1]
+    contact_solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.001, 0.5, 2.0)
 
     # --- action sampling (§7.2) ------------------------------------------------------------------
+    # θ relative to facing the motion: 0 draws θ uniform in [−π, π] (the thesis's literal sampling);
+    # ρ ∈ (0, 1) draws the palm's angle to the direction of motion from a wrapped Cauchy of
+    # concentration ρ (support still the whole circle).  A declared departure (docs/DESIGN.md).
+    theta_concentration: float = 0.0
     approach_radius: float = 0.30         # m, imaginary cylinder around the object's axis
     approach_band_bottom: float = 0.05    # m above the table
     approach_band_height: float = 0.05    # m
@@ -45,6 +62,10 @@ class WorldConfig:
     finger_kp: float = 15.0               # N·m/rad
     finger_damping: float = 0.3
     finger_force_limit: float = 3.0       # N·m per joint ≈ 60 N at a 5 cm lever
+    # The gripper geoms whose contact with the object fires the grasp reflex (§7.1: "the time of contact
+    # of the gripper with the object"): "gripper" = palm and all nine phalanges; "inner" = palm and the
+    # proximal and middle phalanges (the surfaces that face an object inside the hand).
+    reflex_trigger: str = "gripper"
 
     # --- inverse kinematics -------------------------------------------------------------------------
     ik_iterations: int = 20           # 20, 25, 30 reach the same targets (15 loses 0.2 %)
@@ -82,6 +103,16 @@ class WorldConfig:
              and sum(self.segment_waypoints) == 60, "three positive counts summing to 60 (§7.2)"),
             ("finger_close_speed", 0.05 <= self.finger_close_speed <= 20, "in [0.05, 20] rad/s"),
             ("ik_iterations", 1 <= self.ik_iterations <= 1000, "in [1, 1000]"),
+            ("object_friction", 0.05 <= self.object_friction <= 3.0, "in [0.05, 3]"),
+            ("table_friction", 0.05 <= self.table_friction <= 3.0, "in [0.05, 3]"),
+            ("contact_timeconst", 2 * self.timestep <= self.contact_timeconst <= 0.1,
+             f"in [2 × timestep = {2 * self.timestep}, 0.1] s (MuJoCo would silently raise a smaller one)"),
+            ("contact_dampratio", 0.1 <= self.contact_dampratio <= 10.0, "in [0.1, 10]"),
+            ("contact_solimp", len(self.contact_solimp) == 5 and 0 < self.contact_solimp[0] <= self.contact_solimp[1] < 1,
+             "five numbers (dmin, dmax, width, midpoint, power) with 0 < dmin ≤ dmax < 1"),
+            ("theta_concentration", 0.0 <= self.theta_concentration < 1.0, "in [0, 1)"),
+            ("finger_force_limit", 0.05 <= self.finger_force_limit <= 20.0, "in [0.05, 20] N·m"),
+            ("reflex_trigger", self.reflex_trigger in REFLEX_TRIGGERS, f"one of {', '.join(REFLEX_TRIGGERS)}"),
         ]
         for name, ok, allowed in checks:
             if not ok:
@@ -92,3 +123,12 @@ class WorldConfig:
 
 
 DEFAULT = WorldConfig()
+
+# The world built from datasheet values alone (the Robotiq 3-Finger's speed and force, a plastic can on a
+# table, stiff contacts) with θ as §7.2 draws it: the starting point of the calibration
+# (experiments/calibrate.py) and the named world "robot-datasheet".
+DATASHEET = WorldConfig(
+    object_xy=(0.68, 0.0), object_radius=0.035, object_height=0.12, object_mass=0.3, object_friction=1.0, table_friction=1.0,
+    contact_timeconst=0.005, finger_close_speed=1.0, finger_force_limit=3.0, reflex_trigger="gripper",
+    reflex_pause_periods=20, theta_concentration=0.0,
+)

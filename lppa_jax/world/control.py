@@ -2,7 +2,8 @@
 
 Functions take an array namespace ``xp`` (numpy for the C engine, jax.numpy for MJX) so that the two
 engines run literally the same arithmetic.  Control is updated once per waypoint period (``substeps``
-physics steps); the grasp reflex is evaluated at those same instants.
+physics steps); the grasp reflex is evaluated at those same instants, on the touches seen at any physics
+step of the period before (each engine or-s its contacts over the period's steps).
 """
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ import numpy as np
 
 from typing import NamedTuple
 
-from lppa_jax.world.trajectory import FINGER_CLOSED, FINGER_OPEN
+from lppa_jax.world.gripper import FINGER_CLOSED, FINGER_OPEN
 
 CLOSED_FINGERS = np.tile(np.asarray(FINGER_CLOSED, dtype=np.float64), 3)
 OPEN_FINGERS = np.tile(np.asarray(FINGER_OPEN, dtype=np.float64), 3)
@@ -63,7 +64,8 @@ def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_
     """One control update at the start of period ``i`` (SPEC §2), for one interaction (MJX, vmapped) or a
     batch (the C engine: state fields, touches and ``record`` with a leading batch axis, arm (B, 60, 6)).
 
-    The reflex fires at the first gripper–object contact seen at a control instant: the fingers then
+    The reflex fires at the first control instant after a gripper–object contact at any physics step
+    (``grip_touch``: touched during the last period; latency ≤ one period): the fingers then
     close at the gripper's speed and the arm holds its last target for ``reflex_pause_periods`` before
     moving on through the remaining waypoints to the final position.  Returns the new state, the arm
     target (6,), and the waypoint index whose measured tool position is recorded after this period

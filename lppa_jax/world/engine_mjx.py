@@ -15,7 +15,7 @@ from mujoco import mjx
 
 from lppa_jax.world import control
 from lppa_jax.world.config import WorldConfig
-from lppa_jax.world.scene import GRIPPER_GEOMS, ROBOT_GEOMS, build_scene
+from lppa_jax.world.scene import REFLEX_GEOMS, ROBOT_GEOMS, build_scene
 
 
 def warp_available() -> bool:
@@ -50,7 +50,7 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
     """
     scene = build_scene(config)
     mx = mjx.put_model(scene.model, impl=impl)
-    grip_np, robot_np = control.contact_matrices(scene.model, GRIPPER_GEOMS, ROBOT_GEOMS)
+    grip_np, robot_np = control.contact_matrices(scene.model, REFLEX_GEOMS[config.reflex_trigger], ROBOT_GEOMS)
     grip_table, robot_table = jnp.asarray(grip_np), jnp.asarray(robot_np)
     data = mujoco.MjData(scene.model)
     data.qpos[:] = scene.qpos0
@@ -68,26 +68,34 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
         state = control.initial_period_state(jnp, dtype)
         d = d0.replace(ctrl=d0.ctrl.at[:6].set(arm[0]))
 
+        def touches(d):
+            c = _contacts(d)
+            return (control.touching(jnp, grip_table, c.geom, c.dist),
+                    control.touching(jnp, robot_table, c.geom, c.dist))
+
         def substep(_, carry):
-            d, niter = carry
+            # The reflex sees every physics step: touches are or-ed over the period (as the C engine's
+            # per-step contact sensors) and read at the next control instant.
+            d, niter, grip, robot = carry
             d = mjx.step(mx, d)
-            return d, (jnp.maximum(niter, _solver_niter(d)) if impl == "warp" else niter)
+            g, r = touches(d)
+            niter = jnp.maximum(niter, _solver_niter(d)) if impl == "warp" else niter
+            return d, niter, grip | g, robot | r
 
         def period(carry, i):
-            d, state, hand, niter = carry
-            c = _contacts(d)
-            grip = control.touching(jnp, grip_table, c.geom, c.dist)
-            robot = control.touching(jnp, robot_table, c.geom, c.dist)
+            d, state, hand, niter, grip, robot = carry
             state, target, record = control.period_control(jnp, i, state, arm, pre_shape, grip, robot, config)
             d = d.replace(ctrl=jnp.concatenate([target, state.fingers]))
-            d, niter = jax.lax.fori_loop(0, config.substeps, substep, (d, niter))
+            no = jnp.zeros((), bool)
+            d, niter, grip, robot = jax.lax.fori_loop(0, config.substeps, substep, (d, niter, no, no))
             slot = jnp.maximum(record, 0)
             hand = hand.at[slot].set(jnp.where(record >= 0, d.site_xpos[tool], hand[slot]))
-            return (d, state, hand, niter), None
+            return (d, state, hand, niter, grip, robot), None
 
         hand0 = jnp.zeros((n_wp, 3), dtype)
-        carry = (d, state, hand0, jnp.full((), -1, jnp.int32))
-        (d, state, hand, niter), _ = jax.lax.scan(period, carry, jnp.arange(config.n_periods))
+        grip0, robot0 = touches(d)
+        carry = (d, state, hand0, jnp.full((), -1, jnp.int32), grip0, robot0)
+        (d, state, hand, niter, _, _), _ = jax.lax.scan(period, carry, jnp.arange(config.n_periods))
         obj0 = jnp.asarray(scene.qpos0[scene.object_qpos], dtype)
         ok = control.stable(jnp, d.qpos, d.qvel, obj0, scene.object_qpos)
         return {

@@ -4,11 +4,11 @@ Each control period is one ``mujoco.rollout`` call: the C thread pool steps ever
 batch ``substeps`` times (no Python, no GIL), and between periods the control law of ``control.py`` runs
 once, vectorised over the batch, in numpy.  The batch is split into lanes (two by default), each a Python
 thread with its own rollout pool of ``nthread / lanes`` threads: while one lane's Python runs its control
-law, the other's physics keeps the cores busy.  The reflex reads contact sensors (one per object contact
-pair, "found") and the hand position a ``framepos`` sensor of the tool site; both are evaluated in the
-last physics step of the period, which is what ``mjData.contact`` / ``site_xpos`` hold after
-``mj_step`` and what the MJX engine reads.  The sensors are added to a copy of the model; they do not
-change the dynamics.  This is the CPU path and, on a GPU host, the engine of narrow batches (SPEC §11).
+law, the other's physics keeps the cores busy.  The reflex reads contact sensors (one per robot geom
+against the object, "found") at *every* physics step of the period — rollout returns the sensors of each
+step — so a touch that comes and goes between two control instants still fires it at the next one, as in
+the MJX engine.  The hand position is a ``framepos`` sensor of the tool site at the period's last step.
+The sensors are added to a copy of the model; they do not change the dynamics.  This is the CPU path and, on a GPU host, the engine of narrow batches (SPEC §11).
 
 What the C engine cannot carry between rollout calls is the constraint solver's warm start (the
 rollout state is ``mjSTATE_FULLPHYSICS``); each period's first step starts the Newton solver from the
@@ -26,7 +26,7 @@ from mujoco import rollout
 
 from lppa_jax.world import control
 from lppa_jax.world.config import WorldConfig
-from lppa_jax.world.scene import ASSET, GRIPPER_GEOMS, ROBOT_GEOMS, _edit_spec, build_scene
+from lppa_jax.world.scene import ASSET, REFLEX_GEOMS, ROBOT_GEOMS, _edit_spec, build_scene
 
 STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS
 CONTROL = mujoco.mjtState.mjSTATE_CTRL
@@ -34,7 +34,7 @@ CONTROL = mujoco.mjtState.mjSTATE_CTRL
 
 @functools.lru_cache(maxsize=8)
 def sensor_model(config: WorldConfig) -> tuple[mujoco.MjModel, np.ndarray, np.ndarray, slice]:
-    """(model with sensors, gripper-pair sensor columns, robot-pair sensor columns, tool-position columns)."""
+    """(model with sensors, reflex-trigger sensor columns, robot sensor columns, tool-position columns)."""
     spec = mujoco.MjSpec.from_file(str(ASSET))
     _edit_spec(spec, config)
     for name in ROBOT_GEOMS:
@@ -46,7 +46,7 @@ def sensor_model(config: WorldConfig) -> tuple[mujoco.MjModel, np.ndarray, np.nd
     model = spec.compile()
     col = {name: model.sensor_adr[model.sensor(f"touch_{name}").id] for name in ROBOT_GEOMS}
     tool = model.sensor_adr[model.sensor("tool_pos").id]
-    return (model, np.asarray([col[n] for n in GRIPPER_GEOMS]), np.asarray([col[n] for n in ROBOT_GEOMS]),
+    return (model, np.asarray([col[n] for n in REFLEX_GEOMS[config.reflex_trigger]]), np.asarray([col[n] for n in ROBOT_GEOMS]),
             slice(tool, tool + 3))
 
 
@@ -109,15 +109,18 @@ class CEngine:
         ps = control.PeriodState(*(np.broadcast_to(x, (n,) + np.shape(x)).copy() for x in ps))
         models = [m] * n
         rows = np.arange(n)
+        # Touches seen during the previous period, at any of its physics steps (the initial state first).
+        grip = np.any(sensors[:, self._grip_cols] > 0, axis=1)
+        robot = np.any(sensors[:, self._robot_cols] > 0, axis=1)
         for i in range(cfg.n_periods):
-            grip = np.any(sensors[:, self._grip_cols] > 0, axis=1)
-            robot = np.any(sensors[:, self._robot_cols] > 0, axis=1)
             ps, target, record = control.period_control(np, i, ps, arm, pre_shape, grip, robot, cfg)
             ctrl[:] = np.concatenate([target, ps.fingers], axis=1)[:, None, :]
             if n:
                 pool.rollout(models, datas, state, ctrl, control_spec=CONTROL.value, skip_checks=True,
                              nstep=cfg.substeps, state=out_state, sensordata=out_sensor)
             state, sensors = out_state[:, -1].copy(), out_sensor[:, -1].copy()   # rollout writes out_* next period
+            grip = np.any(out_sensor[:, :, self._grip_cols] > 0, axis=(1, 2))
+            robot = np.any(out_sensor[:, :, self._robot_cols] > 0, axis=(1, 2))
             rec = record >= 0
             hand[rows[rec], record[rec]] = sensors[rec, self._tool_cols]
         qpos, qvel = state[:, self._qpos], state[:, self._qvel]

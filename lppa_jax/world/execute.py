@@ -1,6 +1,7 @@
 """``execute(actions, backend=...)``: one interface over the two physics engines (SPEC §10)."""
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import os
@@ -27,8 +28,17 @@ CALIBRATION_FILE = Path(os.environ.get("LPPA_CACHE", Path.home() / ".cache" / "l
 DEFAULT_CROSSOVER = {"warp": 1024, "jax": 1 << 30}
 
 
-@functools.lru_cache(maxsize=8)
+# The WorldConfig fields a joint plan depends on; worlds that differ only elsewhere (contacts, gains,
+# gripper, sampling) share one compiled planner.
+PLAN_FIELDS = ("object_xy", "object_height", "final_rise", "segment_waypoints", "ik_iterations", "ik_tolerance")
+
+
 def _plan_jit(config: WorldConfig):
+    return _plan_jit_for(dataclasses.replace(DEFAULT, **{f: getattr(config, f) for f in PLAN_FIELDS}))
+
+
+@functools.lru_cache(maxsize=8)
+def _plan_jit_for(config: WorldConfig):
     return jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
 
 

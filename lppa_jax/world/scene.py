@@ -19,8 +19,13 @@ from lppa_jax.world.trajectory import FINGER_OPEN, HOME_Q
 ASSET = Path(__file__).resolve().parents[2] / "assets" / "scene.xml"
 ARM_JOINTS = ("shoulder_pan", "shoulder_lift", "elbow", "wrist_1", "wrist_2", "wrist_3")
 FINGER_JOINTS = tuple(f"f{f}{p}" for f in "abc" for p in "123")
-GRIPPER_GEOMS = ("palm",) + FINGER_JOINTS            # the reflex fires on these touching the object
+GRIPPER_GEOMS = ("palm",) + FINGER_JOINTS            # every geom of the gripper
 ROBOT_GEOMS = GRIPPER_GEOMS + ("wrist_3", "wrist_2", "wrist_1", "forearm")
+# WorldConfig.reflex_trigger → the geoms whose contact with the object fires the grasp reflex.
+REFLEX_GEOMS = {
+    "gripper": GRIPPER_GEOMS,
+    "inner": ("palm",) + tuple(f"f{f}{p}" for f in "abc" for p in "12"),
+}
 SETTLE_INITIAL_STEPS = 400                            # object comes to rest on the table before t = 0
 
 
@@ -30,7 +35,7 @@ class Scene(NamedTuple):
     object_qpos: slice         # object free joint (x, y, z, qw, qx, qy, qz) in qpos
     arm_qpos: np.ndarray       # (6,) qpos indices of the arm joints
     tool_site: int
-    gripper_pair: np.ndarray   # (npair,) bool: contact pair involves the object and a gripper geom
+    gripper_pair: np.ndarray   # (npair,) bool: contact pair involves the object and a reflex-trigger geom
     robot_pair: np.ndarray     # (npair,) bool: contact pair involves the object and any robot geom
 
 
@@ -41,7 +46,14 @@ def _edit_spec(spec: mujoco.MjSpec, config: WorldConfig) -> None:
     geom = spec.geom("object")
     geom.size = [config.object_radius, config.object_height / 2, 0.0]
     geom.mass = config.object_mass
-    geom.friction = [config.object_friction, 0.005, 0.0001]
+    geom.friction = [config.object_friction, config.torsional_friction, config.rolling_friction]
+    # Explicit pairs take nothing from the geoms or the default classes: set every one (SPEC §13).
+    for pair in spec.pairs:
+        sliding = config.table_friction if "table" in (pair.geomname1, pair.geomname2) else config.object_friction
+        pair.friction = [sliding, sliding, config.torsional_friction, config.rolling_friction,
+                         config.rolling_friction]
+        pair.solref = [config.contact_timeconst, config.contact_dampratio]
+        pair.solimp = list(config.contact_solimp)
     for name in ARM_JOINTS[:3]:
         spec.joint(name).damping = [config.arm_damping, 0.0, 0.0]
         act = spec.actuator(name)
@@ -81,7 +93,7 @@ def build_scene(config: WorldConfig, path: str | None = None) -> Scene:
     qpos0 = data.qpos.copy()
     obj = model.jnt_qposadr[model.joint("object").id]
     object_geom = model.geom("object").id
-    gripper_ids = {model.geom(n).id for n in GRIPPER_GEOMS}
+    gripper_ids = {model.geom(n).id for n in REFLEX_GEOMS[config.reflex_trigger]}
     robot_ids = {model.geom(n).id for n in ROBOT_GEOMS}
 
     def pair_mask(ids):

@@ -12,7 +12,8 @@ import jax
 import jax.numpy as jnp
 
 from lppa_jax.world import kinematics
-from lppa_jax.world.action import APERTURE_MAX, task_waypoints
+from lppa_jax.world.action import task_waypoints
+from lppa_jax.world.gripper import FINGER_CLOSED, FINGER_OPEN, N_FINGER_JOINTS, finger_targets  # noqa: F401
 from lppa_jax.world.config import WorldConfig
 
 # Home configuration (Fig. 6.2): the hand 45 cm in front of the base and 40 cm above the table, palm
@@ -30,11 +31,7 @@ IK_SEEDS = (
     (0.7813, -0.8533, -2.4157, -3.0142, -0.7895, 0.0),
 )
 
-# Finger pre-shape (§7.2, Fig. 7.1 e–g): aperture 0 = fully open, 5 = fully closed (basic mode).
-# Joint order per finger: proximal, middle, distal; fingers a (single), b, c (pair).
-FINGER_OPEN = (-0.25, 0.0, 0.0)
-FINGER_CLOSED = (1.25, 1.5, 1.0)
-N_FINGER_JOINTS = 9
+# The finger pre-shape for the aperture ϑ lives in gripper.py (re-exported here for callers).
 
 
 class Plan(NamedTuple):
@@ -43,18 +40,6 @@ class Plan(NamedTuple):
     knots: jax.Array        # (4, 6) home, approach, centre, final configurations
     ik_error: jax.Array     # (3,) position residual (m) of the approach, centre, final IK
     reachable: jax.Array    # () bool: all three IK targets reached within tolerance
-
-
-def finger_targets(aperture: jax.Array) -> jax.Array:
-    """(9,) pre-shape joint targets for aperture ϑ ∈ [0, 5].
-
-    Like the Robotiq's underactuated linkage, the proximal phalanx closes first (linearly over the whole
-    range) while the middle and distal phalanges stay extended until half-way, then curl to closed.
-    """
-    s = jnp.clip(aperture / APERTURE_MAX, 0.0, 1.0)
-    open_, closed = jnp.asarray(FINGER_OPEN), jnp.asarray(FINGER_CLOSED)
-    progress = jnp.stack([s, jnp.clip(2 * s - 1, 0.0, 1.0), jnp.clip(2 * s - 1, 0.0, 1.0)])
-    return jnp.tile(open_ + progress * (closed - open_), 3)
 
 
 def _solve_from_seeds(q_prev, position, rotation, config: WorldConfig):
