@@ -1,7 +1,7 @@
 """The whole thesis experiment (§8.2, SPEC §10): bootstrap + developmental loop, seeds × strategies.
 
     python -m experiments.sweep --seeds 10 [--interactions 3000] [--bootstrap 500]
-        [--strategies lppa,random,variance] [--world robot|toy] [--backend auto|mjx|mujoco] [--out DIR]
+        [--strategies lppa,random,variance] [--world robot|robot-literal|robot-datasheet|toy] [--backend auto|mjx|mujoco] [--out DIR]
         [--hand-interval 250] [--hand-models family|leaf] [--checkpoint-every 250] [--batch 1] [--config FILE]
     python -m experiments.sweep --resume DIR
 
@@ -34,7 +34,9 @@ OPTIONS: dict[str, tuple] = {
     "bootstrap": (500, int, "uniformly random bootstrap interactions per run (§8.1.1: 500)"),
     "strategies": (",".join(STRATEGY_NAMES), str,
                    "comma-separated subset of lppa,random,variance (§8.2.2); in a config file also a list"),
-    "world": ("robot", str, "robot (UR10 + gripper simulation, §7) or toy (analytic stand-in, pure JAX)"),
+    "world": ("robot", str, "robot (UR10 + gripper simulation, §7; the reference world, calibrated to the thesis's "
+                            "grasp : push), robot-literal (θ uniform as §7.2 draws it), robot-datasheet (datasheet "
+                            "values, uncalibrated), or toy (analytic stand-in, pure JAX)"),
     "backend": ("auto", str, "physics engine of the robot world: auto, mjx or mujoco (SPEC §10)"),
     "out": (None, str, "output directory (default: runs/sweep-<world>-<time>)"),
     "test": (1000, int, "held-out uniform interactions for the generalisation error (§8.2.2, Fig. 8.8)"),
@@ -55,7 +57,8 @@ OPTIONS: dict[str, tuple] = {
     "checkpoint_every": (250, int, "write an orbax checkpoint every N loop steps into OUT/checkpoints (keeps the "
                                    "last 2); 0: none (SPEC §9)"),
 }
-CHOICES = {"world": ("robot", "toy"), "backend": ("auto", "mjx", "mujoco"), "hand_models": ("family", "leaf")}
+ROBOT_WORLDS = ("robot", "robot-literal", "robot-datasheet")   # = lppa_jax.world.WORLDS (no jax import here)
+CHOICES = {"world": ROBOT_WORLDS + ("toy",), "backend": ("auto", "mjx", "mujoco"), "hand_models": ("family", "leaf")}
 
 
 class UsageError(ValueError):
@@ -226,7 +229,12 @@ def make_config(args, strategies):
     from lppa_jax.hand_model import HandModelConfig
     from lppa_jax.learner import LearnerParams
 
+    from lppa_jax.learner import LearnerConfig
+    from lppa_jax.toy_world import TOY_DEFAULT
+    from lppa_jax.world import WORLDS
+
     params = LearnerParams() if args.split_threshold is None else LearnerParams(split_threshold=args.split_threshold)
+    world = TOY_DEFAULT.world if args.world == "toy" else WORLDS[args.world]   # the action distribution
     hand = None
     if args.hand_interval > 0:
         hand = dataclasses.replace(HandModelConfig(), retrain_interval=args.hand_interval, steps=args.hand_steps,
@@ -235,7 +243,7 @@ def make_config(args, strategies):
         n_seeds=args.seeds, strategies=tuple(strategies), n_interactions=args.interactions,
         n_bootstrap=args.bootstrap, n_test=args.test, chunk=args.chunk, seed=args.seed, params=params,
         hand=hand, hand_models=args.hand_models, checkpoint_every=args.checkpoint_every, grid=parse_grid(args.grid),
-        batch=args.batch,
+        batch=args.batch, learner=LearnerConfig(world=world),
     )
 
 
@@ -249,11 +257,11 @@ def make_world(args):
     if args.world == "toy":
         return experiment.JaxWorld(toy_world.execute), device, "toy (pure JAX)"
     try:
-        from lppa_jax.world import execute  # the robot world (written separately)
+        from lppa_jax.world import WORLDS, execute  # the robot world (written separately)
     except ImportError as err:
-        raise RuntimeError(f"--world robot is not available ({err}); use --world toy") from None
-    backend = args.backend
-    return (lambda actions: execute(actions, backend=backend)), device, backend
+        raise RuntimeError(f"--world {args.world} is not available ({err}); use --world toy") from None
+    backend, config = args.backend, WORLDS[args.world]
+    return (lambda actions: execute(actions, backend=backend, config=config)), device, backend
 
 
 def _fmt(x, spec=".3f"):

@@ -1,10 +1,13 @@
 """Effect statistics of uniformly random reach actions (thesis §7.2, Fig. 7.2).
 
-    python -m experiments.world --n 500 [--seed 0] [--backend auto] [--json FILE] [--plot FILE]
+    python -m experiments.world --n 500 [--seed 0] [--world robot] [--backend auto] [--json FILE] [--plot FILE]
+    python -m experiments.world --basin [--world robot] [--json FILE]
 
-Samples actions uniformly (SPEC §2), executes them, and prints the fractions of grasp (object lifted and
-held at the end), push (moved on the table, toppled or rolled), miss (no contact) and invalid
-(IK failure or unstable physics), IK residuals, and saves a Fig. 7.2-style plot of object displacement.
+Samples actions from the world's action distribution (SPEC §2), executes them, and prints the fractions of
+grasp (object lifted and held at the end), push (moved on the table, toppled or rolled), miss (no contact)
+and invalid (IK failure or unstable physics), the grasp share of contacts grasp / (grasp + push) (thesis
+≈ 1/3), IK residuals, and with --plot saves a Fig. 7.2-style plot of object displacement.  Nothing is
+written unless --json or --plot names a file.
 """
 from __future__ import annotations
 
@@ -22,17 +25,26 @@ def parse_args(argv):
                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--n", type=int, default=500, help="number of uniform interactions (default 500, §8.1.1)")
     p.add_argument("--seed", type=int, default=0, help="PRNG seed for the actions (default 0)")
+    p.add_argument("--world", default="robot", choices=("robot", "robot-literal", "robot-datasheet"),
+                   help="named world (default robot, the reference world; README 'The world')")
     p.add_argument("--backend", default="auto", choices=("auto", "mjx", "mujoco"),
                    help="physics engine (default auto: the faster one for this batch on this machine)")
     p.add_argument("--json", type=Path, default=None, help="also write the statistics to this JSON file")
     p.add_argument("--basin", action="store_true",
                    help="instead: map where grasps happen — palm angle to the direction of motion × aperture, "
                         "over 8 approach azimuths (the reason for the grasp:push ratio)")
-    p.add_argument("--plot", type=Path, default=Path("world_effects.png"),
-                   help="Fig. 7.2-style displacement plot (default world_effects.png)")
+    p.add_argument("--plot", type=Path, default=None, help="also save a Fig. 7.2-style displacement plot here")
+    p.add_argument("--compare-engines", action="store_true",
+                   help="instead: the same --n actions on MJX and on the C engine; per-action category agreement, "
+                        "grasp end positions and contact flags (slow on a CPU: MJX runs ≈ 0.4 K physics steps/s)")
+    p.add_argument("--clusters", type=int, default=0, metavar="SEEDS",
+                   help="instead: the sweep's bootstrap (--n interactions, spectral clustering) for seeds 0 … SEEDS−1 "
+                        "of the sweep's key schedule; prints each seed's grasp / push cluster sizes and purity")
     args = p.parse_args(argv)
     if not 1 <= args.n <= 1_000_000:
         p.error(f"--n must be in [1, 1000000], got {args.n}")
+    if not 0 <= args.clusters <= 100:
+        p.error(f"--clusters must be in [0, 100], got {args.clusters}")
     if args.seed < 0:
         p.error(f"--seed must be ≥ 0, got {args.seed}")
     for path in (args.json, args.plot):
@@ -56,6 +68,7 @@ def effect_statistics(outcome, plans) -> dict:
         "n": int(cat.size),
         **{f"{name}_fraction": float(c / cat.size) for name, c in zip(CATEGORY_NAMES, counts)},
         "grasp_to_push_ratio": float(counts[2] / max(counts[1], 1)),
+        "grasp_share_of_contacts": float(counts[2] / max(counts[1] + counts[2], 1)),
         "contact_fraction": float(np.mean(np.asarray(outcome.contact))),
         "toppled_fraction_of_push": float(np.mean(np.abs(effect[push, 2]) > 0.01)) if push.any() else 0.0,
         "push_displacement_m": {
@@ -69,7 +82,7 @@ def effect_statistics(outcome, plans) -> dict:
     return stats
 
 
-def plot_effects(outcome, path: Path) -> None:
+def plot_effects(outcome, path: Path, title: str = "") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -95,6 +108,8 @@ def plot_effects(outcome, path: Path) -> None:
         ax2.scatter(np.linalg.norm(d[m, :2], axis=1), d[m, 2], s=6, c=col)
     ax2.set_xlabel("horizontal displacement (m)"), ax2.set_ylabel("Δz (m)")
     ax2.set_title("lifted (grasp) vs on the table (push)")
+    if title:
+        fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
@@ -126,47 +141,138 @@ def run_basin(args) -> int:
     import numpy as np
 
     from lppa_jax.outcome import GRASP, categorize
-    from lppa_jax.world import DEFAULT, execute
+    from lppa_jax.world import WORLDS, execute
 
-    actions = basin_actions(DEFAULT)
-    cat = np.asarray(categorize(execute(actions, args.backend)))
+    config = WORLDS[args.world]
+    actions = basin_actions(config)
+    cat = np.asarray(categorize(execute(actions, args.backend, config)))
     grasp = (cat == GRASP).reshape(len(BASIN_AZIMUTHS), len(BASIN_OFFSETS_DEG), len(BASIN_APERTURES)).mean(0)
-    print("grasp fraction over 8 approach azimuths (rows: palm angle to the motion, deg; columns: aperture ϑ)")
+    print(f"world {args.world}: grasp fraction over 8 approach azimuths (rows: palm angle to the motion, deg; "
+          "columns: aperture ϑ)")
     print("        " + " ".join(f"{a:5.1f}" for a in BASIN_APERTURES))
     for off, row in zip(BASIN_OFFSETS_DEG, grasp):
         print(f"  {off:+4d}° " + " ".join(f"{g:5.2f}" for g in row))
     if args.json:
-        args.json.write_text(json.dumps({"offsets_deg": BASIN_OFFSETS_DEG, "apertures": BASIN_APERTURES,
+        args.json.write_text(json.dumps({"world": args.world, "offsets_deg": BASIN_OFFSETS_DEG, "apertures": BASIN_APERTURES,
                                          "azimuths_rad": BASIN_AZIMUTHS, "grasp_fraction": grasp.tolist()}, indent=1))
+    return 0
+
+
+def run_clusters(args) -> int:
+    """The sweep's own bootstrap (experiment.bootstrap_seed: same keys, clustering and naming) per seed."""
+    import numpy as np
+
+    from lppa_jax import experiment
+    from lppa_jax.learner import LearnerConfig
+    from lppa_jax.outcome import GRASP, PUSH
+    from lppa_jax.regions import GRASP as REGION_GRASP, PUSH as REGION_PUSH
+    from lppa_jax.world import WORLDS, execute
+
+    config = WORLDS[args.world]
+    cfg = experiment.ExperimentConfig(n_seeds=args.clusters, n_bootstrap=args.n, n_interactions=args.n + 1,
+                                      seed=args.seed, learner=LearnerConfig(world=config))
+    world = lambda actions: execute(actions, args.backend, config)   # noqa: E731
+    rows = []
+    print(f"world {args.world}: bootstrap of {args.n} per seed, master seed {args.seed}", flush=True)
+    for s in range(args.clusters):
+        boot, _ = experiment.bootstrap_seed(cfg, world, s)
+        labels, fam = boot.labels, boot.region_family
+        member = {}
+        for name, family in (("grasp", REGION_GRASP), ("push", REGION_PUSH)):
+            regions = np.flatnonzero(fam == family)
+            member[name] = np.isin(labels, regions) if regions.size else np.zeros_like(labels, bool)
+        purity = {name: float(np.mean(boot.categories[member[name]] == cat)) if member[name].any() else None
+                  for name, cat in (("grasp", GRASP), ("push", PUSH))}
+        row = {"seed": s, **{f"{k}_cluster": int(v) for k, v in boot.cluster_sizes.items()},
+               "grasp_purity": purity["grasp"], "push_purity": purity["push"],
+               "physical_grasps": int(np.sum(boot.categories == GRASP)), "degenerate": bool(boot.degenerate),
+               "note": boot.note}
+        rows.append(row)
+        print(f"  seed {s}: grasp cluster {row.get('grasp_cluster', 0)} (purity {purity['grasp']}), push cluster "
+              f"{row.get('push_cluster', 0)} (purity {purity['push']}); physical grasps {row['physical_grasps']}"
+              + (f"; {boot.note}" if boot.note else ""), flush=True)
+    both = sum(1 for r in rows if r.get("grasp_cluster", 0) >= 2 and r.get("push_cluster", 0) >= 2)
+    print(f"seeds with both a grasp and a push cluster: {both} of {len(rows)}")
+    if args.json:
+        args.json.write_text(json.dumps({"world": args.world, "n": args.n, "seed": args.seed, "seeds": rows,
+                                         "both_clusters": both}, indent=1))
+    return 0
+
+
+def run_compare_engines(args) -> int:
+    import jax
+    import numpy as np
+
+    from lppa_jax.outcome import GRASP, categorize
+    from lppa_jax.world import WORLDS, execute, sample_actions
+
+    config = WORLDS[args.world]
+    actions = sample_actions(jax.random.key(args.seed), args.n, config)
+    result, wall = {}, {}
+    for name in ("mujoco", "mjx"):
+        t0 = time.perf_counter()
+        out = execute(actions, name, config)
+        wall[name] = time.perf_counter() - t0
+        result[name] = {"category": np.asarray(categorize(out)), "effect": np.asarray(out.effect),
+                        "contact": np.asarray(out.contact)}
+        print(f"  {name}: {wall[name]:.1f} s", flush=True)
+    c, m = result["mujoco"], result["mjx"]
+    both = (c["category"] == GRASP) & (m["category"] == GRASP)
+    diff = np.linalg.norm(c["effect"][:, :3] - m["effect"][:, :3], axis=-1)
+    stats = {
+        "world": args.world, "n": args.n, "seed": args.seed, "device": jax.devices()[0].device_kind,
+        "wall_s": wall, "category_agreement": float(np.mean(c["category"] == m["category"])),
+        "contact_agreement": float(np.mean(c["contact"] == m["contact"])),
+        "grasps": {"mujoco": int(np.sum(c["category"] == GRASP)), "mjx": int(np.sum(m["category"] == GRASP)),
+                   "both": int(both.sum())},
+        "grasp_end_difference_m": {"median": float(np.median(diff[both])) if both.any() else None,
+                                   "max": float(diff[both].max()) if both.any() else None},
+        "grasp_share_of_contacts": {
+            k: float(np.sum(r["category"] == GRASP) / max(np.sum((r["category"] == 1) | (r["category"] == GRASP)), 1))
+            for k, r in result.items()},
+    }
+    print(f"world {args.world}, {args.n} actions: categories agree {stats['category_agreement']:.3f}, contact flags "
+          f"{stats['contact_agreement']:.3f}; grasps C {stats['grasps']['mujoco']} / MJX {stats['grasps']['mjx']} "
+          f"(both {stats['grasps']['both']}), grasp end difference median/max "
+          f"{stats['grasp_end_difference_m']['median']} / {stats['grasp_end_difference_m']['max']} m")
+    if args.json:
+        args.json.write_text(json.dumps(stats, indent=1))
     return 0
 
 
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.compare_engines:
+        return run_compare_engines(args)
     if args.basin:
         return run_basin(args)
+    if args.clusters:
+        return run_clusters(args)
     import jax
 
-    from lppa_jax.world import choose_backend, execute_with_plans, sample_actions
+    from lppa_jax.world import WORLDS, choose_backend, execute_with_plans, sample_actions
 
-    actions = sample_actions(jax.random.key(args.seed), args.n)
+    config = WORLDS[args.world]
+    actions = sample_actions(jax.random.key(args.seed), args.n, config)
     backend = choose_backend(args.n, args.backend)
-    print(f"executing {args.n} uniform reach actions on {backend} ({jax.default_backend()}) ...", flush=True)
+    print(f"world {args.world}: executing {args.n} reach actions on {backend} ({jax.default_backend()}) ...",
+          flush=True)
     t0 = time.perf_counter()
-    outcome, plans = execute_with_plans(actions, backend)
+    outcome, plans = execute_with_plans(actions, backend, config)
     wall = time.perf_counter() - t0
     stats = effect_statistics(outcome, plans)
-    stats.update(seed=args.seed, backend=backend, wall_s=wall)
+    stats.update(world=args.world, seed=args.seed, backend=backend, wall_s=wall)
     print(f"  grasp {stats['grasp_fraction']:.3f}  push {stats['push_fraction']:.3f}  "
           f"miss {stats['miss_fraction']:.3f}  invalid {stats['invalid_fraction']:.3f}   "
-          f"(grasp:push = {stats['grasp_to_push_ratio']:.3f}; thesis ≈ 0.5)")
+          f"(grasp share of contacts {stats['grasp_share_of_contacts']:.3f}; thesis ≈ 1/3)")
     ik = stats["ik"]
     print(f"  IK reachable {ik['reachable_fraction']:.3f}; residual median/p99 (mm): " + ", ".join(
         f"{k} {v['median'] * 1e3:.3f}/{v['p99'] * 1e3:.3f}" for k, v in ik["residual_m"].items()))
     print(f"  pushes toppled: {stats['toppled_fraction_of_push']:.2f}; push displacement median "
           f"{stats['push_displacement_m']['median']:.3f} m; wall {wall:.1f} s")
-    plot_effects(outcome, args.plot)
-    print(f"  plot: {args.plot}")
+    if args.plot:
+        plot_effects(outcome, args.plot, f"world {args.world}, {args.n} actions, seed {args.seed}")
+        print(f"  plot: {args.plot}")
     if args.json:
         args.json.write_text(json.dumps(stats, indent=2))
         print(f"  json: {args.json}")

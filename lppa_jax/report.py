@@ -46,7 +46,7 @@ def render(summary: dict, arrays: dict, figures: list, config: dict | None = Non
              "Verdicts and numbers are computed by `lppa_jax/verdicts.py` from summary.json and runs.npz; the "
              "rules are in docs/design/report.md (\"Verdict rules\"), fixed before the 10-seed robot run.", "",
              "| claim | verdict | numbers | 95 % interval |", "| --- | --- | --- | --- |"]
-    results = V.all_verdicts(summary, arrays)
+    results = V.all_verdicts(summary, arrays, cfg.get("world"))
     for cid, text, v in results:
         lines.append(f"| {text} | **{v.verdict}** | {v.explanation} | {_fmt(v.interval)} |")
     for cid, text, _ in SHOWN_ONLY:
@@ -70,5 +70,5 @@ def write_report(run_dir, figures: list) -> Path:
     path = Path(run_dir) / "report.md"
     path.write_text(render(run.summary, run.arrays, figures, run.config))
     (Path(run_dir) / "verdicts.json").write_text(json.dumps(
-        {cid: v.as_dict() for cid, _, v in V.all_verdicts(run.summary, run.arrays)}, indent=1, default=str))
+        {cid: v.as_dict() for cid, _, v in V.all_verdicts(run.summary, run.arrays, run.config.get("world"))}, indent=1, default=str))
     return path

@@ -28,12 +28,12 @@ import jax.numpy as jnp
 
 from lppa_jax.outcome import N_WAYPOINTS, Outcome
 from lppa_jax.world.action import APERTURE_MAX, task_waypoints
-from lppa_jax.world.config import DEFAULT, WorldConfig
+from lppa_jax.world.config import LITERAL, WorldConfig
 
 
 @dataclasses.dataclass(frozen=True)
 class ToyConfig:
-    world: WorldConfig = DEFAULT
+    world: WorldConfig = LITERAL   # the action space, θ uniform as §7.2 draws it
     grasp_threshold: float = 0.62   # grasp iff 0.55·height_frac + 0.45·openness > this (≈ 1/3 of actions)
     slip: float = 0.012             # m, grasp: palm-angle dependent lateral slip amplitude
     marginal_sag: float = 0.06      # m, grasp: a barely-enclosing grasp holds the object this much lower

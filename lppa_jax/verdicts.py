@@ -477,13 +477,30 @@ CLAIMS: list[tuple[str, str, Callable]] = [
 ]
 
 
-def all_verdicts(summary: dict, arrays: dict) -> list[tuple[str, str, Verdict]]:
-    """(claim id, claim text, verdict) for every claim; a rule that raises gives 'inconclusive' with the error."""
+# Claims that a named world was calibrated against (SPEC §13): on that world they are the calibration's
+# target, not a finding, so their verdict reads "calibrated" (never "reproduced").
+CALIBRATED = "calibrated"
+CALIBRATED_CLAIMS = {"robot": ("7.2",)}
+
+
+def calibration_label(v: Verdict, world: str | None) -> Verdict:
+    """``v`` relabelled where ``world`` was calibrated against its claim: "calibrated" for a met target,
+    "calibrated, off target (…)" otherwise."""
+    if v.claim not in CALIBRATED_CLAIMS.get(world or "", ()):
+        return v
+    label = CALIBRATED if v.verdict == REPRODUCED else f"{CALIBRATED}, off target ({v.verdict})"
+    note = f"calibration target of world '{world}' (docs/results/calibration/), not a finding: "
+    return dataclasses.replace(v, verdict=label, explanation=note + v.explanation)
+
+
+def all_verdicts(summary: dict, arrays: dict, world: str | None = None) -> list[tuple[str, str, Verdict]]:
+    """(claim id, claim text, verdict) for every claim; a rule that raises gives 'inconclusive' with the error.
+    ``world``: the sweep's named world (config.json), for the claims it was calibrated against."""
     out = []
     for cid, text, fn in CLAIMS:
         try:
             v = fn(summary, arrays)
         except Exception as e:  # noqa: BLE001 - a broken input must not hide the other verdicts
             v = Verdict(cid, INCONCLUSIVE, {}, None, f"rule failed on these files: {type(e).__name__}: {e}")
-        out.append((cid, text, v))
+        out.append((cid, text, calibration_label(v, world)))
     return out

@@ -1,6 +1,7 @@
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from lppa_jax.world import DEFAULT, kinematics, trajectory
 from lppa_jax.world.action import sample_actions, task_waypoints
@@ -35,10 +36,14 @@ def test_plan_reaches_the_task_waypoints():
     assert np.asarray(plans.ik_error)[ok].max() < 1e-3
 
 
-def test_finger_preshape_spans_open_to_closed():
+def test_finger_preshape_spans_open_to_tips_together():
+    from lppa_jax.world import gripper
+
     np.testing.assert_allclose(np.asarray(trajectory.finger_targets(jnp.float32(0.0))),
-                               np.tile(trajectory.FINGER_OPEN, 3))
-    np.testing.assert_allclose(np.asarray(trajectory.finger_targets(jnp.float32(5.0))),
-                               np.tile(trajectory.FINGER_CLOSED, 3))
-    mid = np.asarray(jax.vmap(trajectory.finger_targets)(jnp.linspace(0, 5, 11)))
+                               np.tile(trajectory.FINGER_OPEN, 3), atol=1e-6)
+    shut = np.asarray(trajectory.finger_targets(jnp.float32(5.0)))[:3]
+    assert gripper.fingertip_opening(shut) == pytest.approx(0.0, abs=1e-6)   # ϑ = 5: the tips meet
+    mid = np.asarray(jax.jit(jax.vmap(trajectory.finger_targets))(jnp.linspace(0, 5, 11)))
     assert np.all(np.diff(mid, axis=0) >= -1e-7)   # monotone closing
+    # The reflex's wrap closes every joint further than any pre-shape.
+    assert np.all(np.tile(trajectory.FINGER_CLOSED, 3) >= mid.max(axis=0))

@@ -35,7 +35,7 @@ class WorldConfig:
     # θ relative to facing the motion: 0 draws θ uniform in [−π, π] (the thesis's literal sampling);
     # ρ ∈ (0, 1) draws the palm's angle to the direction of motion from a wrapped Cauchy of
     # concentration ρ (support still the whole circle).  A declared departure (docs/DESIGN.md).
-    theta_concentration: float = 0.0
+    theta_concentration: float = 0.8     # the reference world's, found by experiments.calibrate
     approach_radius: float = 0.30         # m, imaginary cylinder around the object's axis
     approach_band_bottom: float = 0.05    # m above the table
     approach_band_height: float = 0.05    # m
@@ -65,7 +65,7 @@ class WorldConfig:
     # The gripper geoms whose contact with the object fires the grasp reflex (§7.1: "the time of contact
     # of the gripper with the object"): "gripper" = palm and all nine phalanges; "inner" = palm and the
     # proximal and middle phalanges (the surfaces that face an object inside the hand).
-    reflex_trigger: str = "gripper"
+    reflex_trigger: str = "inner"         # the physically calibrated value (experiments.calibrate)
 
     # --- inverse kinematics -------------------------------------------------------------------------
     ik_iterations: int = 20           # 20, 25, 30 reach the same targets (15 loses 0.2 %)
@@ -122,7 +122,6 @@ class WorldConfig:
         return self
 
 
-DEFAULT = WorldConfig()
 
 # The world built from datasheet values alone (the Robotiq 3-Finger's speed and force, a plastic can on a
 # table, stiff contacts) with θ as §7.2 draws it: the starting point of the calibration
@@ -132,3 +131,14 @@ DATASHEET = WorldConfig(
     contact_timeconst=0.005, finger_close_speed=1.0, finger_force_limit=3.0, reflex_trigger="gripper",
     reflex_pause_periods=20, theta_concentration=0.0,
 )
+
+# The three named worlds (README, "The world"; docs/results/calibration/ for how the first two were found):
+# - "robot": the reference world and every command's default.  The datasheet world with the one
+#   physical parameter the calibration moved (the reflex fires on the palm and the proximal and middle
+#   phalanges), and the declared departure: θ drawn around facing the motion, wrapped Cauchy ρ = 0.8,
+#   the smallest ρ of the grid that gives the thesis's grasp share of contacts (≈ 1/3).
+# - "robot-literal": the same physics with θ uniform as §7.2 draws it (the physically calibrated world).
+# - "robot-datasheet": datasheet values alone, θ uniform.
+DEFAULT = WorldConfig()
+LITERAL = dataclasses.replace(DEFAULT, theta_concentration=0.0)
+WORLDS = {"robot": DEFAULT, "robot-literal": LITERAL, "robot-datasheet": DATASHEET}

@@ -102,6 +102,7 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
             "object_qpos": d.qpos[scene.object_qpos],
             "hand": hand,
             "contact": state.contact,
+            "reflex": state.reflex,
             "contact_time": state.contact_time.astype(jnp.int32),
             "stable": ok,
             "solver_niter": niter,

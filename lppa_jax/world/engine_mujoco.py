@@ -84,18 +84,22 @@ class CEngine:
         for pool in self._pools:
             pool.close()
 
-    def run(self, arm: np.ndarray, pre_shape: np.ndarray) -> dict[str, np.ndarray]:
-        """arm (n, 60, 6), pre_shape (n, 9) → final object qpos, hand, contact, contact_time, stable."""
+    def run(self, arm: np.ndarray, pre_shape: np.ndarray, trace: bool = False) -> dict[str, np.ndarray]:
+        """arm (n, 60, 6), pre_shape (n, 9) → final object qpos, hand, contact, contact_time, stable.
+
+        ``trace``: also return ``reflex_touch`` (n, periods, substeps) bool, whether a reflex-trigger geom
+        touched the object at each physics step (to see what the reflex saw)."""
         arm = np.asarray(arm, dtype=np.float64)
         pre_shape = np.asarray(pre_shape, dtype=np.float64)
         parts = [p for p in np.array_split(np.arange(arm.shape[0]), self.lanes) if len(p)]
         if self._executor is None or len(parts) < 2:
-            return self._run_lane(0, arm, pre_shape)
-        futures = [self._executor.submit(self._run_lane, lane, arm[p], pre_shape[p]) for lane, p in enumerate(parts)]
+            return self._run_lane(0, arm, pre_shape, trace)
+        futures = [self._executor.submit(self._run_lane, lane, arm[p], pre_shape[p], trace)
+                   for lane, p in enumerate(parts)]
         results = [f.result() for f in futures]
         return {key: np.concatenate([r[key] for r in results]) for key in results[0]}
 
-    def _run_lane(self, lane: int, arm: np.ndarray, pre_shape: np.ndarray) -> dict[str, np.ndarray]:
+    def _run_lane(self, lane: int, arm: np.ndarray, pre_shape: np.ndarray, trace: bool) -> dict[str, np.ndarray]:
         cfg, scene, m = self.config, self.scene, self.model
         pool, datas = self._pools[lane], self._datas[lane]
         n = arm.shape[0]
@@ -108,6 +112,7 @@ class CEngine:
         ps = control.initial_period_state(np)
         ps = control.PeriodState(*(np.broadcast_to(x, (n,) + np.shape(x)).copy() for x in ps))
         models = [m] * n
+        touch_trace = np.zeros((n, cfg.n_periods, cfg.substeps), bool) if trace else None
         rows = np.arange(n)
         # Touches seen during the previous period, at any of its physics steps (the initial state first).
         grip = np.any(sensors[:, self._grip_cols] > 0, axis=1)
@@ -119,16 +124,21 @@ class CEngine:
                 pool.rollout(models, datas, state, ctrl, control_spec=CONTROL.value, skip_checks=True,
                              nstep=cfg.substeps, state=out_state, sensordata=out_sensor)
             state, sensors = out_state[:, -1].copy(), out_sensor[:, -1].copy()   # rollout writes out_* next period
-            grip = np.any(out_sensor[:, :, self._grip_cols] > 0, axis=(1, 2))
+            per_step = np.any(out_sensor[:, :, self._grip_cols] > 0, axis=2)
+            grip = np.any(per_step, axis=1)
+            if trace:
+                touch_trace[:, i] = per_step
             robot = np.any(out_sensor[:, :, self._robot_cols] > 0, axis=(1, 2))
             rec = record >= 0
             hand[rows[rec], record[rec]] = sensors[rec, self._tool_cols]
         qpos, qvel = state[:, self._qpos], state[:, self._qvel]
         obj0 = scene.qpos0[scene.object_qpos]
-        return {
+        extra = {"reflex_touch": touch_trace} if trace else {}
+        return extra | {
             "object_qpos": qpos[:, scene.object_qpos].copy(),
             "hand": hand,
             "contact": np.asarray(ps.contact, dtype=bool),
+            "reflex": np.asarray(ps.reflex, dtype=bool),
             "contact_time": np.asarray(ps.contact_time, dtype=np.int32),
             "stable": np.asarray(control.stable(np, qpos, qvel, obj0, scene.object_qpos), dtype=bool),
         }
