@@ -6,9 +6,10 @@ transform is a linear map ``latent = action_features(a) @ matrix + offset`` usab
 
 Steps:
 1. Interactions without contact (misses) and invalid ones are counted and left out (§6.1).
-2. Effects are scaled per component by a physical unit (Δposition / 2 cm, Δorientation / 0.25 rad: the
-   prediction tolerances, so 1 unit = 1 tolerance) and spectrally clustered into 2 clusters (Gaussian
-   affinity, width half the 15 cm final rise).
+2. Effects are taken in the learner's representation (Δposition, tilt: ``effects.learner_effect``), scaled
+   per component by the object-size units of ``effects.object_units`` (the prediction tolerances, so
+   1 unit = 1 tolerance) and spectrally clustered into 2 clusters (Gaussian affinity, width half the 15 cm
+   final rise).
 3. The cluster whose mean raises the object (mean Δz above ``outcome.GRASP_LIFT_M``) is *grasp*.
 4. Latent axis 1: Fisher's LDA discriminant of the two clusters on the standardised 6 action features
    (θ as cos/sin).  Latent axis 2 (2-class LDA has only one): the action direction along which the
@@ -31,15 +32,16 @@ import warnings
 
 import numpy as np
 
-from lppa_jax.forward_model import POS_TOL_M, ROT_TOL_RAD
+from lppa_jax import effects as fx
 from lppa_jax.outcome import GRASP_LIFT_M, INVALID, MISS, PUSH as CAT_PUSH, GRASP as CAT_GRASP, categorize
 from lppa_jax.regions import GRASP, PUSH
+from lppa_jax.world.config import DEFAULT, WorldConfig
 
 
 @dataclasses.dataclass
 class BootstrapResult:
     actions: np.ndarray          # (N, 5) float32 bootstrap actions (memory rows 0..N−1)
-    effects: np.ndarray          # (N, 6) float32 effects in physical units, 0 where invalid
+    effects: np.ndarray          # (N, 6) float32 the world's raw effects (outcome.py), 0 where invalid
     valid: np.ndarray            # (N,) bool
     feature_mean: np.ndarray     # (6,) float32 standardisation of action features (valid interactions)
     feature_std: np.ndarray      # (6,) float32
@@ -65,8 +67,9 @@ class BootstrapResult:
         }
 
 
-def scale_effects(effects: np.ndarray, pos_unit: float = POS_TOL_M, rot_unit: float = ROT_TOL_RAD) -> np.ndarray:
-    return np.concatenate([effects[:, :3] / pos_unit, effects[:, 3:] / rot_unit], axis=1)
+def scale_effects(effects: np.ndarray, units: fx.EffectUnits = fx.UNITS) -> np.ndarray:
+    """(N, 6) float64 world effects → learner effects in scaled units (the clustering's space)."""
+    return np.asarray(fx.scale(fx.learner_effect(np.asarray(effects, np.float32)), units), np.float64)
 
 
 def features_np(actions: np.ndarray) -> np.ndarray:
@@ -76,11 +79,12 @@ def features_np(actions: np.ndarray) -> np.ndarray:
 
 # Kernel width of the clustering affinity, in metres: half of the 15 cm rise of the final waypoint
 # (WorldConfig.final_rise), the one effect scale the task itself fixes.  Effects closer than about half a
-# lift are similar.  In scaled units: 0.075 m / 2 cm = 3.75.
+# lift are similar.  In scaled units: 0.075 m / one object radius (3.5 cm) = 2.14.
 KERNEL_WIDTH_M = 0.075
 
 
-def cluster_effects(scaled: np.ndarray, seed: int, kernel_width: float = KERNEL_WIDTH_M / POS_TOL_M) -> np.ndarray:
+def cluster_effects(scaled: np.ndarray, seed: int,
+                    kernel_width: float = KERNEL_WIDTH_M / fx.UNITS.position) -> np.ndarray:
     """Spectral clustering of scaled effects into 2 clusters (0/1 labels), Gaussian affinity of width
     ``kernel_width`` scaled units: exp(−d² / (2 w²)).  Discrete label assignment (cluster_qr) so that
     the result does not depend on a k-means restart."""
@@ -123,8 +127,10 @@ def _sign(v: np.ndarray) -> np.ndarray:
     return v if v[np.argmax(np.abs(v))] >= 0 else -v
 
 
-def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10) -> BootstrapResult:
-    """Bootstrap from N uniform interactions: ``actions`` (N, 5), ``outcome`` an Outcome (numpy or jax)."""
+def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10,
+              world: WorldConfig = DEFAULT) -> BootstrapResult:
+    """Bootstrap from N uniform interactions: ``actions`` (N, 5), ``outcome`` an Outcome (numpy or jax);
+    ``world`` gives the effect units (the object's size, ``effects.object_units``)."""
     actions = np.asarray(actions, np.float32)
     categories = np.asarray(categorize(outcome))
     valid = np.asarray(outcome.valid, bool)
@@ -136,13 +142,14 @@ def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10) -> Bootst
     mean = feats[valid].mean(0)
     std = np.maximum(feats[valid].std(0), 1e-6)
     z_all = (feats - mean) / std
-    scaled = scale_effects(effects.astype(np.float64))
+    units = fx.object_units(world)
+    scaled = scale_effects(effects, units)
     contact = (categories == CAT_PUSH) | (categories == CAT_GRASP)
     notes, degenerate = [], False
 
     labels_c = None
     if contact.sum() >= min_contacts:
-        labels_c = cluster_effects(scaled[contact], seed)
+        labels_c = cluster_effects(scaled[contact], seed, KERNEL_WIDTH_M / units.position)
         if min(np.sum(labels_c == 0), np.sum(labels_c == 1)) < 2:
             notes.append("spectral clustering put fewer than 2 interactions in one cluster: one region")
             labels_c = None

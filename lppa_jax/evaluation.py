@@ -2,8 +2,9 @@
 
 Each test interaction is predicted by the leaf whose box contains its latent image (the nearest leaf box
 where none does, ``regions.assign``), with that leaf's ridge model.  The error of one test point is the
-Euclidean norm of the prediction error in scaled units (Δposition / 2 cm, Δorientation / 0.25 rad, as
-in bootstrapping): 1.0 = one tolerance.  The run's error is the mean over the valid test points.
+Euclidean norm of the prediction error of the learner effect (Δposition, tilt: ``effects.learner_effect``)
+in the object-size units of ``effects.object_units`` (as in bootstrapping and γ): 1.0 = one tolerance.
+The run's error is the mean over the valid test points.
 """
 from __future__ import annotations
 
@@ -12,8 +13,9 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from lppa_jax import effects
 from lppa_jax import forward_model as fm
-from lppa_jax.learner import LearnerState, region_model
+from lppa_jax.learner import LearnerState, region_data, region_model, units
 from lppa_jax.regions import assign, to_latent
 from lppa_jax.world.action import sample_actions
 
@@ -21,7 +23,7 @@ from lppa_jax.world.action import sample_actions
 @struct.dataclass
 class TestSet:
     actions: jax.Array  # (T, 5) float32
-    effect: jax.Array   # (T, 6) float32, 0 where invalid
+    effect: jax.Array   # (T, 6) float32 the world's raw effect, 0 where invalid
     valid: jax.Array    # (T,) bool
 
 
@@ -41,5 +43,5 @@ def test_error(state: LearnerState, test: TestSet) -> jax.Array:
     leaf = jax.vmap(lambda z: assign(state.regions, z))(to_latent(state.latent_map, test.actions))
     design = fm.design_matrix(test.actions, state.scaler)                      # (T, 7)
     pred = jnp.einsum("tf,tfe->te", design, models.weights[leaf])
-    err = jnp.linalg.norm(fm.scale_effect(pred - test.effect), axis=-1)
+    err = jnp.linalg.norm(effects.scale(pred - effects.learner_effect(test.effect), units(state)), axis=-1)
     return jnp.sum(jnp.where(test.valid, err, 0.0)) / jnp.maximum(jnp.sum(test.valid), 1)

@@ -266,12 +266,8 @@ def setup(cfg: ExperimentConfig, world):
     lcfg = cfg.resolved_learner()
     boots, states, run_keys, boot_hand = [], [], [], []
     for s in range(cfg.n_seeds):
-        k_actions, k_learn, k_propose = jax.random.split(seed_keys[s], 3)
-        with PHASES("setup/bootstrap world"):
-            actions = sample_actions(k_actions, cfg.n_bootstrap, lcfg.world)
-            outcome = jax.tree.map(np.asarray, _call(world, k_world, 1 + s, actions))
-        with PHASES("setup/bootstrap clustering"):
-            boot = bootstrap(np.asarray(actions), outcome, seed=cfg.seed * 1000 + s)
+        _, k_learn, k_propose = jax.random.split(seed_keys[s], 3)
+        boot, outcome = bootstrap_seed(cfg, world, s)
         boots.append(boot)
         boot_hand.append(np.asarray(outcome.hand, np.float32))
         with PHASES("setup/learner init"):
@@ -283,6 +279,20 @@ def setup(cfg: ExperimentConfig, world):
     with PHASES("setup/learner init"):
         batched = jax.block_until_ready(jax.tree.map(lambda *xs: jnp.stack(xs), *states))
     return batched, test, boots, jnp.stack(run_keys), test_hand, boot_hand
+
+
+def bootstrap_seed(cfg: ExperimentConfig, world, s: int) -> tuple[BootstrapResult, Outcome]:
+    """Seed ``s``'s bootstrap exactly as a sweep makes it: ``n_bootstrap`` uniform actions of the learner's
+    action space (world call 1 + s), clustered on the host.  Returns (result, the outcome as numpy)."""
+    k_world, _, seed_keys = _keys(cfg)
+    k_actions = jax.random.split(seed_keys[s], 3)[0]
+    lcfg = cfg.resolved_learner()
+    with PHASES("setup/bootstrap world"):
+        actions = sample_actions(k_actions, cfg.n_bootstrap, lcfg.world)
+        outcome = jax.tree.map(np.asarray, _call(world, k_world, 1 + s, actions))
+    with PHASES("setup/bootstrap clustering"):
+        boot = bootstrap(np.asarray(actions), outcome, seed=cfg.seed * 1000 + s, world=lcfg.world)
+    return boot, outcome
 
 
 def _hand_key(cfg: ExperimentConfig) -> jax.Array:

@@ -2,12 +2,11 @@
 
 Inputs are the action features of ``lppa_jax.world.action.action_features`` (x, y, z, cos θ, sin θ, ϑ),
 standardised with the run's bootstrap mean/std, plus a bias: 7 parameters per output, 6 outputs
-(Δposition in metres, Δorientation as a rotation vector in radians).  The fit is written for one region
-and masked fixed-size buffers: rows with weight 0 do not count, whatever they hold.
+of the learner's effect representation: Δposition in metres and the object's tilt as a rotation vector in
+radians, ``effects.learner_effect``).  The fit is written for one region and masked fixed-size buffers:
+rows with weight 0 do not count, whatever they hold.
 
-A prediction is *correct* when its position error is under ``pos_tol`` metres AND its orientation error is
-under ``rot_tol`` radians (defaults 2 cm and 0.25 rad; reasons in docs/design/learner.md).  The same two
-numbers are the physical units effects are scaled by for clustering and for the generalisation error.
+Whether a prediction is correct, and the units errors are measured in, are ``lppa_jax.effects``'s.
 """
 from __future__ import annotations
 
@@ -18,8 +17,6 @@ from flax import struct
 from lppa_jax.linalg import spd_solve
 from lppa_jax.world.action import action_features
 
-POS_TOL_M = 0.02     # position tolerance and position unit (m)
-ROT_TOL_RAD = 0.25   # orientation tolerance and orientation unit (rad)
 RIDGE = 1.0          # ridge penalty on the standardised (non-bias) weights
 N_PARAMS = 7         # 6 features + bias
 
@@ -61,27 +58,3 @@ def fit(design: jax.Array, effects: jax.Array, weights: jax.Array, ridge: jax.Ar
 def predict(model: LinearModel, design: jax.Array) -> jax.Array:
     """(..., 6) predicted effect for design rows (..., 7)."""
     return design @ model.weights
-
-
-def prediction_errors(predicted: jax.Array, effect: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """(position error in m, orientation error in rad), each (...,): Euclidean norms of the difference."""
-    diff = predicted - effect
-    return jnp.linalg.norm(diff[..., :3], axis=-1), jnp.linalg.norm(diff[..., 3:], axis=-1)
-
-
-def is_correct(
-    predicted: jax.Array,
-    effect: jax.Array,
-    pos_tol: jax.Array | float = POS_TOL_M,
-    rot_tol: jax.Array | float = ROT_TOL_RAD,
-) -> jax.Array:
-    """(...,) bool: both errors under their tolerance (SPEC §5.2)."""
-    pos_err, rot_err = prediction_errors(predicted, effect)
-    return (pos_err < pos_tol) & (rot_err < rot_tol)
-
-
-def scale_effect(
-    effect: jax.Array, pos_unit: jax.Array | float = POS_TOL_M, rot_unit: jax.Array | float = ROT_TOL_RAD
-) -> jax.Array:
-    """(..., 6) effect in tolerance units: Δposition / pos_unit, Δorientation / rot_unit (SPEC §4)."""
-    return jnp.concatenate([effect[..., :3] / pos_unit, effect[..., 3:] / rot_unit], axis=-1)

@@ -22,6 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
+from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax import progress, strategies
 from lppa_jax.outcome import Outcome
@@ -68,12 +69,18 @@ class LearnerParams:
     epsilon: jax.Array = 0.10                      # §6.3 ε-greedy
     tau: jax.Array = progress.TAU                  # §6.3
     omega: jax.Array = progress.OMEGA              # §6.3
-    pos_tol: jax.Array = fm.POS_TOL_M              # m
-    rot_tol: jax.Array = fm.ROT_TOL_RAD            # rad
+    pos_tol: jax.Array | None = None               # m; None: the object radius (effects.object_units)
+    rot_tol: jax.Array | None = None               # rad, tilt; None: effects.object_units(world).tilt
     ridge: jax.Array = fm.RIDGE
     split_threshold: jax.Array = SPLIT_THRESHOLD   # split when owned interactions exceed this
     min_child: jax.Array = MIN_CHILD               # degenerate-child guard
     strategy: jax.Array = strategies.LPPA          # strategies.LPPA / RANDOM / VARIANCE
+
+    def resolve(self, config: LearnerConfig) -> "LearnerParams":
+        """The tolerances left None set by the object-size rule of ``config.world`` (effects.object_units)."""
+        units = effects.object_units(config.world)
+        return dataclasses.replace(self, pos_tol=units.position if self.pos_tol is None else self.pos_tol,
+                                   rot_tol=units.tilt if self.rot_tol is None else self.rot_tol)
 
     def as_arrays(self) -> "LearnerParams":
         ints = {"tau", "omega", "split_threshold", "min_child", "strategy"}
@@ -82,7 +89,8 @@ class LearnerParams:
 
     def validate(self, config: LearnerConfig) -> "LearnerParams":
         """ValueError naming the first out-of-range field (host-side, concrete values)."""
-        v = {f.name: np.asarray(getattr(self, f.name)) for f in dataclasses.fields(self)}
+        resolved = self.resolve(config)
+        v = {f.name: np.asarray(getattr(resolved, f.name)) for f in dataclasses.fields(self)}
         checks = [
             ("epsilon", np.all((v["epsilon"] >= 0) & (v["epsilon"] <= 1)), "in [0, 1]"),
             ("tau", np.all(v["tau"] >= 1), "≥ 1"),
@@ -108,7 +116,7 @@ class Memory:
 
     actions: jax.Array   # (M, 5) float32
     latent: jax.Array    # (M, 2) float32 latent image of the action
-    effect: jax.Array    # (M, 6) float32 physical units; 0 where invalid
+    effect: jax.Array    # (M, 6) float32 the world's raw effect (Δpos m, rotation vector rad); 0 where invalid
     valid: jax.Array     # (M,) bool (False also for rows not written yet)
     scored: jax.Array    # (M,) bool: predicted before execution (loop interactions, not bootstrap)
     correct: jax.Array   # (M,) bool: that prediction was within tolerance
@@ -166,7 +174,7 @@ def init(config: LearnerConfig, boot, params: LearnerParams = LearnerParams(), k
     return LearnerState(
         memory=memory, regions=regions, splits=empty_log(config.max_splits), latent_map=latent_map,
         scaler=fm.FeatureScaler(mean=jnp.asarray(boot.feature_mean), std=jnp.asarray(boot.feature_std)),
-        params=params.as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
+        params=params.resolve(config).as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
         n_dropped=zero, config=config,
     )
 
@@ -174,17 +182,27 @@ def init(config: LearnerConfig, boot, params: LearnerParams = LearnerParams(), k
 # ---------------------------------------------------------------------------------------------------
 # models and learning progress
 
-def region_model(state: LearnerState, region: jax.Array) -> fm.LinearModel:
-    """Ridge model of one region, fitted on the interactions it owns."""
+def units(state: LearnerState) -> effects.EffectUnits:
+    """The scaled-effect units of this run's world (static)."""
+    return effects.object_units(state.config.world)
+
+
+def region_data(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """(memory rows (C,), mask (C,), learner effects (C, 6)) of the interactions ``region`` owns."""
     idx = state.regions.members[region]
-    mask = idx >= 0
     rows = jnp.maximum(idx, 0)
+    return rows, idx >= 0, effects.learner_effect(state.memory.effect[rows])
+
+
+def region_model(state: LearnerState, region: jax.Array) -> fm.LinearModel:
+    """Ridge model of one region, fitted on the interactions it owns (targets: learner effects)."""
+    rows, mask, target = region_data(state, region)
     design = fm.design_matrix(state.memory.actions[rows], state.scaler)
-    return fm.fit(design, state.memory.effect[rows], mask, state.params.ridge)
+    return fm.fit(design, target, mask, state.params.ridge)
 
 
 def predict(state: LearnerState, action: jax.Array, region: jax.Array) -> jax.Array:
-    """(6,) the region's forward-model prediction of the effect of ``action`` (5,)."""
+    """(6,) the region's forward-model prediction of the learner effect of ``action`` (5,)."""
     return fm.predict(region_model(state, region), fm.design_matrix(action, state.scaler))
 
 
@@ -244,7 +262,8 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
     valid = jnp.asarray(outcome.valid, bool) & room & state.regions.leaf[region]
     effect = jnp.where(valid, jnp.asarray(outcome.effect, jnp.float32), 0.0)
     predicted = predict(state, action, region)
-    correct = fm.is_correct(predicted, effect, state.params.pos_tol, state.params.rot_tol) & valid
+    correct = effects.is_correct(predicted, effects.learner_effect(effect), state.params.pos_tol,
+                                 state.params.rot_tol) & valid
     z = to_latent(state.latent_map, action)
     fam = state.regions.family[region]
     mem = state.memory
@@ -272,15 +291,13 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
 
 def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     """(dim, value, admissible) of the best of the 60 candidate cuts of ``region`` (one batched call)."""
-    idx = state.regions.members[region]
-    mask = idx >= 0
-    rows = jnp.maximum(idx, 0)
+    rows, mask, target = region_data(state, region)
     key = jax.random.fold_in(state.key, state.t)
     dims, values = split_candidates(key, state.regions.lo[region], state.regions.hi[region], state.config.n_cuts)
     scores = score_candidates(dims, values, state.memory.latent[rows],
                               fm.design_matrix(state.memory.actions[rows], state.scaler),
-                              state.memory.effect[rows], mask, state.params.pos_tol, state.params.rot_tol,
-                              state.params.ridge)
+                              target, mask, state.params.pos_tol, state.params.rot_tol,
+                              state.params.ridge, units(state))
     best, ok = choose_cut(scores, state.params.min_child, strategies.splits_by_variance(state.params.strategy))
     return dims[best], values[best], ok
 

@@ -17,7 +17,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from lppa_jax import forward_model as fm
+from lppa_jax import effects
 from lppa_jax.linalg import spd_solve
 from lppa_jax.regions import Regions, keep_indices
 
@@ -60,18 +60,21 @@ def split_candidates(key: jax.Array, lo: jax.Array, hi: jax.Array, n_cuts: int =
     return dims, values.reshape(-1)
 
 
-def score_candidates(dims, values, latent, design, effects, mask, pos_tol, rot_tol, ridge) -> CandidateScores:
+def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_tol, ridge,
+                     units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
     """Scores of all K candidate cuts in one batched computation.
 
-    dims, values (K,); latent (C, 2), design (C, 7), effects (C, 6), mask (C,) over the parent's rows.
+    dims, values (K,); latent (C, 2), design (C, 7), targets (C, 6), mask (C,) over the parent's rows;
+    targets are learner effects (``effects.learner_effect``), scored with ``effects.is_correct`` against
+    the tolerances pos_tol (m) and rot_tol (tilt, rad) and scaled by ``units``.
     The 2K children's Gram matrices are one matrix product of the (K·2, C) child weights with the C
     per-row outer products, the 2K solves are an unrolled Cholesky over the batch, and all predictions
     are one product of the design with the 2K weight matrices.
     """
     n_rows, n_par = design.shape
-    n_out = effects.shape[-1]
+    n_out = targets.shape[-1]
     x = jnp.where(mask[:, None], design, 0.0)
-    y = jnp.where(mask[:, None], effects, 0.0)
+    y = jnp.where(mask[:, None], targets, 0.0)
     high = latent[:, dims].T >= values[:, None]                          # (K, C)
     w_low = mask[None] & ~high
     w_high = mask[None] & high
@@ -86,9 +89,9 @@ def score_candidates(dims, values, latent, design, effects, mask, pos_tol, rot_t
     k = dims.shape[0]
     pred = jnp.where(high[..., None], pred_all[k:], pred_all[:k])        # (K, C, 6)
     n = jnp.maximum(jnp.sum(mask), 1).astype(jnp.float32)
-    correct = fm.is_correct(pred, effects[None], pos_tol, rot_tol) & mask[None]
-    sq_err = jnp.sum(fm.scale_effect(pred - effects[None]) ** 2, axis=-1)
-    scaled = fm.scale_effect(y)                                          # (C, 6)
+    correct = effects.is_correct(pred, targets[None], pos_tol, rot_tol) & mask[None]
+    sq_err = jnp.sum(effects.scale(pred - targets[None], units) ** 2, axis=-1)
+    scaled = effects.scale(y, units)                                     # (C, 6)
 
     def child_sse(w):                                                    # w (K, C) bool
         wf = w.astype(jnp.float32)
@@ -106,10 +109,11 @@ def score_candidates(dims, values, latent, design, effects, mask, pos_tol, rot_t
     )
 
 
-def score_candidate(dim, value, latent, design, effects, mask, pos_tol, rot_tol, ridge) -> CandidateScores:
+def score_candidate(dim, value, latent, design, targets, mask, pos_tol, rot_tol, ridge,
+                    units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
     """Scores of one cut (the batched computation with K = 1; scalar fields)."""
-    out = score_candidates(jnp.asarray(dim)[None], jnp.asarray(value)[None], latent, design, effects, mask,
-                           pos_tol, rot_tol, ridge)
+    out = score_candidates(jnp.asarray(dim)[None], jnp.asarray(value)[None], latent, design, targets, mask,
+                           pos_tol, rot_tol, ridge, units)
     return jax.tree.map(lambda a: a[0], out)
 
 

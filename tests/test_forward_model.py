@@ -2,7 +2,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax import forward_model as fm
+from lppa_jax import effects, forward_model as fm
 from lppa_jax.world.action import action_features, sample_actions
 
 
@@ -22,21 +22,13 @@ def test_fit_recovers_linear_map_and_ignores_masked_rows():
     model = fm.fit(x, y_bad, mask, ridge=1e-6)
     assert np.all(np.isfinite(model.weights))
     np.testing.assert_allclose(model.weights, true_w, atol=1e-3)
-    assert bool(jnp.all(fm.is_correct(fm.predict(model, x), y)))
+    assert bool(jnp.all(effects.is_correct(fm.predict(model, x), y)))
 
 
 def test_empty_fit_predicts_zero():
     x = jnp.ones((5, 7))
     model = fm.fit(x, jnp.full((5, 6), jnp.nan), jnp.zeros(5))
     np.testing.assert_allclose(fm.predict(model, x), 0.0, atol=1e-6)
-
-
-def test_tolerance_is_physical():
-    eff = jnp.zeros(6)
-    assert bool(fm.is_correct(eff.at[0].set(0.019), eff))       # 1.9 cm: correct
-    assert not bool(fm.is_correct(eff.at[0].set(0.021), eff))   # 2.1 cm: wrong
-    assert not bool(fm.is_correct(eff.at[4].set(0.26), eff))    # 0.26 rad: wrong
-    np.testing.assert_allclose(fm.scale_effect(jnp.asarray([0.02, 0, 0, 0.25, 0, 0])), [1, 0, 0, 1, 0, 0])
 
 
 def test_jit_vmap():

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, N_BOOT, execute, observe, one, propose, state
-from lppa_jax import learner
-from lppa_jax.regions import in_box, to_latent
+from lppa_jax import effects, learner
+from lppa_jax.regions import in_box, sample_in_box, to_latent
 
 
 def _keyless(s):
@@ -36,9 +36,13 @@ def test_propose_samples_inside_its_region_and_observe_records():
     assert int(s2.t) == N_BOOT + 1 and int(s2.memory.region[N_BOOT]) == int(r)
     assert int(s2.regions.gamma[r, -1]) == N_BOOT and int(s2.regions.members[r, -1]) == N_BOOT
     # γ is predict-before-execute: the prediction of the state before the outcome
-    pred = learner.predict(s, a, r)
-    err = np.linalg.norm(np.asarray(pred - out.effect)[:3])
-    assert bool(s2.memory.correct[N_BOOT]) == bool(err < 0.02 and np.linalg.norm(np.asarray(pred - out.effect)[3:]) < 0.25)
+    pred = np.asarray(learner.predict(s, a, r))
+    seen = np.asarray(effects.learner_effect(out.effect))
+    ok = np.linalg.norm(pred[:3] - seen[:3]) < effects.UNITS.position and \
+        np.linalg.norm(pred[3:] - seen[3:]) < effects.UNITS.tilt
+    assert bool(s2.memory.correct[N_BOOT]) == bool(ok)
+    np.testing.assert_allclose(s2.params.pos_tol, effects.UNITS.position)   # the object-size rule
+    np.testing.assert_allclose(s2.params.rot_tol, effects.UNITS.tilt)
 
 
 def test_invalid_outcomes_are_counted_never_learned():

@@ -2,15 +2,17 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax import forward_model as fm, splitting, toy_world
+from lppa_jax import effects, forward_model as fm, splitting, toy_world
 from lppa_jax.regions import keep_indices
 from lppa_jax.world.action import action_features, sample_actions
+
+U = effects.UNITS  # tolerances = units (the object-size rule)
 
 
 def _data(n=150, seed=0):
     actions = sample_actions(jax.random.key(seed), n)
     out = toy_world.execute(jax.random.key(seed + 1), actions)
-    eff = jnp.where(out.valid[:, None], jnp.nan_to_num(out.effect), 0.0)
+    eff = effects.learner_effect(jnp.where(out.valid[:, None], jnp.nan_to_num(out.effect), 0.0))
     f = np.asarray(action_features(actions))
     design = fm.design_matrix(actions, fm.FeatureScaler(jnp.asarray(f.mean(0)), jnp.asarray(f.std(0))))
     latent = jnp.stack([design[:, 2] - design[:, 5], design[:, 0]], -1)
@@ -28,9 +30,10 @@ def _numpy_scores(dims, values, latent, design, eff, mask):
         for side in (m & ~high, m & high):
             w = np.linalg.solve(x[side].T @ x[side] + pen, x[side].T @ y[side])
             pred[side] = x[side] @ w
-        ok = m & (np.linalg.norm(pred[:, :3] - y[:, :3], axis=1) < 0.02) & (np.linalg.norm(pred[:, 3:] - y[:, 3:], axis=1) < 0.25)
+        ok = m & (np.linalg.norm(pred[:, :3] - y[:, :3], axis=1) < U.position) & \
+            (np.linalg.norm(pred[:, 3:] - y[:, 3:], axis=1) < U.tilt)
         acc.append(ok.sum() / m.sum())
-        se = np.sum(np.concatenate([(pred - y)[:, :3] / 0.02, (pred - y)[:, 3:] / 0.25], 1) ** 2, 1)
+        se = np.sum(np.concatenate([(pred - y)[:, :3] / U.position, (pred - y)[:, 3:] / U.tilt], 1) ** 2, 1)
         err.append(se[m].sum() / m.sum())
     return np.asarray(acc), np.asarray(err)
 
@@ -40,10 +43,10 @@ def test_batched_split_picks_the_same_cut_as_a_python_loop():
     lo, hi = latent.min(0), latent.max(0)
     dims, values = splitting.split_candidates(jax.random.key(7), lo, hi)
     assert dims.shape == (60,) and np.all((values >= np.asarray(lo)[dims]) & (values <= np.asarray(hi)[dims]))
-    scores = jax.jit(splitting.score_candidates)(dims, values, latent, design, eff, mask, 0.02, 0.25, 1.0)
+    scores = jax.jit(splitting.score_candidates)(dims, values, latent, design, eff, mask, U.position, U.tilt, 1.0)
     # loop over candidates with the single-candidate scorer
     one = jax.jit(splitting.score_candidate)
-    looped = [one(dims[k], values[k], latent, design, eff, mask, 0.02, 0.25, 1.0) for k in range(60)]
+    looped = [one(dims[k], values[k], latent, design, eff, mask, U.position, U.tilt, 1.0) for k in range(60)]
     np.testing.assert_allclose(scores.accuracy, [float(s.accuracy) for s in looped])
     np.testing.assert_array_equal(scores.n_low, [int(s.n_low) for s in looped])
     # independent float64 numpy reference and the same selection rule
@@ -59,7 +62,7 @@ def test_batched_split_picks_the_same_cut_as_a_python_loop():
 def test_variance_criterion_and_degenerate_guard():
     latent, design, eff, mask = _data()
     dims, values = splitting.split_candidates(jax.random.key(3), latent.min(0), latent.max(0))
-    scores = splitting.score_candidates(dims, values, latent, design, eff, mask, 0.02, 0.25, 1.0)
+    scores = splitting.score_candidates(dims, values, latent, design, eff, mask, U.position, U.tilt, 1.0)
     best, ok = splitting.choose_cut(scores, 10, True)
     adm = (np.asarray(scores.n_low) >= 10) & (np.asarray(scores.n_high) >= 10)
     assert int(best) == int(np.argmin(np.where(adm, np.asarray(scores.variance), np.inf)))
@@ -77,8 +80,8 @@ def test_score_candidates_vmaps_over_parents():
     parts = [_data(80, s) for s in (0, 2)]
     stacked = [jnp.stack(x) for x in zip(*parts)]
     dims, values = splitting.split_candidates(jax.random.key(1), jnp.asarray([-2.0, -2.0]), jnp.asarray([2.0, 2.0]))
-    f = jax.jit(jax.vmap(lambda l, x, y, m: splitting.score_candidates(dims, values, l, x, y, m, 0.02, 0.25, 1.0)))
+    f = jax.jit(jax.vmap(lambda l, x, y, m: splitting.score_candidates(dims, values, l, x, y, m, U.position, U.tilt, 1.0)))
     batched = f(*stacked)
     for i, p in enumerate(parts):
-        single = splitting.score_candidates(dims, values, *p, 0.02, 0.25, 1.0)
+        single = splitting.score_candidates(dims, values, *p, U.position, U.tilt, 1.0)
         np.testing.assert_allclose(batched.accuracy[i], single.accuracy)
