@@ -33,7 +33,7 @@ from lppa_jax.world.config import DEFAULT, WorldConfig
 
 # Samples a child must own for its 7-parameter local linear fit to count (10 per parameter; see design).
 MIN_CHILD = 10 * fm.N_PARAMS
-# Split when a region owns more than this many interactions (see docs/design/learner.md).
+# Split when more than this many interactions were sampled from a region (§6.4; see docs/design/learner.md).
 SPLIT_THRESHOLD = 4 * MIN_CHILD
 
 
@@ -43,7 +43,7 @@ class LearnerConfig:
 
     memory_size: int = 3000      # rows of the interaction memory: bootstrap + loop interactions
     max_regions: int = 64        # region slots (initial regions + 2 per split)
-    capacity: int = 512          # members per region (≥ split threshold + 1 and ≥ the initial clusters)
+    capacity: int = 1024         # members per region (≥ bootstrap + split threshold + 1: see design)
     gamma_len: int = 64          # γ history per region (≥ τ + ω + 1)
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
@@ -72,7 +72,7 @@ class LearnerParams:
     pos_tol: jax.Array | None = None               # m; None: the object radius (effects.object_units)
     rot_tol: jax.Array | None = None               # rad, tilt; None: effects.object_units(world).tilt
     ridge: jax.Array = fm.RIDGE
-    split_threshold: jax.Array = SPLIT_THRESHOLD   # split when owned interactions exceed this
+    split_threshold: jax.Array = SPLIT_THRESHOLD   # split when interactions sampled from a region exceed this
     min_child: jax.Array = MIN_CHILD               # degenerate-child guard
     strategy: jax.Array = strategies.LPPA          # strategies.LPPA / RANDOM / VARIANCE
 
@@ -275,8 +275,9 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
     )
     reg = state.regions
     add = lambda buf: jnp.where(valid, buf.at[region].set(append_index(buf[region], i)), buf)
+    count = valid.astype(jnp.int32)
     regions = reg.replace(members=add(reg.members), gamma=add(reg.gamma),
-                          n_owned=reg.n_owned.at[region].add(valid.astype(jnp.int32)))
+                          n_owned=reg.n_owned.at[region].add(count), n_sampled=reg.n_sampled.at[region].add(count))
     inside = jnp.all((z >= reg.lo[region]) & (z <= reg.hi[region]))
     state = state.replace(
         memory=memory, regions=regions, t=jnp.where(room, i + 1, i),
@@ -284,7 +285,7 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
         n_fallback=state.n_fallback + (room & ~inside).astype(jnp.int32),
         n_dropped=state.n_dropped + (~room).astype(jnp.int32),
     )
-    need = valid & (regions.n_owned[region] > state.params.split_threshold) & (
+    need = valid & (regions.n_sampled[region] > state.params.split_threshold) & (
         regions.n_nodes + 2 <= state.config.max_regions)
     return state, need
 

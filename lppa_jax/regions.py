@@ -51,6 +51,8 @@ class Regions:
     born: jax.Array      # (R,) int32: memory time at which the region was created
     members: jax.Array   # (R, C) int32 memory indices owned, right-aligned, −1 empty
     n_owned: jax.Array   # (R,) int32 interactions owned (inherited ones included; may exceed C)
+    n_sampled: jax.Array  # (R,) int32 valid interactions sampled from this region since it was made (§6.4's
+                          # split count: bootstrap and inherited interactions are not counted)
     gamma: jax.Array     # (R, G) int32 memory indices of scored interactions, right-aligned, −1 empty
     n_nodes: jax.Array   # () int32 slots in use
 
@@ -87,7 +89,7 @@ def make_regions(
         lo=jnp.asarray(lo_a), hi=jnp.asarray(hi_a), leaf=jnp.asarray(used), used=jnp.asarray(used),
         family=jnp.asarray(fam), parent=jnp.full((max_regions,), -1, jnp.int32),
         born=jnp.where(jnp.asarray(used), born, -1).astype(jnp.int32),
-        members=jnp.asarray(mem), n_owned=jnp.asarray(n_owned),
+        members=jnp.asarray(mem), n_owned=jnp.asarray(n_owned), n_sampled=jnp.zeros((max_regions,), jnp.int32),
         gamma=jnp.full((max_regions, gamma_len), -1, jnp.int32), n_nodes=jnp.asarray(k, jnp.int32),
     )
 

@@ -1,6 +1,6 @@
 """Region partitioning (thesis §6.4, SPEC §5.5): 60 candidate cuts scored in one batched computation.
 
-When a region owns more interactions than the split threshold, 30 cut values are drawn uniformly inside
+When more interactions were sampled from a region than the split threshold, 30 cut values are drawn uniformly inside
 its box in each of the 2 latent dimensions.  For each candidate the parent's interactions are divided by
 the cut, one ridge model is fitted per child on its share, and the pair is scored by the accuracy over all
 the parent's interactions, each predicted by its own child's model (on the data it was fitted to, §6.4).
@@ -138,7 +138,8 @@ def apply_split(
     """Replace leaf ``region`` by two children cut at latent[dim] = value (low: <, high: ≥).
 
     Children take the next two free slots, inherit the parent's family, the parent's interactions and its
-    γ history on their side of the cut (time order kept).  The caller checks there are two free slots.
+    γ history on their side of the cut (time order kept); their split counts start at 0 (nothing has been
+    sampled from them yet, §6.4).  The caller checks there are two free slots.
     """
     a = regions.n_nodes
     b = a + 1
@@ -165,6 +166,7 @@ def apply_split(
         born=regions.born.at[a].set(t).at[b].set(t),
         members=regions.members.at[a].set(mem_low).at[b].set(mem_high),
         n_owned=regions.n_owned.at[a].set(owned_low).at[b].set(owned_high),
+        n_sampled=regions.n_sampled.at[a].set(0).at[b].set(0),
         gamma=regions.gamma.at[a].set(gam_low).at[b].set(gam_high),
         n_nodes=regions.n_nodes + 2,
     )

@@ -58,7 +58,7 @@ def test_invalid_outcomes_are_counted_never_learned():
 
 
 def test_loop_runs_splits_and_stays_finite():
-    s = _steps(state(), 60, jax.random.key(9))
+    s = _steps(state(), 100, jax.random.key(9))
     assert int(s.splits.n) >= 1
     assert int(s.regions.leaf.sum()) == 2 + int(s.splits.n) or int(s.regions.leaf.sum()) == 1 + int(s.splits.n)
     for leaf in np.flatnonzero(np.asarray(s.regions.leaf)):
@@ -106,3 +106,57 @@ def test_params_validation_names_the_field():
         learner.LearnerParams(split_threshold=10_000).validate(CONFIG)
     with pytest.raises(ValueError, match="epsilon"):
         learner.LearnerParams(epsilon=2.0).validate(CONFIG)
+
+
+def _sampled_in(region: int, n: int):
+    """scan body factory: n valid interactions sampled from ``region``, told with ``record`` (no split);
+    returns each step's split request."""
+    def run(s, key):
+        def body(s, t):
+            k_a, k_w = jax.random.split(jax.random.fold_in(key, t))
+            a, _ = sample_in_box(k_a, s.regions.lo[region], s.regions.hi[region], s.latent_map, s.config.world,
+                                 s.config.sample_attempts)
+            out = one(execute(k_w, a[None]))
+            out = out.replace(valid=jnp.asarray(True), effect=jnp.nan_to_num(out.effect))
+            return learner.record(s, a, jnp.asarray(region, jnp.int32), out)
+        return jax.lax.scan(body, s, jnp.arange(n))
+    return run
+
+
+def test_split_count_is_interactions_sampled_from_the_region_jit_and_vmap():
+    """§6.4: a region splits when more than the threshold interactions were *sampled from it*; the
+    bootstrap members it was made with never count (the push region owns more than the threshold)."""
+    states = [state(0), state(1)]
+    thr = int(states[0].params.split_threshold)
+    for s in states:
+        assert int(s.regions.n_owned[0]) > thr and int(s.regions.n_sampled[0]) == 0
+    run = _sampled_in(0, thr + 1)
+    keys = jax.random.split(jax.random.key(21), 2)
+    batched = jax.tree.map(lambda *x: jnp.stack(x), *states)
+    after, need = jax.jit(jax.vmap(run))(batched, keys)
+    expected = np.arange(1, thr + 2) > thr                     # only the (threshold + 1)-th sample asks
+    np.testing.assert_array_equal(np.asarray(need), np.stack([expected, expected]))
+    np.testing.assert_array_equal(np.asarray(after.regions.n_sampled[:, 0]), thr + 1)
+    single, need0 = jax.jit(run)(states[0], keys[0])
+    np.testing.assert_array_equal(np.asarray(need0), np.asarray(need[0]))
+    for x, y in zip(jax.tree.leaves(_keyless(single)), jax.tree.leaves(_keyless(jax.tree.map(lambda x: x[0], after)))):
+        np.testing.assert_allclose(np.asarray(x), np.asarray(y), atol=1e-6)   # the toy world's vmap rounds
+
+
+def test_children_start_their_own_count():
+    s = state(0)
+    thr = int(s.params.split_threshold)
+    s, _ = jax.jit(_sampled_in(0, thr))(s, jax.random.key(5))
+    a, _ = sample_in_box(jax.random.key(7), s.regions.lo[0], s.regions.hi[0], s.latent_map, s.config.world,
+                         s.config.sample_attempts)
+    out = one(execute(jax.random.key(8), a[None])).replace(valid=jnp.asarray(True))
+    out = out.replace(effect=jnp.nan_to_num(out.effect))
+    split = observe(s, a, jnp.asarray(0, jnp.int32), out)
+    assert int(split.splits.n) == 1 and not bool(split.regions.leaf[0])
+    children = np.asarray(split.splits.children[0])
+    np.testing.assert_array_equal(np.asarray(split.regions.n_sampled)[children], 0)
+    # a child owning more than the threshold (inherited) does not split at its next sample
+    big = int(children[np.argmax(np.asarray(split.regions.n_owned)[children])])
+    assert int(split.regions.n_owned[big]) > thr
+    _, need = jax.jit(_sampled_in(big, 1))(split, jax.random.key(9))
+    assert not bool(need[0])

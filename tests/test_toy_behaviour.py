@@ -9,7 +9,7 @@ from lppa_jax.learner import LearnerConfig
 # learner's; the default hand models would only add training time.
 CFG = ex.ExperimentConfig(n_seeds=3, strategies=("lppa", "random"), n_interactions=1500, n_bootstrap=500,
                           n_test=500, chunk=100, hand=None,
-                          learner=LearnerConfig(max_regions=32, capacity=512, gamma_len=64, sample_attempts=256))
+                          learner=LearnerConfig(max_regions=32, capacity=1024, gamma_len=64, sample_attempts=256))
 
 
 @pytest.fixture(scope="module")
@@ -23,8 +23,9 @@ def test_lppa_test_error_falls_below_random(summary):
     assert lppa[-1] < lppa[0] and lppa[-1] < rand[-1]
 
 
-@pytest.mark.xfail(strict=True, reason="finding: with eq. 6.1 + argmax, the converged grasp region's LP is noise, "
-                   "freezes negative between ε-visits, and never-correct push regions (LP ≡ 0) win")
+@pytest.mark.xfail(strict=True, reason="finding: with eq. 6.1 + argmax, the grasp region, predicted well from the "
+                   "start (γ ≈ 0.85 under the object-size rule), has LP that is noise, freezes negative between "
+                   "ε-visits, and push regions (γ ≈ 0.1) win")
 def test_lppa_concentrates_on_learnable_family_first(summary):
     share = np.asarray(summary["strategies"]["lppa"]["family_share"]["grasp"])
     rand = np.asarray(summary["strategies"]["random"]["family_share"]["grasp"])
