@@ -47,7 +47,7 @@ from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.evaluation import TestSet, make_test_set, test_error
 from lppa_jax.learner import LearnerConfig, LearnerParams, LearnerState
 from lppa_jax.outcome import Outcome
-from lppa_jax.regions import FAMILY_NAMES, GRASP, PUSH, assign, subtree, to_latent
+from lppa_jax.regions import GRASP, PUSH, assign, subtree, to_latent
 from lppa_jax.sharding import replicate, run_mesh, shard_runs, to_host, tree_to_host
 from lppa_jax.strategies import STRATEGY_NAMES, strategy_id
 from lppa_jax.timing import PHASES
@@ -706,111 +706,6 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
 
 
 # ---------------------------------------------------------------------------------------------------
-# summaries (SPEC §10)
+# summaries (SPEC §10): lppa_jax.summary, re-exported here for the driver's callers
 
-def _windows(values: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """(index of window ends, window means) along the last-but-trailing time axis (axis 1)."""
-    T = values.shape[1]
-    ends = np.arange(width, T + width, width).clip(max=T)
-    starts = np.concatenate([[0], ends[:-1]])
-    means = np.stack([values[:, a:b].mean(axis=1) for a, b in zip(starts, ends)], axis=1)
-    return ends, means
-
-
-def _hand_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
-    if result.hand_error is None:
-        return {"t": [], "grasp": [], "push": [], "grasp_std": [], "push_std": [], "per_seed_grasp": [],
-                "per_seed_push": []}
-    err = result.hand_error[rows]                                         # (S, P, 2)
-    return hand_model.hand_error_summary(result.hand_t, grasp=err[..., GRASP], push=err[..., PUSH])
-
-
-def summarize(result: ExperimentResult) -> dict:
-    cfg = result.config
-    fr = [b.fractions for b in result.boots]
-    boot = {k: float(np.mean([f[k] for f in fr])) for k in fr[0]}
-    boot["cluster_sizes"] = {
-        "grasp": [b.cluster_sizes["grasp"] for b in result.boots],
-        "push": [b.cluster_sizes["push"] for b in result.boots],
-        "grasp_mean": float(np.mean([b.cluster_sizes["grasp"] for b in result.boots])),
-        "push_mean": float(np.mean([b.cluster_sizes["push"] for b in result.boots])),
-    }
-    boot["notes"] = [b.note for b in result.boots]
-    out = {"bootstrap": boot, "strategies": {}}
-    rec = result.records
-    point = result.run_point
-    if cfg.grid:
-        # One entry per grid point and strategy: the final held-out error over seeds.  The per-strategy
-        # curves below (and the figures) are those of grid point 0.
-        out["grid"] = [{"point": dict(p), "strategies": {
-            name: {"final_test_error_mean": float(result.test_error[rows, -1].mean()),
-                   "final_test_error_std": float(result.test_error[rows, -1].std()),
-                   "splits_mean": float(np.asarray(result.states.splits.n)[rows].mean())}
-            for name in cfg.strategies
-            for rows in [np.flatnonzero((result.run_strategy == strategy_id(name)) & (point == g))]}}
-            for g, p in enumerate(cfg.points)]
-    for name in cfg.strategies:
-        rows = np.flatnonzero((result.run_strategy == strategy_id(name)) & (point == 0))
-        err = result.test_error[rows]
-        ends, grasp_share = _windows((rec.family[rows] == 1).astype(float), cfg.chunk)
-        _, push_share = _windows((rec.family[rows] == 0).astype(float), cfg.chunk)
-        _, lp_push = _windows(rec.lp[rows, :, 0], cfg.chunk)
-        _, lp_grasp = _windows(rec.lp[rows, :, 1], cfg.chunk)
-        t_win = (result.step_t[0] + ends).tolist()
-        splits = []
-        for r in rows:
-            log = jax.tree.map(lambda x: np.asarray(x[r]), result.states.splits)
-            splits.append([{"t": int(log.t[i]) + 1, "family": FAMILY_NAMES[int(log.family[i])], "dim": int(log.dim[i]),
-                            "value": float(log.value[i]), "parent": int(log.parent[i])} for i in range(int(log.n))])
-        out["strategies"][name] = {
-            "test_error": {"t": result.eval_t.tolist(), "mean": err.mean(0).tolist(), "std": err.std(0).tolist(),
-                           "per_seed": err.tolist()},
-            "family_share": {"t": t_win, "grasp": grasp_share.mean(0).tolist(), "push": push_share.mean(0).tolist(),
-                             "grasp_std": grasp_share.std(0).tolist(), "push_std": push_share.std(0).tolist()},
-            "lp": {"t": t_win, "grasp": lp_grasp.mean(0).tolist(), "push": lp_push.mean(0).tolist(),
-                   "grasp_std": lp_grasp.std(0).tolist(), "push_std": lp_push.std(0).tolist()},
-            "splits": splits,
-            "hand_error": _hand_summary(result, rows),
-            "counts": {"invalid": np.asarray(result.states.n_invalid)[rows].tolist(),
-                       "fallback": np.asarray(result.states.n_fallback)[rows].tolist(),
-                       "leaves": np.asarray(result.states.regions.leaf)[rows].sum(-1).tolist()},
-        }
-    return out
-
-
-def run_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
-    """Every per-run array the figures need (runs.npz; documented in docs/design/learner.md)."""
-    s = jax.tree.map(np.asarray, result.states.replace(key=jax.random.key_data(result.states.key)))
-    r = result.records
-    return {
-        "strategy_names": np.asarray(result.config.strategies),
-        "run_seed": result.run_seed, "run_strategy": result.run_strategy,
-        "run_point": result.run_point,
-        "eval_t": result.eval_t, "test_error": result.test_error,
-        "step_t": result.step_t, "step_region": r.region, "step_family": r.family, "step_lp": r.lp,
-        "step_valid": r.valid,
-        "memory_actions": s.memory.actions, "memory_latent": s.memory.latent, "memory_effect": s.memory.effect,
-        "memory_valid": s.memory.valid, "memory_scored": s.memory.scored, "memory_correct": s.memory.correct,
-        "memory_region": s.memory.region, "memory_family": s.memory.family,
-        "region_lo": s.regions.lo, "region_hi": s.regions.hi, "region_leaf": s.regions.leaf,
-        "region_used": s.regions.used, "region_family": s.regions.family, "region_parent": s.regions.parent,
-        "region_born": s.regions.born, "region_n_owned": s.regions.n_owned,
-        "split_t": s.splits.t, "split_parent": s.splits.parent, "split_dim": s.splits.dim,
-        "split_value": s.splits.value, "split_family": s.splits.family, "split_children": s.splits.children,
-        "split_n": s.splits.n,
-        "latent_matrix": s.latent_map.matrix, "latent_offset": s.latent_map.offset,
-        "feature_mean": s.scaler.mean, "feature_std": s.scaler.std,
-        "n_invalid": s.n_invalid, "n_fallback": s.n_fallback,
-        "bootstrap_labels": np.stack([b.labels for b in result.boots]),
-        "bootstrap_categories": np.stack([b.categories for b in result.boots]),
-        **_hand_arrays(result),
-    }
-
-
-def _hand_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
-    """runs.npz keys of the hand models: ``hand_t`` (P,), ``hand_error`` (R, P, 2) metres ([..., 0] push,
-    [..., 1] grasp; NaN: no test point of that family), ``hand_models`` (the slot granularity)."""
-    if result.hand_error is None:
-        return {"hand_t": np.zeros((0,), np.int64), "hand_error": np.zeros((result.run_seed.shape[0], 0, 2), np.float32),
-                "hand_models": np.asarray("off")}
-    return {"hand_t": result.hand_t, "hand_error": result.hand_error, "hand_models": np.asarray(result.config.hand_models)}
+from lppa_jax.summary import run_arrays, summarize  # noqa: E402,F401
