@@ -162,6 +162,7 @@ class StepRecord:
     family: jax.Array   # int32 its family
     lp: jax.Array       # (2,) float32 mean LP of push / grasp leaves at selection time
     valid: jax.Array    # bool outcome validity
+    lp_nonzero: jax.Array  # bool some leaf's LP was non-zero at selection (else the choice is a random tie-break)
 
 
 @struct.dataclass
@@ -307,7 +308,8 @@ def initial_state(cfg: ExperimentConfig, world) -> tuple[ExperimentState, list[B
     with PHASES("setup/state"):
         R, N, n_steps = cfg.n_runs, cfg.n_interactions, cfg.n_interactions - cfg.n_bootstrap
         records = StepRecord(region=np.zeros((R, n_steps), np.int32), family=np.zeros((R, n_steps), np.int32),
-                             lp=np.zeros((R, n_steps, 2), np.float32), valid=np.zeros((R, n_steps), bool))
+                             lp=np.zeros((R, n_steps, 2), np.float32), valid=np.zeros((R, n_steps), bool),
+                             lp_nonzero=np.zeros((R, n_steps), bool))
         hand = hand_params = hand_error = None
         if cfg.hand is not None:
             hand = np.full((R, N, 60, 3), np.nan, cfg.hand_dtype)
@@ -333,9 +335,11 @@ def ask(states: LearnerState, run_keys: jax.Array, t: jax.Array):
     """Batched propose at memory time t: (actions (R, 5), regions (R,), partial record)."""
     keys = jax.vmap(lambda k: jax.random.fold_in(k, t))(run_keys)
     lp = jax.vmap(learner.family_lp)(states)
+    nonzero = jnp.any(jax.vmap(learner.region_lp)(states) != 0.0, axis=-1)
     actions, regions = jax.vmap(learner.propose)(states, keys)
     family = jnp.take_along_axis(states.regions.family, regions[:, None], axis=1)[:, 0]
-    return actions, regions, StepRecord(region=regions, family=family, lp=lp, valid=jnp.zeros_like(regions, bool))
+    return actions, regions, StepRecord(region=regions, family=family, lp=lp, valid=jnp.zeros_like(regions, bool),
+                                        lp_nonzero=nonzero)
 
 
 def tell(states: LearnerState, actions: jax.Array, regions: jax.Array, outcome: Outcome) -> LearnerState:
@@ -519,7 +523,8 @@ def state_template(cfg: ExperimentConfig) -> ExperimentState:
     return ExperimentState(
         t=sds((), np.int32), learners=batch(one), run_keys=sds((R, 2), np.uint32),
         records=StepRecord(region=sds((R, n_steps), np.int32), family=sds((R, n_steps), np.int32),
-                           lp=sds((R, n_steps, 2), np.float32), valid=sds((R, n_steps), bool)),
+                           lp=sds((R, n_steps, 2), np.float32), valid=sds((R, n_steps), bool),
+                           lp_nonzero=sds((R, n_steps), bool)),
         test_error=sds((R, len(sch.eval_t)), np.float32),
         test=TestSet(actions=sds((cfg.n_test, 5), np.float32), effect=sds((cfg.n_test, 6), np.float32),
                      valid=sds((cfg.n_test,), bool)),

@@ -8,7 +8,7 @@ from pathlib import Path
 from lppa_jax import verdicts as V
 
 # which of our figures each claim is judged beside (ids of lppa_jax.plots.FIGURES)
-CLAIM_FIGURES = {"7.2": ("7.2", "8.1"), "8.2": ("8.2", "8.3"), "8.7a": ("8.4", "8.7"), "8.7b": ("8.7",),
+CLAIM_FIGURES = {"7.2": ("7.2", "8.1"), "8.2": ("8.2", "8.3"), "8.7a": ("8.4", "8.7"), "8.7b": ("8.7", "8.7c"),
                  "8.8": ("8.8",), "8.8-falls": ("8.8",), "9.1": ("9.1",), "9.4": ("8.5",)}
 # claims of SPEC §8 that are shown as figures but have no numeric decision rule
 SHOWN_ONLY = [("8.5", "Fig. 8.5 / 8.6: leaf regions are lateralised primitives (grasp-from-left / -right, "

@@ -3,6 +3,7 @@
 docs/design/learner.md ("runs.npz") and read by ``lppa_jax.plots`` and ``lppa_jax.verdicts``."""
 from __future__ import annotations
 
+import warnings
 from typing import TYPE_CHECKING
 
 import jax
@@ -16,13 +17,57 @@ if TYPE_CHECKING:
     from lppa_jax.experiment import ExperimentResult
 
 
+def _window_bounds(n_steps: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """(starts, ends) of consecutive windows of ``width`` steps (the last may be shorter)."""
+    ends = np.arange(width, n_steps + width, width).clip(max=n_steps)
+    return np.concatenate([[0], ends[:-1]]), ends
+
+
 def _windows(values: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
     """(index of window ends, window means) along the last-but-trailing time axis (axis 1)."""
-    T = values.shape[1]
-    ends = np.arange(width, T + width, width).clip(max=T)
-    starts = np.concatenate([[0], ends[:-1]])
+    starts, ends = _window_bounds(values.shape[1], width)
     means = np.stack([values[:, a:b].mean(axis=1) for a, b in zip(starts, ends)], axis=1)
     return ends, means
+
+
+def _none_for_nan(values) -> list:
+    return [None if not np.isfinite(v) else float(v) for v in np.asarray(values, float)]
+
+
+def gamma_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
+    """γ along the loop (issue 18): per window of ``chunk`` steps and family, the share of the loop's
+    predictions (valid interactions, scored before execution) that were correct; mean and std over the
+    runs ``rows`` (null where no run drew that family in a window).  Also the share correct over the whole
+    loop per family (pooled and per run), the share of selection steps at which some leaf's LP was
+    non-zero, and the tolerances in force."""
+    cfg = result.config
+    t0, n_steps = cfg.n_bootstrap, len(result.step_t)
+    mem = jax.tree.map(lambda x: np.asarray(x)[rows, t0:t0 + n_steps], result.states.memory)
+    starts, ends = _window_bounds(n_steps, cfg.chunk)
+    out = {"t": (result.step_t[0] + ends).tolist()}
+    shares = {}
+    for f in (GRASP, PUSH):
+        name = FAMILY_NAMES[f]
+        drawn = mem.scored & (mem.family == f)
+        hits = drawn & mem.correct
+        n = np.stack([drawn[:, a:b].sum(1) for a, b in zip(starts, ends)], 1).astype(float)   # (S, W)
+        k = np.stack([hits[:, a:b].sum(1) for a, b in zip(starts, ends)], 1).astype(float)
+        with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)        # all-NaN windows: null below
+            ratio = k / n
+            out[name], out[f"{name}_std"] = _none_for_nan(np.nanmean(ratio, 0)), _none_for_nan(np.nanstd(ratio, 0))
+            per_run = hits.sum(1) / drawn.sum(1)
+        shares[name] = None if drawn.sum() == 0 else float(hits.sum() / drawn.sum())
+        shares[f"per_seed_{name}"] = _none_for_nan(per_run)
+        shares[f"n_{name}"] = int(drawn.sum())
+    out["correct_share"] = shares
+    nonzero = np.asarray(result.records.lp_nonzero)[rows]
+    out["lp_nonzero_share"] = float(nonzero.mean()) if nonzero.size else None
+    out["lp_nonzero_per_seed"] = nonzero.mean(1).tolist() if nonzero.size else []
+    params = result.states.params
+    out["tolerance"] = {"pos_tol_m": float(np.asarray(params.pos_tol)[rows[0]]),
+                        "rot_tol_rad": float(np.asarray(params.rot_tol)[rows[0]])}
+    return out
 
 
 def _hand_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
@@ -79,6 +124,7 @@ def summarize(result: ExperimentResult) -> dict:
                    "grasp_std": lp_grasp.std(0).tolist(), "push_std": lp_push.std(0).tolist()},
             "splits": splits,
             "hand_error": _hand_summary(result, rows),
+            "gamma": gamma_summary(result, rows),
             "counts": {"invalid": np.asarray(result.states.n_invalid)[rows].tolist(),
                        "fallback": np.asarray(result.states.n_fallback)[rows].tolist(),
                        "leaves": np.asarray(result.states.regions.leaf)[rows].sum(-1).tolist()},
@@ -96,13 +142,14 @@ def run_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
         "run_point": result.run_point,
         "eval_t": result.eval_t, "test_error": result.test_error,
         "step_t": result.step_t, "step_region": r.region, "step_family": r.family, "step_lp": r.lp,
-        "step_valid": r.valid,
+        "step_valid": r.valid, "step_lp_nonzero": r.lp_nonzero,
         "memory_actions": s.memory.actions, "memory_latent": s.memory.latent, "memory_effect": s.memory.effect,
         "memory_valid": s.memory.valid, "memory_scored": s.memory.scored, "memory_correct": s.memory.correct,
         "memory_region": s.memory.region, "memory_family": s.memory.family,
         "region_lo": s.regions.lo, "region_hi": s.regions.hi, "region_leaf": s.regions.leaf,
         "region_used": s.regions.used, "region_family": s.regions.family, "region_parent": s.regions.parent,
         "region_born": s.regions.born, "region_n_owned": s.regions.n_owned,
+        "region_n_sampled": s.regions.n_sampled,
         "split_t": s.splits.t, "split_parent": s.splits.parent, "split_dim": s.splits.dim,
         "split_value": s.splits.value, "split_family": s.splits.family, "split_children": s.splits.children,
         "split_n": s.splits.n,

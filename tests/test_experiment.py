@@ -161,3 +161,32 @@ def test_batch_must_divide_every_stretch_between_boundaries():
         dataclasses.replace(CFG, batch=3).validate()
     with pytest.raises(ValueError, match="--batch must be ≥ 1"):
         dataclasses.replace(CFG, batch=0).validate()
+
+
+def test_gamma_summary_is_the_loop_predictions_correctness(scan_result):
+    """summary.json's γ per family (issue 18) recomputed from the memory; LP-non-zero share from records."""
+    from lppa_jax import effects
+    from lppa_jax.regions import GRASP, PUSH
+
+    s = ex.summarize(scan_result)["strategies"]["lppa"]
+    g = s["gamma"]
+    assert g["t"] == s["family_share"]["t"]
+    rows = np.flatnonzero(scan_result.run_strategy == 0)
+    mem = scan_result.states.memory
+    t0 = CFG.n_bootstrap
+    for f, name in ((GRASP, "grasp"), (PUSH, "push")):
+        drawn = np.asarray(mem.scored)[rows, t0:] & (np.asarray(mem.family)[rows, t0:] == f)
+        hits = drawn & np.asarray(mem.correct)[rows, t0:]
+        assert g["correct_share"][f"n_{name}"] == drawn.sum()
+        if drawn.sum():
+            assert abs(g["correct_share"][name] - hits.sum() / drawn.sum()) < 1e-12
+        first = drawn[:, :CFG.chunk].sum(1)
+        ratio = hits[:, :CFG.chunk].sum(1)[first > 0] / first[first > 0]
+        assert (g[name][0] is None) == (ratio.size == 0)
+        if ratio.size:
+            assert abs(g[name][0] - ratio.mean()) < 1e-12 and abs(g[f"{name}_std"][0] - ratio.std()) < 1e-12
+    nonzero = np.asarray(scan_result.records.lp_nonzero)[rows]
+    assert g["lp_nonzero_share"] == nonzero.mean() and len(g["lp_nonzero_per_seed"]) == CFG.n_seeds
+    assert g["tolerance"] == {"pos_tol_m": np.float32(effects.UNITS.position).item(),
+                              "rot_tol_rad": np.float32(effects.UNITS.tilt).item()}
+    json.dumps(g, allow_nan=False)                       # nulls, never NaN

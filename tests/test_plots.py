@@ -63,3 +63,26 @@ def test_bad_input_is_a_one_line_error(args):
     assert r.returncode != 0
     lines = [line for line in r.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in r.stderr, r.stderr
+
+
+def test_gamma_figure_is_drawn_from_summary_json(tmp_path):
+    """The γ figure (issue 18) needs summary.json's strategies.lppa.gamma and nothing from runs.npz."""
+    import json
+
+    import numpy as np
+
+    from lppa_jax.plots import draw_all
+
+    gamma = {"t": [600, 700, 800], "grasp": [0.2, 0.4, 0.5], "push": [None, 0.05, 0.1],
+             "grasp_std": [0.1, 0.1, 0.05], "push_std": [None, 0.0, 0.02],
+             "correct_share": {"grasp": 0.41, "push": 0.07}, "lp_nonzero_share": 0.7,
+             "tolerance": {"pos_tol_m": 0.035, "rot_tol_rad": 0.51}}
+    (tmp_path / "config.json").write_text(json.dumps({"world": "toy"}))
+    np.savez(tmp_path / "runs.npz")                                  # no arrays at all
+    (tmp_path / "summary.json").write_text(json.dumps({"strategies": {"lppa": {"gamma": gamma}}}))
+    [fig] = draw_all(tmp_path, ("8.7c",))
+    assert not fig.skipped and (tmp_path / fig.file).stat().st_size > 2000
+    assert "70.0%" in fig.note and "3.5 cm" in fig.note
+    (tmp_path / "summary.json").write_text(json.dumps({"strategies": {"lppa": {}}}))
+    [fig] = draw_all(tmp_path, ("8.7c",))
+    assert fig.skipped and "strategies.lppa.gamma" in fig.note and not (tmp_path / "figures/fig8_7c_gamma.png").exists()

@@ -52,3 +52,32 @@ def fig_8_7(run: Run, path) -> str:
         ax.legend(fontsize=7, title=f"LPPA, mean ± std, {n_seeds} seeds", title_fontsize=7)
     save(fig, path)
     return "from summary.json family_share and lp (windows of one chunk)"
+
+
+def fig_gamma(run: Run, path) -> str:
+    """γ per family over time (ours, beside Fig. 8.7): did LP have anything to work with?"""
+    s = run.summary.get("strategies", {}).get("lppa")
+    g = (s or {}).get("gamma", {})
+    if not g.get("t"):
+        raise Skip("summary.json lacks strategies.lppa.gamma")
+    fig, ax = plt.subplots(figsize=(5.4, 3.4))
+    for f in (0, 1):
+        n = FAMILY_NAMES[f]
+        mean = np.asarray([np.nan if v is None else v for v in g[n]], float)
+        std = np.asarray([np.nan if v is None else v for v in g[f"{n}_std"]], float)
+        share = g.get("correct_share", {}).get(n)
+        band(ax, g["t"], mean, std, FAMILY_COLOURS[f], n if share is None else f"{n} (loop: {share:.1%} correct)")
+    tol = g.get("tolerance", {})
+    lp_share = g.get("lp_nonzero_share")
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_xlabel("interactions"), ax.set_ylabel("share of loop predictions correct")
+    ax.set_title("(c) γ per family: correct predictions per window", fontsize=9)
+    ax.grid(alpha=0.3)
+    n_seeds = len(s.get("test_error", {}).get("per_seed", [])) or "?"
+    ax.legend(fontsize=7, title=f"LPPA, mean ± std, {n_seeds} seeds", title_fontsize=7)
+    note = (f"tolerance {tol['pos_tol_m'] * 100:.1f} cm, {tol['rot_tol_rad']:.2f} rad tilt; " if tol else "") + (
+        f"LP ≠ 0 at {lp_share:.1%} of selections" if lp_share is not None else "")
+    if note:
+        ax.text(0.01, 0.99, note, transform=ax.transAxes, fontsize=6.5, va="top")
+    save(fig, path)
+    return "from summary.json gamma (windows of one chunk): " + (note or "no tolerance recorded")
