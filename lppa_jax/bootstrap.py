@@ -8,8 +8,8 @@ Steps:
 1. Interactions without contact (misses) and invalid ones are counted and left out (§6.1).
 2. Effects are taken in the learner's representation (Δposition, tilt: ``effects.learner_effect``), scaled
    per component by the object-size units of ``effects.object_units`` (the prediction tolerances, so
-   1 unit = 1 tolerance) and spectrally clustered into 2 clusters (Gaussian affinity, width half the 15 cm
-   final rise).
+   1 unit = 1 tolerance) and spectrally clustered into 2 clusters (components standardised; the affinity
+   chosen by the Calinski–Harabasz index: ``cluster_effects``).
 3. The cluster whose mean raises the object (mean Δz above ``outcome.GRASP_LIFT_M``) is *grasp*.
 4. Latent axis 1: Fisher's LDA discriminant of the two clusters on the standardised 6 action features
    (θ as cos/sin).  Latent axis 2 (2-class LDA has only one): the action direction along which the
@@ -77,26 +77,47 @@ def features_np(actions: np.ndarray) -> np.ndarray:
     return np.concatenate([actions[:, :3], np.cos(th), np.sin(th), actions[:, 4:5]], axis=1).astype(np.float64)
 
 
-# Kernel width of the clustering affinity, in metres: half of the 15 cm rise of the final waypoint
-# (WorldConfig.final_rise), the one effect scale the task itself fixes.  Effects closer than about half a
-# lift are similar.  In scaled units: 0.075 m / one object radius (3.5 cm) = 2.14.
-KERNEL_WIDTH_M = 0.075
+# The affinities cluster_effects chooses among: k-nearest-neighbour graphs (k; "sqrt" = ⌈√N⌉) and Gaussian
+# kernels (width as a fraction of the median pairwise distance).
+AFFINITIES = (("knn", 10), ("knn", "sqrt"), ("knn", 40), ("knn", 60), ("rbf", 0.25), ("rbf", 1 / 3), ("rbf", 0.5))
 
 
-def cluster_effects(scaled: np.ndarray, seed: int,
-                    kernel_width: float = KERNEL_WIDTH_M / fx.UNITS.position) -> np.ndarray:
-    """Spectral clustering of scaled effects into 2 clusters (0/1 labels), Gaussian affinity of width
-    ``kernel_width`` scaled units: exp(−d² / (2 w²)).  Discrete label assignment (cluster_qr) so that
-    the result does not depend on a k-means restart."""
+def cluster_effects(scaled: np.ndarray, seed: int) -> np.ndarray:
+    """Spectral clustering of effects (N, D) into 2 clusters (0/1 labels).
+
+    Each component is standardised over the clustered set, and the affinity is chosen without looking at
+    any label: of the ``AFFINITIES`` family, the one whose 2-cluster partition has the highest
+    Calinski–Harabasz index (between- over within-cluster variance) in the standardised space
+    (docs/DESIGN.md, "Effect clustering").  Both kinds of effect spread over tens of centimetres in Δx, Δy
+    (the object is carried or pushed across) while what tells them apart — Δz and tilt — spans a few
+    units, and which affinity separates them depends on the world; a fixed-width Gaussian in physical
+    units found no grasp cluster in any of 10 robot bootstraps.  Discrete label assignment (cluster_qr),
+    so the result does not depend on a k-means restart."""
     from sklearn.cluster import SpectralClustering
+    from sklearn.metrics import calinski_harabasz_score
 
-    model = SpectralClustering(
-        n_clusters=2, affinity="rbf", gamma=1.0 / (2.0 * kernel_width**2),
-        assign_labels="cluster_qr", random_state=seed,
-    )
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # "graph is not fully connected": reported through the result
-        return model.fit_predict(scaled).astype(np.int32)
+    n = len(scaled)
+    spread = scaled.std(axis=0)
+    z = (scaled - scaled.mean(axis=0)) / np.where(spread > 1e-9, spread, 1.0)
+    if n < 3:
+        return np.arange(n, dtype=np.int32) % 2
+    diff = z[:, None, :] - z[None, :, :]
+    median = float(np.median(np.sqrt(np.sum(diff * diff, axis=-1))[np.triu_indices(n, 1)]))
+    best, best_score = None, -np.inf
+    for kind, value in AFFINITIES:
+        if kind == "knn":
+            k = int(np.ceil(np.sqrt(n))) if value == "sqrt" else int(value)
+            kwargs = dict(affinity="nearest_neighbors", n_neighbors=max(1, min(k, n - 1)))
+        else:
+            kwargs = dict(affinity="rbf", gamma=1.0 / (2.0 * (value * max(median, 1e-9)) ** 2))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "graph is not fully connected": a partition is still returned
+            labels = SpectralClustering(n_clusters=2, assign_labels="cluster_qr", random_state=seed,
+                                        **kwargs).fit_predict(z).astype(np.int32)
+        score = calinski_harabasz_score(z, labels) if len(np.unique(labels)) == 2 else -np.inf
+        if score > best_score:
+            best, best_score = labels, score
+    return best
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -127,8 +148,7 @@ def _sign(v: np.ndarray) -> np.ndarray:
     return v if v[np.argmax(np.abs(v))] >= 0 else -v
 
 
-def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10,
-              world: WorldConfig = DEFAULT) -> BootstrapResult:
+def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: WorldConfig = DEFAULT) -> BootstrapResult:
     """Bootstrap from N uniform interactions: ``actions`` (N, 5), ``outcome`` an Outcome (numpy or jax);
     ``world`` gives the effect units (the object's size, ``effects.object_units``)."""
     actions = np.asarray(actions, np.float32)
@@ -149,7 +169,7 @@ def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10,
 
     labels_c = None
     if contact.sum() >= min_contacts:
-        labels_c = cluster_effects(scaled[contact], seed, KERNEL_WIDTH_M / units.position)
+        labels_c = cluster_effects(scaled[contact], seed)
         if min(np.sum(labels_c == 0), np.sum(labels_c == 1)) < 2:
             notes.append("spectral clustering put fewer than 2 interactions in one cluster: one region")
             labels_c = None
