@@ -45,3 +45,21 @@ def test_error(state: LearnerState, test: TestSet) -> jax.Array:
     pred = jnp.einsum("tf,tfe->te", design, models.weights[leaf])
     err = jnp.linalg.norm(effects.scale(pred - effects.learner_effect(test.effect), units(state)), axis=-1)
     return jnp.sum(jnp.where(test.valid, err, 0.0)) / jnp.maximum(jnp.sum(test.valid), 1)
+
+
+def in_sample_errors(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    """(position error (C,) m, tilt error (C,) rad, mask (C,)) of ``region``'s model on the interactions it
+    owns — the data it was fitted to (how §6.4 scores candidate regions; γ's informativeness check)."""
+    rows, mask, target = region_data(state, region)
+    pred = fm.predict(region_model(state, region), fm.design_matrix(state.memory.actions[rows], state.scaler))
+    pos_err, tilt_err = effects.prediction_errors(pred, target)
+    return pos_err, tilt_err, mask
+
+
+def in_sample_accuracy(state: LearnerState) -> jax.Array:
+    """(R,) share of each slot's owned interactions its own model predicts correctly (NaN: owns none)."""
+    def one(region):
+        pos_err, tilt_err, mask = in_sample_errors(state, region)
+        ok = effects.within_tolerance(pos_err, tilt_err, state.params.pos_tol, state.params.rot_tol) & mask
+        return jnp.sum(ok) / jnp.where(jnp.any(mask), jnp.sum(mask), jnp.nan)
+    return jax.vmap(one)(jnp.arange(state.regions.max_regions))
