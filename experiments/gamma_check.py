@@ -99,8 +99,8 @@ def category_accuracy(state, boot) -> dict:
 
 def _line(fam: dict) -> str:
     return "; ".join(f"{name} n={v['n']} acc={v['accuracy']:.3f} (pos {v['position_ok']:.3f}, "
-                     f"tilt {v['tilt_ok']:.3f}; median {v['median_position_error_m'] * 100:.1f} cm, {v['median_tilt_error_rad']:.3f} rad)"
-                     for name, v in fam.items())
+                     f"tilt {v['tilt_ok']:.3f}; median {v['median_position_error_m'] * 100:.1f} cm, "
+                     f"{v['median_tilt_error_rad']:.3f} rad)" for name, v in fam.items())
 
 
 def _mean_std(seeds: list, key: str, report, label: str) -> dict:

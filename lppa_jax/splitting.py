@@ -1,9 +1,10 @@
 """Region partitioning (thesis §6.4, SPEC §5.5): 60 candidate cuts scored in one batched computation.
 
-When more interactions were sampled from a region than the split threshold, 30 cut values are drawn uniformly inside
-its box in each of the 2 latent dimensions.  For each candidate the parent's interactions are divided by
-the cut, one ridge model is fitted per child on its share, and the pair is scored by the accuracy over all
-the parent's interactions, each predicted by its own child's model (on the data it was fitted to, §6.4).
+When more interactions were sampled from a region than the split threshold (``Regions.n_sampled``), 30
+cut values are drawn uniformly inside its box in each of the 2 latent dimensions.  For each candidate the
+parent's interactions (all it owns, bootstrap and inherited ones included) are divided by the cut, one
+ridge model is fitted per child on its share, and the pair is scored by the accuracy over all the parent's
+interactions, each predicted by its own child's model (on the data it was fitted to, §6.4).
 Ties in accuracy (it is a count) are broken by the lower mean squared scaled error.  The variance
 strategy instead minimises the size-weighted variance of the children's scaled effects (IAC).
 

@@ -12,8 +12,8 @@ from lppa_jax import effects, evaluation
 def test_in_sample_accuracy_jit_vmap_and_rule():
     s0, s1 = state(0), state(1)
     acc = jax.jit(evaluation.in_sample_accuracy)(s0)
-    used = np.asarray(s0.regions.used)
-    assert np.all(np.isnan(np.asarray(acc)[~used])) and np.all((np.asarray(acc)[used] >= 0) & (np.asarray(acc)[used] <= 1))
+    acc_np, used = np.asarray(acc), np.asarray(s0.regions.used)
+    assert np.all(np.isnan(acc_np[~used])) and np.all((acc_np[used] >= 0) & (acc_np[used] <= 1))
     pos, tilt, mask = evaluation.in_sample_errors(s0, jnp.asarray(0))
     ok = np.asarray(effects.within_tolerance(pos, tilt, s0.params.pos_tol, s0.params.rot_tol)) & np.asarray(mask)
     np.testing.assert_allclose(acc[0], ok.sum() / np.asarray(mask).sum(), rtol=1e-6)
