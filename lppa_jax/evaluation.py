@@ -18,6 +18,7 @@ from lppa_jax import forward_model as fm
 from lppa_jax.learner import LearnerState, region_data, region_model, units
 from lppa_jax.regions import assign, to_latent
 from lppa_jax.world.action import sample_actions
+from lppa_jax.world.config import DEFAULT, WorldConfig
 
 
 @struct.dataclass
@@ -27,9 +28,10 @@ class TestSet:
     valid: jax.Array    # (T,) bool
 
 
-def make_test_set(key: jax.Array, n: int, execute) -> TestSet:
-    """n uniform actions and their outcomes; ``execute(actions) -> Outcome`` is any world (host or JAX)."""
-    actions = sample_actions(key, n)
+def make_test_set(key: jax.Array, n: int, execute, world: WorldConfig = DEFAULT) -> TestSet:
+    """n actions of ``world``'s action distribution (§7.2, the same the bootstrap draws) and their
+    outcomes; ``execute(actions) -> Outcome`` is any world (host or JAX)."""
+    actions = sample_actions(key, n, world)
     out = execute(actions)
     valid = jnp.asarray(np.asarray(out.valid), bool)
     effect = jnp.where(valid[:, None], jnp.nan_to_num(jnp.asarray(np.asarray(out.effect), jnp.float32)), 0.0)

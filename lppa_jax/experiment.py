@@ -261,10 +261,10 @@ def setup(cfg: ExperimentConfig, world):
         captured["outcome"] = _call(world, k_world, 0, actions)
         return captured["outcome"]
 
-    with PHASES("setup/test set"):
-        test = make_test_set(k_test, cfg.n_test, execute_test)
-    test_hand = np.asarray(captured["outcome"].hand, np.float32)
     lcfg = cfg.resolved_learner()
+    with PHASES("setup/test set"):
+        test = make_test_set(k_test, cfg.n_test, execute_test, lcfg.world)
+    test_hand = np.asarray(captured["outcome"].hand, np.float32)
     boots, states, run_keys, boot_hand = [], [], [], []
     for s in range(cfg.n_seeds):
         _, k_learn, k_propose = jax.random.split(seed_keys[s], 3)
