@@ -19,8 +19,10 @@ SCRIPT = textwrap.dedent("""
 
     assert len(jax.devices()) == 4, jax.devices()
     # A two-point hyper-parameter grid as the extra run axis: 2 seeds × 2 points × 2 strategies = 8 runs.
+    # split threshold 20: 60 loop steps over two regions must split some (children count their own samples)
     cfg = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=180, n_bootstrap=120,
-                              n_test=60, chunk=30, learner=CONFIG, params=PARAMS,
+                              n_test=60, chunk=30, learner=CONFIG,
+                              params=dataclasses.replace(PARAMS, split_threshold=20),
                               grid=((("epsilon", 0.1),), (("epsilon", 0.5), ("tau", 8))),
                               hand=HandModelConfig(hidden_size=8, steps=5, batch_size=8, retrain_interval=60))
     # The fused-scan path on one device against the host-loop path sharded over four (the scan path sharded

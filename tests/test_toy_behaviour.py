@@ -17,10 +17,18 @@ def summary():
     return ex.summarize(ex.run_experiment(CFG, ex.JaxWorld(toy_world.execute)))
 
 
-def test_lppa_test_error_falls_below_random(summary):
+def test_lppa_test_error_below_random(summary):
     lppa = np.asarray(summary["strategies"]["lppa"]["test_error"]["mean"])
     rand = np.asarray(summary["strategies"]["random"]["test_error"]["mean"])
-    assert lppa[-1] < lppa[0] and lppa[-1] < rand[-1]
+    assert lppa[-1] < rand[-1]
+
+
+@pytest.mark.xfail(strict=True, reason="finding: with §6.4's split count the two initial regions split only after "
+                   "≈ 340–450 loop samples; until then each region's box-sampled data mixes in the other family's "
+                   "outcomes and the test error rises (1.33 at t = 500 → 1.40 at t = 1000, 1.35 at t = 1500)")
+def test_lppa_test_error_falls(summary):
+    lppa = np.asarray(summary["strategies"]["lppa"]["test_error"]["mean"])
+    assert lppa[-1] < lppa[0]
 
 
 @pytest.mark.xfail(strict=True, reason="finding: with eq. 6.1 + argmax, the grasp region, predicted well from the "
