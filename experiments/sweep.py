@@ -3,12 +3,15 @@
     python -m experiments.sweep --seeds 10 [--interactions 3000] [--bootstrap 500]
         [--strategies lppa,random,variance] [--world robot|robot-literal|robot-datasheet|toy] [--backend auto|mjx|mujoco] [--out DIR]
         [--hand-interval 250] [--hand-models family|leaf] [--checkpoint-every 250] [--batch 1] [--config FILE]
+        [--epsilon 0.1] [--tau 5] [--omega 25] [--split-threshold 280] … (one flag per LearnerParams field)
     python -m experiments.sweep --resume DIR
 
 Writes DIR/config.json (resolved configuration; its ``args`` entry is what ``--resume`` and ``--config``
 read), DIR/summary.json (SPEC §10 keys), DIR/runs.npz (per-run arrays; see docs/design/learner.md) and
-DIR/checkpoints/ (orbax, the last 2).  Every value is validated before anything is compiled; an invalid one
-gives a one-line ``error: ...`` on stderr and exit status 2.
+DIR/checkpoints/ (orbax, the last 2).  Every value is validated before anything is compiled or written
+(``ExperimentConfig.validate`` holds the rules about the configuration, its field names rewritten to this
+command's flags; the rules about the command line itself — world and backend, --out, --resume — are here);
+an invalid one gives a one-line ``error: ...`` on stderr and exit status 2, and no output directory.
 """
 from __future__ import annotations
 
@@ -18,12 +21,18 @@ from lppa_jax.gl import prefer_egl
 prefer_egl()
 
 import argparse
+import dataclasses
 import json
 import os
+import re
 import sys
+import tempfile
 import time
 
+import numpy as np
+
 from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
+from lppa_jax.learner import LearnerParams
 
 STRATEGY_NAMES = ("lppa", "random", "variance")  # = lppa_jax.strategies.STRATEGY_NAMES (no jax import here)
 
@@ -42,21 +51,48 @@ OPTIONS: dict[str, tuple] = {
     "test": (1000, int, "held-out uniform interactions for the generalisation error (§8.2.2, Fig. 8.8)"),
     "chunk": (100, int, "steps between test-error evaluations, progress updates and family-share windows"),
     "seed": (0, int, "master random seed (≥ 0)"),
-    "split_threshold": (None, int, "split a region owning more interactions than this (§6.4; default 280)"),
     "hand_interval": (250, int, "interactions between hand-LSTM retraining points (§8.3, Fig. 9.1); 0: no hand models"),
     "hand_models": ("family", str, "hand LSTM granularity (§6.2.2): family (one per push/grasp family; cheap on "
                                    "CPU) or leaf (one per region slot)"),
     "hand_steps": (600, int, "Adam steps per hand-LSTM (re)training (§8.3; our choice)"),
     "hand_hidden": (64, int, "hand-LSTM hidden size (§8.3; our choice)"),
     "grid": (None, str, "hyper-parameter grid as one more run axis, e.g. \"epsilon=0.05,0.1,0.2 tau=5,10\": the "
-                        "Cartesian product of the listed values of learner parameters (epsilon, tau, omega, "
-                        "pos_tol, rot_tol, ridge, split_threshold, min_child); runs = seeds × points × strategies"),
+                        "Cartesian product of the listed values of learner parameters (those with a flag of their "
+                        "own below); runs = seeds × points × strategies"),
     "batch": (1, int, "interactions per run per loop step, proposed from one learning-progress snapshot and "
                       "simulated together (wider physics); 1 is the thesis's exact one-at-a-time loop; must divide "
                       "--chunk and --hand-interval"),
     "checkpoint_every": (250, int, "write an orbax checkpoint every N loop steps into OUT/checkpoints (keeps the "
                                    "last 2); 0: none (SPEC §9)"),
 }
+# One flag per traced learner parameter, generated from LearnerParams' fields (so they cannot drift apart);
+# None = the learner's default.  The help texts; a field without one still gets its flag.
+PARAM_HELP = {
+    "epsilon": "ε of the ε-greedy region choice (§6.3)",
+    "tau": "τ, the learning-progress time window in a region's own interactions (§6.3, eq. 6.1)",
+    "omega": "ω, the learning-progress smoothing window (§6.3, eq. 6.1: ω + 1 values per mean)",
+    "pos_tol": "position tolerance of a correct prediction (γ, §6.3), m",
+    "rot_tol": "tilt tolerance of a correct prediction (γ, §6.3), rad",
+    "ridge": "ridge penalty of the regions' local linear forward models (§6.2.1)",
+    "split_threshold": "split a region when more interactions than this were sampled from it (§6.4)",
+    "min_child": "interactions each child of a split must own (degenerate-child guard)",
+}
+
+
+def _param_options() -> dict[str, tuple]:
+    out = {}
+    for f in dataclasses.fields(LearnerParams):
+        if f.name == "strategy":        # set by --strategies
+            continue
+        integer = isinstance(f.default, (int, np.integer)) and not isinstance(f.default, bool)
+        shown = "set by the object size (lppa_jax.effects.object_units)" if f.default is None else f.default
+        text = PARAM_HELP.get(f.name, f"learner parameter {f.name} (lppa_jax.learner.LearnerParams)")
+        out[f.name] = (None, int if integer else float, f"{text} (default: the learner's, {shown})")
+    return out
+
+
+PARAM_OPTIONS = _param_options()
+OPTIONS.update(PARAM_OPTIONS)
 ROBOT_WORLDS = ("robot", "robot-literal", "robot-datasheet")   # = lppa_jax.world.WORLDS (no jax import here)
 CHOICES = {"world": ROBOT_WORLDS + ("toy",), "backend": ("auto", "mjx", "mujoco"), "hand_models": ("family", "leaf")}
 
@@ -106,6 +142,10 @@ def _check_type(name: str, value, where: str):
         return ",".join(value)
     if typ is int and (not isinstance(value, int) or isinstance(value, bool)):
         raise UsageError(f"{where}: {name} must be an integer (got {json.dumps(value)})")
+    if typ is float:
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise UsageError(f"{where}: {name} must be a number (got {json.dumps(value)})")
+        value = float(value)
     if typ is str and not isinstance(value, str):
         raise UsageError(f"{where}: {name} must be a string (got {json.dumps(value)})")
     if name in CHOICES and value not in CHOICES[name]:
@@ -133,28 +173,111 @@ def load_config_file(path: str) -> dict:
     return out
 
 
+# ExperimentConfig field (as its ValueErrors name it, ``field=value``) → this command's option.
+FIELD_OPTIONS = {
+    "n_seeds": "seeds", "n_interactions": "interactions", "n_bootstrap": "bootstrap", "n_test": "test",
+    "strategies": "strategies", "chunk": "chunk", "seed": "seed", "batch": "batch", "grid": "grid",
+    "hand_models": "hand_models", "checkpoint_every": "checkpoint_every",
+    "hand.retrain_interval": "hand_interval", "hand.steps": "hand_steps", "hand.hidden_size": "hand_hidden",
+    "HandModelConfig.retrain_interval": "hand_interval", "HandModelConfig.steps": "hand_steps",
+    "HandModelConfig.hidden_size": "hand_hidden",
+    **{name: name for name in PARAM_OPTIONS},
+}
+_FIELD_RE = re.compile(r"(?<![\w.\-])(" + "|".join(sorted(map(re.escape, FIELD_OPTIONS), key=len, reverse=True))
+                       + r")(?![\w])(\s?=\s?)?")
+
+
+def flag_message(message: str) -> str:
+    """A validation message in this command's words: ``n_interactions=100`` → ``--interactions 100``; a bare
+    field name is rewritten where it cannot be an English word (it has ``_`` or ``.``); a message about a
+    grid point keeps the point's own names."""
+    if message.startswith("grid"):
+        return "--grid" + message[len("grid"):]
+
+    def one(match):
+        name, equals = match.group(1), match.group(2)
+        if not equals and "_" not in name and "." not in name:
+            return match.group(0)
+        return _flag(FIELD_OPTIONS[name]) + (" " if equals else "")
+
+    return _FIELD_RE.sub(one, message)
+
+
+def machine_memory() -> int | None:
+    """Bytes of memory this process may use: the physical memory, or a smaller cgroup limit (None: unknown)."""
+    sizes = []
+    try:
+        sizes.append(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as f:
+            sizes.append(int(f.read().strip()))
+    except (OSError, ValueError):   # no cgroup v2 limit ("max") or not Linux
+        pass
+    return min(sizes) if sizes else None
+
+
 def validate(args) -> list[str]:
-    """Range checks of every value (before anything compiles); returns the strategy list."""
-    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
-    bad = [s for s in strategies if s not in STRATEGY_NAMES]
-    if bad or not strategies:
-        raise UsageError(f"--strategies: unknown {','.join(bad) or '(empty)'}; choose from {','.join(STRATEGY_NAMES)}")
-    if len(set(strategies)) != len(strategies):
-        raise UsageError(f"--strategies: duplicates in {args.strategies}")
-    lower = {"seeds": 1, "bootstrap": 10, "test": 1, "chunk": 1, "seed": 0, "hand_interval": 0, "hand_steps": 1,
-             "hand_hidden": 1, "checkpoint_every": 0, "batch": 1}
-    for name, low in lower.items():
-        if getattr(args, name) < low:
-            raise UsageError(f"{_flag(name)} must be ≥ {low} (got {getattr(args, name)})")
-    if args.interactions <= args.bootstrap:
-        raise UsageError(f"--interactions ({args.interactions}) must exceed --bootstrap ({args.bootstrap})")
-    if args.split_threshold is not None and args.split_threshold < 2:
-        raise UsageError(f"--split-threshold must be ≥ 2 (got {args.split_threshold})")
+    """Every value, before anything compiles: the command line's own rules, then ExperimentConfig.validate
+    (with this machine's memory) in flag words; returns the strategy list."""
     if args.world == "toy" and args.backend != "auto":
-        raise UsageError("--backend applies to --world robot only")
-    if args.out is not None and os.path.exists(args.out) and not os.path.isdir(args.out):
-        raise UsageError(f"--out {args.out} exists and is not a directory")
+        raise UsageError(f"--backend {args.backend} applies to the robot worlds only (--world toy is pure JAX)")
+    if args.hand_interval < 0:
+        raise UsageError(f"--hand-interval {args.hand_interval} must be ≥ 0 (0: no hand models)")
+    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
+    for name in sorted({name for point in parse_grid(args.grid) for name, _ in point}):
+        if getattr(args, name, None) is not None:
+            raise UsageError(f"{_flag(name)} {getattr(args, name)} and --grid both set {name}; give it in one place")
+    try:
+        make_config(args, strategies).validate(memory_bytes=machine_memory())
+    except ValueError as err:
+        raise UsageError(flag_message(str(err))) from None
     return strategies
+
+
+def check_out(out: str) -> None:
+    """``out`` can be created (or is a directory) and written, checked by creating and removing an empty
+    directory in it or in its nearest existing parent (leaves nothing behind)."""
+    if not out:
+        raise UsageError("--out must name a directory (got an empty path)")
+    if os.path.exists(out) and not os.path.isdir(out):
+        raise UsageError(f"--out {out} exists and is not a directory")
+    probe = os.path.abspath(out)
+    while not os.path.exists(probe) and os.path.dirname(probe) != probe:
+        probe = os.path.dirname(probe)
+    if not os.path.isdir(probe):
+        raise UsageError(f"--out {out}: {probe} is not a directory")
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".sweep-write-check-", dir=probe))
+    except OSError as err:
+        raise UsageError(f"--out {out}: cannot create or write a directory in {probe} ({err.strerror})") from None
+
+
+def check_resume(resume: str, cfg) -> None:
+    """``resume``'s checkpoint directory holds a checkpoint, written by ``cfg`` (its config digest)."""
+    from lppa_jax.checkpoint import CheckpointStore
+    from lppa_jax.experiment import _config_digest
+
+    ckpt_dir = os.path.join(resume, "checkpoints")
+    store = CheckpointStore(ckpt_dir) if os.path.isdir(ckpt_dir) else None
+    steps = store.steps() if store is not None else []
+    if not steps:
+        raise UsageError(f"--resume {resume}: no checkpoint in {ckpt_dir} (killed before the first one?); "
+                         f"start the sweep again without --resume")
+    import orbax.checkpoint as ocp
+
+    digests = set()
+    for step in steps:
+        try:
+            meta = store.manager.restore(step, args=ocp.args.Composite(meta=ocp.args.JsonRestore()))["meta"]
+            digests.add(dict(meta).get("config"))
+        except Exception:  # noqa: BLE001 - a damaged step: run_experiment reports it and falls back
+            digests.add(None)
+    store.close()
+    if None not in digests and _config_digest(cfg) not in digests:
+        raise UsageError(f"--resume {resume}: its checkpoints were written by another configuration than "
+                         f"{os.path.join(resume, 'config.json')} holds (edited or copied from another sweep?)")
 
 
 def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None]:
@@ -194,8 +317,8 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
     return argparse.Namespace(**values), resume
 
 
-GRID_INTS = ("tau", "omega", "split_threshold", "min_child")
-GRID_FLOATS = ("epsilon", "pos_tol", "rot_tol", "ridge")
+GRID_INTS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is int)
+GRID_FLOATS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is float)
 
 
 def parse_grid(text: str | None) -> tuple:
@@ -227,13 +350,12 @@ def make_config(args, strategies):
 
     from lppa_jax import experiment
     from lppa_jax.hand_model import HandModelConfig
-    from lppa_jax.learner import LearnerParams
-
     from lppa_jax.learner import LearnerConfig
     from lppa_jax.toy_world import TOY_DEFAULT
     from lppa_jax.world import WORLDS
 
-    params = LearnerParams() if args.split_threshold is None else LearnerParams(split_threshold=args.split_threshold)
+    given = {name: getattr(args, name, None) for name in PARAM_OPTIONS}
+    params = LearnerParams(**{name: value for name, value in given.items() if value is not None})
     world = TOY_DEFAULT.world if args.world == "toy" else WORLDS[args.world]   # the action distribution
     hand = None
     if args.hand_interval > 0:
@@ -296,35 +418,31 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args, resume = resolve_args(argv)
         strategies = validate(args)
-        ckpt_dir = None
-        if resume is not None:
-            from lppa_jax.checkpoint import CheckpointStore
-
-            ckpt_dir = os.path.join(resume, "checkpoints")
-            if not os.path.isdir(ckpt_dir) or not CheckpointStore(ckpt_dir).steps():
-                raise UsageError(f"--resume {resume}: no checkpoint in {ckpt_dir} (killed before the first one?); "
-                                 f"start the sweep again without --resume")
-        elif args.out is not None and os.path.isdir(os.path.join(args.out, "checkpoints")) and \
-                os.listdir(os.path.join(args.out, "checkpoints")):
-            raise UsageError(f"--out {args.out} already holds checkpoints; continue it with --resume {args.out} "
-                             f"or choose another --out")
         cfg = make_config(args, strategies)
-        cfg.validate()
+        if resume is not None:
+            check_resume(resume, cfg)
+            out = resume
+        else:
+            out = args.out if args.out is not None else \
+                os.path.join("runs", f"sweep-{args.world}-{time.strftime('%Y%m%d-%H%M%S')}")
+            if os.path.isdir(os.path.join(out, "checkpoints")) and os.listdir(os.path.join(out, "checkpoints")):
+                raise UsageError(f"--out {out} already holds checkpoints; continue it with --resume {out} "
+                                 f"or choose another --out")
+            check_out(out)
         world, device, backend = make_world(args)
+        os.makedirs(out, exist_ok=True)   # the first thing written, after every check
     except (ValueError, RuntimeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:   # e.g. the file system changed since check_out
+        print(f"error: --out {out}: cannot create it ({err.strerror})", file=sys.stderr)
+        return 2
 
-    import dataclasses
-
-    import numpy as np
     from tqdm import tqdm
 
     from lppa_jax import experiment
     from lppa_jax.checkpoint import NoCheckpointError
 
-    out = args.out or os.path.join("runs", f"sweep-{args.world}-{time.strftime('%Y%m%d-%H%M%S')}")
-    os.makedirs(out, exist_ok=True)
     ckpt_dir = os.path.join(out, "checkpoints")
     if resume is None:
         resolved = {

@@ -1,18 +1,13 @@
 """experiments.sweep: SIGKILL + --resume gives the uninterrupted result; damaged checkpoint fallback; hand error
-in the summary; every invalid input is a one-line error before anything compiles."""
+in the summary; a resume refuses another configuration's checkpoints.  Every other rejected input:
+tests/test_bad_inputs.py."""
 import json
 import os
 import shutil
-import signal
-import subprocess
-import sys
-import threading
-import time
 
 import numpy as np
-import pytest
 
-from conftest import SMALL, steps as _steps
+from conftest import steps as _steps
 from experiments import sweep
 
 def _load(out):
@@ -79,59 +74,20 @@ def test_resume_flags_must_agree(sweeps, capsys):
     assert err.startswith("error: --seeds 3 disagrees") and len(err.splitlines()) == 1
 
 
-def _bad_inputs(tmp):
-    def write(name, text):
-        path = os.path.join(tmp, name)
-        with open(path, "w") as f:
-            f.write(text)
-        return path
-
-    empty = os.path.join(tmp, "empty")
-    os.makedirs(empty, exist_ok=True)
-    no_ckpt = os.path.join(tmp, "no_ckpt")
-    os.makedirs(no_ckpt, exist_ok=True)
-    with open(os.path.join(no_ckpt, "config.json"), "w") as f:
-        json.dump({"args": {"world": "toy", "seeds": 1}}, f)
-    return [
-        ["--seeds", "0"], ["--seeds", "x"], ["--strategies", "lppa,nope"], ["--strategies", "lppa,lppa"],
-        ["--interactions", "100", "--bootstrap", "500"], ["--bootstrap", "5"], ["--test", "0"], ["--chunk", "0"],
-        ["--seed", "-1"], ["--world", "mars"], ["--backend", "mjx"], ["--hand-models", "tree"],
-        ["--hand-interval", "-1"], ["--hand-steps", "0"], ["--checkpoint-every", "-5"], ["--split-threshold", "1"],
-        ["--split-threshold", "100000"], ["--no-such-flag"], ["--grid", "epsilon"], ["--grid", "gamma=1,2"],
-        ["--grid", "tau=2.5"], ["--grid", "epsilon=0.1 epsilon=0.2"], ["--grid", "epsilon=1.5"],
-        ["--batch", "0"], ["--batch", "7"],   # 7 divides neither the chunk (100) nor the hand interval (250)
-        ["--config", os.path.join(tmp, "missing.json")],
-        ["--config", write("bad.json", "{not json")],
-        ["--config", write("list.json", "[1, 2]")],
-        ["--config", write("unknown.json", '{"seeds": 2, "colour": "red"}')],
-        ["--config", write("type.json", '{"seeds": "3"}')],
-        ["--config", write("bool.json", '{"seeds": true}')],
-        ["--config", write("range.json", '{"interactions": 50}')],
-        ["--config", write("choice.json", '{"hand_models": "tree"}')],
-        ["--resume", os.path.join(tmp, "nowhere")], ["--resume", empty], ["--resume", no_ckpt],
-        ["--resume", no_ckpt, "--config", write("ok.json", "{}")],
-    ]
-
-
-def test_invalid_inputs_are_one_line_errors(tmp_path, capsys):
-    for args in _bad_inputs(str(tmp_path)):
-        argv = ["--world", "toy", *args] if "--resume" not in args else args
-        try:
-            code = sweep.main(argv)
-        except SystemExit as stop:   # argparse's own errors (type, choice, unknown flag)
-            code = stop.code
-        cap = capsys.readouterr()
-        lines = cap.err.strip().splitlines()
-        assert code == 2, (args, cap.err)
-        assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in cap.err, (args, cap.err)
-
-
-def test_invalid_input_subprocess_no_traceback(tmp_path):
-    for args in (["--seeds", "0"], ["--config", str(tmp_path / "missing.json")], ["--resume", str(tmp_path)]):
-        p = subprocess.run([sys.executable, "-m", "experiments.sweep", "--world", "toy", *args],
-                           capture_output=True, text=True, timeout=120)
-        assert p.returncode == 2 and p.stderr.startswith("error:") and "Traceback" not in p.stderr, p.stderr
-        assert len(p.stderr.strip().splitlines()) == 1
+def test_resume_refuses_checkpoints_of_another_configuration(sweeps, tmp_path, capsys):
+    """A sweep directory whose config.json was edited after its checkpoints were written: one line, before
+    anything runs (the full table of rejected inputs: tests/test_bad_inputs.py)."""
+    _, out_b, _ = sweeps
+    edited = tmp_path / "edited"
+    shutil.copytree(out_b, edited)
+    config = json.loads((edited / "config.json").read_text())
+    config["args"]["seed"] = 7
+    (edited / "config.json").write_text(json.dumps(config))
+    capsys.readouterr()
+    assert sweep.main(["--resume", str(edited)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "written by another configuration" in err, err
+    assert not (edited / "summary.json").exists()
 
 
 def test_config_file_values_and_flag_precedence(tmp_path):

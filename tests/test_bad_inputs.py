@@ -1,0 +1,266 @@
+"""Every rejected input of experiments.sweep, in one table: exit status 2, exactly one stderr line
+``error: …``, no traceback, nothing compiled and nothing written (no runs/ directory, no probe left
+behind).  Then the rules behind them: ExperimentConfig.validate's field names rewritten to flags, the
+memory estimate that refuses oversized runs, and one flag per LearnerParams field."""
+import dataclasses
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+
+from experiments import sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+COMPILES = []
+jax.monitoring.register_event_duration_secs_listener(
+    lambda event, duration, **kw: COMPILES.append(event) if event.endswith("backend_compile_duration") else None)
+
+
+def _write(root: Path, name: str, text: str) -> str:
+    path = root / name
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(text)
+    return str(path)
+
+
+def _sweep_dir(root: Path, name: str, args: dict, digest: str | None = None) -> str:
+    """A sweep directory: config.json with ``args``, and one checkpoint whose config digest is ``digest``."""
+    d = root / name
+    d.mkdir()
+    (d / "config.json").write_text(json.dumps({"args": args}))
+    if digest is not None:
+        from lppa_jax.checkpoint import CheckpointStore
+
+        store = CheckpointStore(str(d / "checkpoints"))
+        store.save(120, {"x": np.ones(2, np.float32)}, {"t": 120, "config": digest})
+        store.close()
+    return str(d)
+
+
+# (id, argv without --world toy unless it starts with --resume, a piece of the one error line).
+# Inputs that need files are built by ``_inputs`` below from names in angle brackets.
+TABLE = [
+    # seeds
+    ("seeds-zero", ["--seeds", "0"], "--seeds 0 out of range"),
+    ("seeds-negative", ["--seeds", "-3"], "--seeds -3"),
+    ("seeds-text", ["--seeds", "x"], "invalid int value"),
+    ("seeds-too-many", ["--seeds", "2000"], "must be in [1, 1000]"),
+    # interactions
+    ("interactions-below-bootstrap", ["--interactions", "100", "--bootstrap", "500"],
+     "--interactions 100 must exceed --bootstrap 500"),
+    ("interactions-beyond-int32", ["--interactions", "100000000000"], "--interactions 100000000000 out of range"),
+    ("interactions-beyond-memory", ["--seeds", "1", "--interactions", "2000000000"], "GiB of memory"),
+    ("interactions-float", ["--interactions", "1.5"], "invalid int value"),
+    # bootstrap
+    ("bootstrap-small", ["--bootstrap", "5"], "--bootstrap 5 out of range"),
+    ("bootstrap-beyond-memory", ["--bootstrap", "200000", "--interactions", "200100"], "bootstrap clustering"),
+    # test set, chunk, seed, checkpoints
+    ("test-zero", ["--test", "0"], "--test 0"),
+    ("test-beyond-int32", ["--test", "3000000000"], "--test 3000000000 out of range"),
+    ("chunk-zero", ["--chunk", "0"], "--chunk 0"),
+    ("chunk-beyond-int32", ["--chunk", "99999999999"], "--chunk 99999999999 out of range"),
+    ("seed-negative", ["--seed", "-1"], "--seed -1"),
+    ("seed-beyond-32-bits", ["--seed", "99999999"], "scikit-learn"),
+    ("checkpoint-negative", ["--checkpoint-every", "-5"], "--checkpoint-every -5"),
+    # batch
+    ("batch-zero", ["--batch", "0"], "--batch 0"),
+    ("batch-not-dividing", ["--batch", "7"], "--batch 7 must divide"),   # neither the chunk (100) nor 250
+    ("batch-huge", ["--batch", "100000000000"], "--batch 100000000000 out of range"),
+    # hand models
+    ("hand-interval-negative", ["--hand-interval", "-1"], "--hand-interval -1 must be ≥ 0"),
+    ("hand-steps-zero", ["--hand-steps", "0"], "--hand-steps 0"),
+    ("hand-hidden-zero", ["--hand-hidden", "0"], "--hand-hidden 0"),
+    ("hand-hidden-beyond-memory", ["--hand-hidden", "200000"], "hand models"),
+    ("hand-models-unknown", ["--hand-models", "tree"], "invalid choice"),
+    # learner parameters (one flag each)
+    ("epsilon-above-one", ["--epsilon", "1.5"], "--epsilon 1.5 out of range"),
+    ("epsilon-nan", ["--epsilon", "nan"], "--epsilon nan"),
+    ("epsilon-text", ["--epsilon", "x"], "invalid float value"),
+    ("tau-zero", ["--tau", "0"], "--tau 0"),
+    ("tau-beyond-history", ["--tau", "60"], "gamma_len"),
+    ("omega-negative", ["--omega", "-1"], "--omega -1"),
+    ("pos-tol-zero", ["--pos-tol", "0"], "--pos-tol 0.0"),
+    ("rot-tol-negative", ["--rot-tol", "-1"], "--rot-tol -1.0"),
+    ("ridge-infinite", ["--ridge", "inf"], "--ridge inf"),
+    ("split-threshold-small", ["--split-threshold", "1"], "--split-threshold 1 out of range"),
+    ("split-threshold-beyond-capacity", ["--split-threshold", "100000"], "capacity"),
+    ("min-child-zero", ["--min-child", "0"], "--min-child 0"),
+    # grid values
+    ("grid-no-values", ["--grid", "epsilon"], "--grid"),
+    ("grid-unknown-name", ["--grid", "gamma=1,2"], "unknown parameter 'gamma'"),
+    ("grid-float-for-int", ["--grid", "tau=2.5"], "must be integers"),
+    ("grid-name-twice", ["--grid", "epsilon=0.1 epsilon=0.2"], "given twice"),
+    ("grid-value-out-of-range", ["--grid", "epsilon=1.5"], "--grid point epsilon 1.5"),
+    ("grid-and-flag", ["--grid", "epsilon=0.1,0.2", "--epsilon", "0.3"], "both set epsilon"),
+    # strategies, world, backend, flags
+    ("strategy-unknown", ["--strategies", "lppa,nope"], "unknown nope"),
+    ("strategy-twice", ["--strategies", "lppa,lppa"], "duplicates"),
+    ("strategy-none", ["--strategies", ","], "at least one"),
+    ("world-unknown", ["--world", "mars"], "invalid choice"),
+    ("backend-for-toy", ["--backend", "mjx"], "--backend mjx applies to the robot worlds only"),
+    ("backend-unknown", ["--backend", "warp"], "invalid choice"),
+    ("flag-unknown", ["--no-such-flag"], "unrecognized arguments"),
+    # config files
+    ("config-missing", ["--config", "<missing.json>"], "no such file"),
+    ("config-not-json", ["--config", "<bad.json>"], "not valid JSON"),
+    ("config-list", ["--config", "<list.json>"], "JSON object"),
+    ("config-unknown-key", ["--config", "<unknown.json>"], "unknown key 'colour'"),
+    ("config-string-for-int", ["--config", "<type.json>"], "seeds must be an integer"),
+    ("config-bool-for-int", ["--config", "<bool.json>"], "seeds must be an integer"),
+    ("config-text-for-float", ["--config", "<float.json>"], "epsilon must be a number"),
+    ("config-out-of-range", ["--config", "<range.json>"], "--interactions 50 must exceed"),
+    ("config-param-out-of-range", ["--config", "<param.json>"], "--epsilon 2.0"),
+    ("config-bad-choice", ["--config", "<choice.json>"], "hand_models must be one of"),
+    # resume directories
+    ("resume-missing", ["--resume", "<nowhere>"], "no such directory"),
+    ("resume-empty", ["--resume", "<empty>"], "no config.json"),
+    ("resume-not-json", ["--resume", "<garbled>"], "no readable 'args'"),
+    ("resume-no-args", ["--resume", "<other-program>"], "no readable 'args'"),
+    ("resume-unknown-option", ["--resume", "<unknown-option>"], "unknown option 'colour'"),
+    ("resume-no-checkpoint", ["--resume", "<no-checkpoint>"], "no checkpoint"),
+    ("resume-another-config", ["--resume", "<another-config>"], "written by another configuration"),
+    ("resume-flag-disagrees", ["--resume", "<another-config>", "--seeds", "3"], "--seeds 3 disagrees"),
+    ("resume-with-config", ["--resume", "<no-checkpoint>", "--config", "<ok.json>"], "cannot be combined"),
+    # output paths
+    ("out-uncreatable", ["--out", "/proc/x"], "cannot create or write"),
+    ("out-is-a-file", ["--out", "<a-file>"], "exists and is not a directory"),
+    ("out-under-a-file", ["--out", "<a-file>/sub"], "is not a directory"),
+    ("out-empty", ["--out", ""], "empty path"),
+    ("out-has-checkpoints", ["--out", "<another-config>"], "already holds checkpoints"),
+]
+
+
+def _inputs(root: Path) -> dict[str, str]:
+    toy = {"world": "toy", "seeds": 1, "interactions": 200, "bootstrap": 120}
+    (root / "empty").mkdir()
+    return {
+        "missing.json": str(root / "missing.json"), "nowhere": str(root / "nowhere"), "empty": str(root / "empty"),
+        "bad.json": _write(root, "bad.json", "{not json"), "list.json": _write(root, "list.json", "[1, 2]"),
+        "unknown.json": _write(root, "unknown.json", '{"seeds": 2, "colour": "red"}'),
+        "type.json": _write(root, "type.json", '{"seeds": "3"}'), "bool.json": _write(root, "bool.json", '{"seeds": true}'),
+        "float.json": _write(root, "float.json", '{"epsilon": "big"}'),
+        "range.json": _write(root, "range.json", '{"interactions": 50}'),
+        "param.json": _write(root, "param.json", '{"epsilon": 2}'),
+        "choice.json": _write(root, "choice.json", '{"hand_models": "tree"}'),
+        "ok.json": _write(root, "ok.json", "{}"),
+        "garbled": str(Path(_write(root, "garbled/config.json", "{not json")).parent),
+        "other-program": str(Path(_write(root, "other/config.json", '{"results": [1, 2]}')).parent),
+        "unknown-option": _sweep_dir(root, "unknown-option", dict(toy, colour="red")),
+        "no-checkpoint": _sweep_dir(root, "no-checkpoint", toy),
+        "another-config": _sweep_dir(root, "another-config", toy, digest="0" * 16),
+        "a-file": _write(root, "a-file", "not a directory"),
+    }
+
+
+def _argv(case: list[str], files: dict[str, str]) -> list[str]:
+    argv = []
+    for a in case:
+        if a.startswith("<"):
+            name, _, rest = a[1:].partition(">")
+            a = files[name] + rest
+        argv.append(a)
+    return argv if argv[0] == "--resume" else ["--world", "toy", *argv]
+
+
+def _listing(root: Path) -> set[str]:
+    return {str(p.relative_to(root)) for p in root.rglob("*")}
+
+
+@pytest.mark.parametrize("case,expected", [(c[1], c[2]) for c in TABLE], ids=[c[0] for c in TABLE])
+def test_every_rejected_input_is_one_line_before_anything_runs(case, expected, tmp_path, monkeypatch, capsys):
+    files = _inputs(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    before = _listing(tmp_path)
+    COMPILES.clear()
+    try:
+        code = sweep.main(_argv(case, files))
+    except SystemExit as stop:   # argparse's own errors (type, choice, unknown flag)
+        code = stop.code
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert code == 2, (case, err)
+    assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in err, (case, err)
+    assert expected in lines[0], (case, lines[0])
+    assert COMPILES == [], f"{case}: compiled {len(COMPILES)} program(s) before refusing"
+    assert _listing(tmp_path) == before, (case, _listing(tmp_path) - before)   # no runs/, no probe
+
+
+@pytest.mark.parametrize("args,expected", [
+    (["--out", "/proc/x"], "cannot create or write a directory in /proc"),
+    (["--seeds", "1", "--interactions", "100000000000"], "--interactions 100000000000 out of range"),
+    (["--seeds", "1", "--interactions", "2000000000"], "GiB of memory"),
+])
+def test_command_line_refusal_is_one_line_and_leaves_nothing(args, expected, tmp_path):
+    """As a user types it: a fresh process (JAX_LOG_COMPILES=1 would add a line for any compile)."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT), JAX_LOG_COMPILES="1")
+    p = subprocess.run([sys.executable, "-m", "experiments.sweep", "--world", "toy", *args], cwd=tmp_path,
+                       env=env, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and expected in lines[0], p.stderr
+    assert list(tmp_path.iterdir()) == []   # no runs/sweep-…/config.json
+
+
+def test_validate_names_fields_and_the_cli_names_flags():
+    from lppa_jax.experiment import ExperimentConfig
+
+    with pytest.raises(ValueError, match=r"n_interactions=100 must exceed n_bootstrap=500"):
+        ExperimentConfig(n_interactions=100).validate()
+    with pytest.raises(ValueError, match=r"n_seeds=0 out of range"):
+        ExperimentConfig(n_seeds=0).validate()
+    assert sweep.flag_message("n_interactions=100 must exceed n_bootstrap=500") == \
+        "--interactions 100 must exceed --bootstrap 500"
+    assert sweep.flag_message("HandModelConfig.steps = 0: must be ≥ 1") == "--hand-steps 0: must be ≥ 1"
+    assert sweep.flag_message("split_threshold=1 must be ≥ 2 · min_child") == "--split-threshold 1 must be ≥ 2 · --min-child"
+    # bare short names are English words unless they carry a value
+    assert sweep.flag_message("per seed, batch=3 per chunk") == "per seed, --batch 3 per chunk"
+    assert sweep.flag_message("grid point epsilon 1.5: epsilon=1.5 bad") == "--grid point epsilon 1.5: epsilon=1.5 bad"
+
+
+@pytest.mark.parametrize("kw", [
+    dict(),
+    dict(hand=None),
+    dict(hand_models="leaf", batch=2, grid=((("epsilon", 0.1),), (("epsilon", 0.2),))),
+    dict(hand_dtype="float32", chunk=30, strategies=("lppa",)),
+])
+def test_memory_estimate_is_the_state_template_size(kw):
+    """The arithmetic that refuses oversized runs counts exactly the arrays the sweep's state holds."""
+    from lppa_jax import experiment as ex
+    from lppa_jax.hand_model import HandModelConfig
+
+    base = dict(n_seeds=2, strategies=("lppa", "random"), n_interactions=200, n_bootstrap=120, n_test=60,
+                chunk=20, hand=HandModelConfig(hidden_size=8, steps=10, retrain_interval=40))
+    cfg = ex.ExperimentConfig(**{**base, **kw}).validate()
+    template = ex.state_template(cfg)
+    nbytes = sum(int(np.prod(x.shape)) * np.dtype(x.dtype).itemsize for x in jax.tree.leaves(template))
+    parts = cfg.memory_estimate()
+    assert sum(v for k, v in parts.items() if k != "bootstrap clustering") == nbytes, parts
+    with pytest.raises(ValueError, match="GiB of memory"):
+        cfg.validate(memory_bytes=sum(parts.values()) - 1)
+    cfg.validate(memory_bytes=sum(parts.values()))
+
+
+def test_every_learner_parameter_has_a_flag_that_reaches_the_config():
+    from lppa_jax.learner import LearnerParams
+
+    fields = [f.name for f in dataclasses.fields(LearnerParams) if f.name != "strategy"]
+    assert list(sweep.PARAM_OPTIONS) == fields
+    assert set(sweep.GRID_INTS) | set(sweep.GRID_FLOATS) == set(fields)
+    help_text = sweep.build_parser().format_help()
+    values = {"epsilon": "0.2", "tau": "7", "omega": "20", "pos_tol": "0.05", "rot_tol": "0.4", "ridge": "2.0",
+              "split_threshold": "200", "min_child": "60"}
+    argv = ["--world", "toy"]
+    for name in fields:
+        assert sweep._flag(name) in help_text
+        argv += [sweep._flag(name), values.get(name, "1")]
+    args, _ = sweep.resolve_args(argv)
+    cfg = sweep.make_config(args, sweep.validate(args))
+    for name in fields:
+        assert float(getattr(cfg.params, name)) == pytest.approx(float(values.get(name, "1"))), name
+    args, _ = sweep.resolve_args(["--world", "toy"])
+    assert sweep.make_config(args, sweep.validate(args)).params == LearnerParams()   # no flag: the defaults
