@@ -27,9 +27,12 @@ def _read(run_dir: Path, name: str) -> dict:
         hint = " (draw it with python -m experiments.plot DIR)" if name == "verdicts.json" else ""
         raise FileNotFoundError(f"{path}: no such file{hint}")
     try:
-        return json.loads(path.read_text())
+        data = json.loads(path.read_text())
     except ValueError as err:
         raise ValueError(f"{path}: not valid JSON ({str(err).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a sweep's {name} (a JSON object expected)")
+    return data
 
 
 def load(run_dir: str) -> dict:
@@ -90,14 +93,25 @@ def main(argv=None) -> int:
     p.add_argument("--out", type=Path, default=None, help="also write the tables to this markdown file")
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
     try:
+        if args.out is not None and (args.out.is_dir() or not args.out.parent.is_dir()):
+            raise ValueError(f"--out {args.out}: " + ("is a directory" if args.out.is_dir() else
+                                                      f"no such directory {args.out.parent}"))
         a, b = load(args.a), load(args.b)
+        text, _ = compare(a, b, (args.a, args.b))
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    text, _ = compare(a, b, (args.a, args.b))
-    print(text)
+    except (KeyError, TypeError, IndexError) as err:   # a summary.json of another shape
+        print(f"error: {args.a} or {args.b}: summary.json / verdicts.json not as a sweep writes them "
+              f"({type(err).__name__}: {err})", file=sys.stderr)
+        return 2
     if args.out is not None:
-        args.out.write_text(text + "\n")
+        try:
+            args.out.write_text(text + "\n")
+        except OSError as err:
+            print(f"error: --out {args.out}: cannot write it ({err.strerror})", file=sys.stderr)
+            return 2
+    print(text)
     return 0
 
 

@@ -11,12 +11,13 @@ from lppa_jax.gl import prefer_egl
 
 prefer_egl()
 
-import argparse
 import sys
+
+from experiments.cli import OneLineParser   # errors: one line, exit status 2
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m experiments.plot", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m experiments.plot", description=__doc__.splitlines()[0])
     p.add_argument("dir", help="a sweep output directory (config.json, summary.json, runs.npz)")
     p.add_argument("--only", default="", help="comma-separated figure ids to draw (default: all)")
     p.add_argument("--no-report", action="store_true", help="draw the figures only")

@@ -39,3 +39,24 @@ def test_missing_inputs_are_one_line_errors(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert err[0].startswith("error:") and "no such sweep directory" in err[0]
     assert err[1].startswith("error:") and "verdicts.json: no such file" in err[1]
+
+
+def test_bad_out_and_foreign_files_are_one_line_errors(tmp_path, capsys):
+    """--out that cannot be written is refused before anything is read; files of another shape are one line."""
+    out = tmp_path / "nowhere" / "c.md"
+    assert compare.main([str(RESULTS), str(RESULTS), "--out", str(out)]) == 2
+    assert compare.main([str(RESULTS), str(RESULTS), "--out", str(tmp_path)]) == 2
+    foreign = tmp_path / "foreign"
+    foreign.mkdir()
+    (foreign / "verdicts.json").write_text("[1, 2]")
+    for name in ("summary.json", "config.json"):
+        shutil.copy(RESULTS / name, foreign / name)
+    assert compare.main([str(RESULTS), str(foreign)]) == 2
+    (foreign / "verdicts.json").write_text("{}")
+    (foreign / "summary.json").write_text('{"strategies": {"lppa": {}}}')
+    assert compare.main([str(RESULTS), str(foreign)]) == 2
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert len(lines) == 4 and all(line.startswith("error:") for line in lines), cap.err
+    assert "no such directory" in lines[0] and "is a directory" in lines[1] and "JSON object" in lines[2]
+    assert "not as a sweep writes them" in lines[3] and cap.out == "" and not out.parent.exists()
