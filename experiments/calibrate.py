@@ -76,7 +76,11 @@ RULE_DEPARTURE = (
 
 
 def parse_args(argv):
-    p = OneLineParser(prog="python -m experiments.calibrate", description=__doc__,
+    import textwrap
+
+    epilog = "\n\n".join(textwrap.fill(f"{name}: {text}", 100) for name, text in
+                           (("RULE_PHYSICS", RULE_PHYSICS), ("RULE_DEPARTURE", RULE_DEPARTURE)))
+    p = OneLineParser(prog="python -m experiments.calibrate", description=__doc__, epilog=epilog,
                       formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--n", type=int, default=500, help="uniform actions per candidate world (default 500, ≥ 100)")
     p.add_argument("--seed", type=int, default=0, help="PRNG seed of the search's actions (default 0)")
