@@ -10,6 +10,16 @@ from lppa_jax import verdicts as V
 # which of our figures each claim is judged beside (ids of lppa_jax.plots.FIGURES)
 CLAIM_FIGURES = {"7.2": ("7.2", "8.1"), "8.2": ("8.2", "8.3"), "8.7a": ("8.4", "8.7"), "8.7b": ("8.7", "8.7c"),
                  "8.8": ("8.8",), "8.8-falls": ("8.8",), "9.1": ("9.1",), "9.4": ("8.5",)}
+# what the reader of Fig. 8.7b needs to read its sign (eq. 6.1, lppa_jax/progress.py)
+LP_SIGN = ("**Reading the sign of LP.** A region's LP = γ̄ now − γ̄ τ of its own scored interactions ago (eq. 6.1; "
+           "γ̄ = the share of correct predictions among its last ω + 1 = 26, τ = 5): LP < 0 means its predictions "
+           "are becoming *less* accurate, LP > 0 more accurate, LP = 0 no change or fewer than τ + ω + 1 = 31 "
+           "scored interactions. The curves are the mean over a family's leaves at each selection. A mean that "
+           "stays below zero does not say that every region gets worse: selection is greedy in LP, so a leaf "
+           "whose LP has turned negative is chosen again mostly by ε-exploration (whenever another leaf's LP is "
+           "higher), and its LP stays frozen below zero while the leaves that are chosen sit near zero "
+           "(docs/design/learner.md, \"LP dynamics seen on the toy world\"). The claim is about which family's "
+           "LP is higher, not about its sign.")
 # claims of SPEC §8 that are shown as figures but have no numeric decision rule
 SHOWN_ONLY = [("8.5", "Fig. 8.5 / 8.6: leaf regions are lateralised primitives (grasp-from-left / -right, "
                "push-from-left, …)", ("8.5", "8.6"))]
@@ -47,15 +57,31 @@ def render(summary: dict, arrays: dict, figures: list, config: dict | None = Non
              "rules are in docs/design/report.md (\"Verdict rules\"), fixed before the 10-seed robot run.", "",
              "| claim | verdict | numbers | 95 % interval |", "| --- | --- | --- | --- |"]
     results = V.all_verdicts(summary, arrays, cfg.get("world"))
+    unjudged = [cid for cid, _, v in results if not V.judged(v)]
+    if unjudged:
+        lines[-2:-2] = [
+            f"**{len(unjudged)} of {len(results)} claims cannot be judged on this run** ({', '.join(unjudged)}): a "
+            f"claim that names a time of the thesis's loop (t ≈ 1500, 2500, 3000) needs a run whose window reaches "
+            f"that time (t = 3000 at the thesis's 500 bootstrap interactions), and every claim needs ≥ "
+            f"{V.MIN_SEEDS} seeds (docs/design/report.md, \"Runs that cannot judge a claim\"). Their verdicts read "
+            f"**{V.INCONCLUSIVE}** with the reason; what the rule alone gives on these data is in their numbers "
+            f"(`rule_verdict`).", ""]
+
+    def verdict_text(v):
+        return f"**{v.verdict}**" if V.judged(v) else f"**{V.INCONCLUSIVE}**: {v.verdict}"
+
     for cid, text, v in results:
-        lines.append(f"| {text} | **{v.verdict}** | {v.explanation} | {_fmt(v.interval)} |")
+        lines.append(f"| {text} | {verdict_text(v)} | {v.explanation} | {_fmt(v.interval)} |")
     for cid, text, _ in SHOWN_ONLY:
         lines.append(f"| {text} | shown, not judged | no numeric rule (qualitative in the thesis) | — |")
     lines.append("")
     for cid, text, v in results:
-        lines += [f"## {text}", "", f"**Verdict: {v.verdict}.** {v.explanation}", "",
+        lines += [f"## {text}", "", f"**Verdict:** {verdict_text(v)}. {v.explanation}", "",
                   f"Rule: {v.rule}", "", "Numbers: " + "; ".join(f"`{k}` = {_fmt(x)}" for k, x in v.numbers.items()),
-                  "", f"95 % interval: {_fmt(v.interval)}", "", fig_cell(CLAIM_FIGURES.get(cid, ())), ""]
+                  "", f"95 % interval: {_fmt(v.interval)}", ""]
+        if cid == "8.7b":
+            lines += [LP_SIGN, ""]
+        lines += [fig_cell(CLAIM_FIGURES.get(cid, ())), ""]
     for cid, text, ids in SHOWN_ONLY:
         lines += [f"## {text}", "", "**Shown, not judged** (no numeric decision rule).", "", fig_cell(ids), ""]
     skipped = [f for f in figures if f.skipped]

@@ -9,7 +9,7 @@ STRATS = ("lppa", "random", "variance")
 
 
 def synth(grasp_first=True, grasp_early=0.7, push_late=0.7, lp_sign=1.0, lppa_better=0.05, falls=0.5,
-          far_late=0.1, seeds=S, two_families=True, rng=0):
+          far_late=0.1, seeds=S, two_families=True, rng=0, L=L):
     rng = np.random.default_rng(rng)
     R = seeds * len(STRATS)
     step_t = np.arange(B, B + L)
@@ -136,3 +136,51 @@ def test_decide_and_intervals():
     assert lo == pytest.approx(0.555, abs=1e-3) and hi == pytest.approx(0.9975, abs=1e-3)
     assert V.combine([V.REPRODUCED, V.INCONCLUSIVE]) == V.INCONCLUSIVE
     assert V.combine([V.REPRODUCED, V.NOT_REPRODUCED, V.INCONCLUSIVE]) == V.NOT_REPRODUCED
+
+
+def test_a_short_run_with_few_seeds_is_marked_not_judged():
+    """3 seeds × 1000 interactions (the README's quick toy run): every claim that names a thesis time is too
+    short, the others have too few seeds; the rule's own verdict is kept beside the mark."""
+    s, a = synth(seeds=3, L=500, falls=-0.5)
+    hand(s, seeds=3)
+    got = {cid: v for cid, _, v in V.all_verdicts(s, a)}
+    for cid in V.THESIS_TIMES:
+        v = got[cid]
+        assert v.verdict.startswith(V.TOO_SHORT) and "needs t ≥ 3000" in v.verdict and "ends at t = 1000" in v.verdict
+        assert "needs ≥ 6 seeds; this run has 3" in v.verdict and not V.judged(v)
+        assert v.numbers["rule_verdict"] in (V.REPRODUCED, V.NOT_REPRODUCED, V.INCONCLUSIVE)
+    for cid in ("7.2", "8.8-falls"):   # no thesis time named: only the seeds count
+        assert got[cid].verdict.startswith(V.TOO_FEW_SEEDS), got[cid].verdict
+    assert got["8.8-falls"].numbers["rule_verdict"] == V.NOT_REPRODUCED   # what the rule alone said
+
+
+def test_full_length_runs_are_judged_and_seeds_alone_can_mark():
+    s, a = synth()
+    hand(s)
+    assert all(V.judged(v) for _, _, v in V.all_verdicts(s, a))
+    s, a = synth(seeds=5)
+    hand(s, seeds=5)
+    assert all(v.verdict.startswith(V.TOO_FEW_SEEDS) for _, _, v in V.all_verdicts(s, a))
+    s, a = synth(L=2400)   # ends at 2900: the late window starts at 2420, before the thesis's 2500
+    got = {cid: v.verdict for cid, _, v in V.all_verdicts(s, a)}
+    assert all(got[c].startswith(V.TOO_SHORT) for c in V.THESIS_TIMES)
+    assert not got["7.2"].startswith((V.TOO_SHORT, V.TOO_FEW_SEEDS))   # decided on the bootstrap alone
+
+
+def test_needed_end_is_the_thesis_timeline_at_its_bootstrap():
+    assert {c: V.needed_end(c, 500) for c in V.THESIS_TIMES} == {c: 3000 for c in V.THESIS_TIMES}
+    assert V.needed_end("7.2", 500) is None and V.needed_end("8.8-falls", 500) is None
+    assert V.needed_end("8.8", 120) == 3570 and V.needed_end("8.7b", 2600) == 2601   # window already after 2500
+
+
+def test_report_says_which_claims_this_run_cannot_judge_and_reads_the_lp_sign():
+    from lppa_jax import report
+
+    s, a = synth(seeds=3, L=500)
+    text = report.render(s, a, [], {"world": "toy", "seeds": 3, "interactions": 1000, "bootstrap": 500})
+    assert f"**{len(V.CLAIMS)} of {len(V.CLAIMS)} claims cannot be judged on this run**" in text
+    rows = [line for line in text.splitlines() if line.startswith("| Fig. 8.7b")]
+    assert len(rows) == 1 and "**inconclusive**: too short to judge (needs t ≥ 3000" in rows[0]
+    assert "LP < 0 means its predictions are becoming *less* accurate" in text
+    full = report.render(*synth(), [], {"world": "toy"})
+    assert "cannot be judged" not in full and "too short" not in full
