@@ -83,11 +83,12 @@ def test_resume_refuses_checkpoints_of_another_configuration(sweeps, tmp_path, c
     config = json.loads((edited / "config.json").read_text())
     config["args"]["seed"] = 7
     (edited / "config.json").write_text(json.dumps(config))
+    before = {p: p.stat().st_mtime_ns for p in edited.rglob("*")}
     capsys.readouterr()
     assert sweep.main(["--resume", str(edited)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "written by another configuration" in err, err
-    assert not (edited / "summary.json").exists()
+    assert {p: p.stat().st_mtime_ns for p in edited.rglob("*")} == before   # nothing ran, nothing written
 
 
 def test_config_file_values_and_flag_precedence(tmp_path):
