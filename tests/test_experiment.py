@@ -157,9 +157,9 @@ def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_resu
 def test_batch_must_divide_every_stretch_between_boundaries():
     import dataclasses
 
-    with pytest.raises(ValueError, match="--batch 3 must divide"):
+    with pytest.raises(ValueError, match="batch=3 must divide"):
         dataclasses.replace(CFG, batch=3).validate()
-    with pytest.raises(ValueError, match="--batch must be ≥ 1"):
+    with pytest.raises(ValueError, match="batch=0 out of range"):
         dataclasses.replace(CFG, batch=0).validate()
 
 
