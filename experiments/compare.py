@@ -82,7 +82,34 @@ def compare(a: dict, b: dict, names: tuple[str, str]) -> tuple[str, int]:
     diff = [f"{k}: {arg(a, k)} → {arg(b, k)}" for k in keys if arg(a, k) != arg(b, k)]
     lines += ["", "options that differ: " + ("; ".join(diff) if diff else "none"),
               f"verdicts that differ: {changed} of {len(set(a['verdicts']) | set(b['verdicts']))}"]
+    if not diff:
+        lines += ["", same_configuration(a["summary"], b["summary"], changed)]
     return "\n".join(lines), changed
+
+
+def same_configuration(sa: dict, sb: dict, changed: int) -> str:
+    """Two runs of one configuration, judged by what is promised (README, "Reproducibility"): bit-identical
+    on the same machine and thread count; elsewhere agreement in distribution — every strategy's final
+    test-error means within two standard errors of their difference (seed spread), and the same verdicts."""
+    import numpy as np
+
+    finals = {}
+    for name in sorted(set(sa["strategies"]) & set(sb["strategies"])):
+        ea = np.asarray([seed[-1] for seed in sa["strategies"][name]["test_error"]["per_seed"]], float)
+        eb = np.asarray([seed[-1] for seed in sb["strategies"][name]["test_error"]["per_seed"]], float)
+        finals[name] = (ea, eb)
+    if all(ea.shape == eb.shape and np.array_equal(ea, eb) for ea, eb in finals.values()) and not changed:
+        return "same configuration: **bit-identical** final test errors and the same verdicts"
+    parts, agree = [], changed == 0
+    for name, (ea, eb) in finals.items():
+        se = float(np.sqrt(ea.var(ddof=1) / ea.size + eb.var(ddof=1) / eb.size)) if min(ea.size, eb.size) > 1 else 0.0
+        gap = float(abs(ea.mean() - eb.mean()))
+        ok = gap <= 2 * se
+        agree &= ok
+        parts.append(f"{name} |Δ| {gap:.3g} {'≤' if ok else '>'} 2 SE {2 * se:.3g}")
+    verdict = "agree in distribution" if agree else "do **not** agree in distribution"
+    return (f"same configuration: not bit-identical; the runs {verdict} (final test error: "
+            + "; ".join(parts) + f"; verdicts that differ: {changed})")
 
 
 def main(argv=None) -> int:

@@ -60,3 +60,23 @@ def test_bad_out_and_foreign_files_are_one_line_errors(tmp_path, capsys):
     assert len(lines) == 4 and all(line.startswith("error:") for line in lines), cap.err
     assert "no such directory" in lines[0] and "is a directory" in lines[1] and "JSON object" in lines[2]
     assert "not as a sweep writes them" in lines[3] and cap.out == "" and not out.parent.exists()
+
+
+def test_two_runs_of_one_configuration_are_judged_bit_identical_or_in_distribution(tmp_path):
+    same, _ = compare.compare(compare.load(RESULTS), compare.load(RESULTS), ("a", "a"))
+    assert "**bit-identical**" in same
+    other = tmp_path / "rerun"
+    other.mkdir()
+    for name in ("verdicts.json", "config.json"):
+        shutil.copy(RESULTS / name, other / name)
+    summary = json.loads((RESULTS / "summary.json").read_text())
+    for st in summary["strategies"].values():          # another machine: finals moved well within the spread
+        st["test_error"]["per_seed"] = [seed[:-1] + [seed[-1] + 1e-4] for seed in st["test_error"]["per_seed"]]
+    (other / "summary.json").write_text(json.dumps(summary))
+    text, _ = compare.compare(compare.load(RESULTS), compare.load(other), ("a", "b"))
+    assert "not bit-identical; the runs agree in distribution" in text
+    for st in summary["strategies"].values():          # far outside the seed spread
+        st["test_error"]["per_seed"] = [seed[:-1] + [seed[-1] + 5.0] for seed in st["test_error"]["per_seed"]]
+    (other / "summary.json").write_text(json.dumps(summary))
+    text, _ = compare.compare(compare.load(RESULTS), compare.load(other), ("a", "b"))
+    assert "do **not** agree in distribution" in text
