@@ -64,7 +64,8 @@ def parse_args(argv):
     p.add_argument("--t3-batch", type=int, default=4096, help="batch width of T3 (default 4096)")
     p.add_argument("--batch", type=int, default=1,
                    help="interactions per run per loop step for T1/T2/T4 (sweep --batch; default 1, exact)")
-    p.add_argument("--out", default=None, help="output directory of the T1/T4 sweep (default: a temporary one)")
+    p.add_argument("--out", default=None, help="output directory of the T1/T4 sweep, kept (default: a temporary "
+                                               "one, removed afterwards)")
     args = p.parse_args(argv)
     if args.json is not None and not args.json.parent.is_dir():
         p.error(f"--json {args.json}: directory {args.json.parent} does not exist")
@@ -104,17 +105,23 @@ def thesis_sweep(args) -> dict:
         argv += ["--bootstrap", str(boot), "--interactions", str(boot + _scaled(2500, args.scale, 10)),
                  "--test", str(_scaled(1000, args.scale, 20))]
     t0 = time.perf_counter()
-    code = sweep.main(argv)
-    wall = time.perf_counter() - t0
-    if code != 0:
-        raise RuntimeError(f"python -m experiments.sweep {' '.join(argv)} exited with {code}")
-    with open(os.path.join(out, "summary.json")) as f:
-        timing = json.load(f)["timing"]
-    with open(os.path.join(out, "config.json")) as f:
-        config = json.load(f)
+    try:
+        code = sweep.main(argv)
+        wall = time.perf_counter() - t0
+        if code != 0:
+            raise RuntimeError(f"python -m experiments.sweep {' '.join(argv)} exited with {code}")
+        with open(os.path.join(out, "summary.json")) as f:
+            timing = json.load(f)["timing"]
+        with open(os.path.join(out, "config.json")) as f:
+            config = json.load(f)
+    finally:
+        if args.out is None:       # nothing is left outside --out unless asked (the sweep's files were a means)
+            import shutil
+
+            shutil.rmtree(out, ignore_errors=True)
     return {"wall_s": wall, "runs": 10 * len(config["strategies"]), "interactions_per_run": config["interactions"],
             "loop_interactions_per_s": timing["interactions_per_s"], "devices": timing.get("devices", 1),
-            "hand_models": config["hand"] is not None, "batch": args.batch, "out": out,
+            "hand_models": config["hand"] is not None, "batch": args.batch, "out": args.out,
             "phases": timing.get("phases", {}),
             "command": "python -m experiments.sweep " + " ".join(argv)}
 
