@@ -118,7 +118,7 @@ def evaluate(config, n: int, seed: int) -> dict:
     import numpy as np
 
     from experiments.world import effect_statistics
-    from lppa_jax.outcome import GRASP, PUSH, Outcome, categorize
+    from lppa_jax.outcome import GRASP, PUSH, categorize
     from lppa_jax.world.action import sample_actions
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import finalize, plan_batch
@@ -131,7 +131,7 @@ def evaluate(config, n: int, seed: int) -> dict:
     finally:
         engine.close()
     out = finalize(np, raw, np.asarray(plans.reachable), config)
-    outcome = Outcome(**{f.name: jax.numpy.asarray(getattr(out, f.name)) for f in dataclasses.fields(Outcome)})
+    outcome = jax.tree.map(jax.numpy.asarray, out)
     stats = effect_statistics(outcome, plans)
     cat = np.asarray(categorize(outcome))
     grasp, push = int(np.sum(cat == GRASP)), int(np.sum(cat == PUSH))

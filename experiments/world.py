@@ -203,7 +203,7 @@ def run_compare_engines(args) -> int:
     import jax
     import numpy as np
 
-    from lppa_jax.outcome import GRASP, categorize
+    from lppa_jax.outcome import GRASP, PUSH, categorize
     from lppa_jax.world import WORLDS, execute, sample_actions
 
     config = WORLDS[args.world]
@@ -228,7 +228,7 @@ def run_compare_engines(args) -> int:
         "grasp_end_difference_m": {"median": float(np.median(diff[both])) if both.any() else None,
                                    "max": float(diff[both].max()) if both.any() else None},
         "grasp_share_of_contacts": {
-            k: float(np.sum(r["category"] == GRASP) / max(np.sum((r["category"] == 1) | (r["category"] == GRASP)), 1))
+            k: float(np.sum(r["category"] == GRASP) / max(np.sum((r["category"] == PUSH) | (r["category"] == GRASP)), 1))
             for k, r in result.items()},
     }
     print(f"world {args.world}, {args.n} actions: categories agree {stats['category_agreement']:.3f}, contact flags "
