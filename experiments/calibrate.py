@@ -7,15 +7,17 @@ object's size, mass and friction, the contact softness or the closing speed.  It
 statistic under uniform actions is "push effect … twice as much as the grasp effect" (§8.1.1, Fig. 7.2):
 a grasp share of contacts grasp / (grasp + push) ≈ 1/3.  This command identifies our world's free
 parameters against it, in three stages, each candidate world evaluated on the same N uniform actions
-(C engine):
+(C engine).  The candidates of a stage run side by side in one engine call (``CEngine`` takes several
+worlds: a compiled model per row, and the row's own reflex trigger, closing speed and pause); a row's
+result does not depend on which candidates share the call.
 
   1. physics: the datasheet world, then each parameter moved alone over its grounded values
      (PARAMETERS), then every parameter at its best value together, and that combination with each
      parameter put back.  The physically calibrated world ("robot-literal", θ uniform as in §7.2) is
      chosen by RULE_PHYSICS.
   2. departure: on that world, θ drawn around facing the motion (wrapped Cauchy of concentration ρ,
-     ρ = 0 literal) for ρ on a grid; the smallest ρ that meets RULE_DEPARTURE is the reference world
-     ("robot", the default).
+     ρ = 0 literal) for every ρ of a grid; the smallest ρ that meets RULE_DEPARTURE is the reference
+     world ("robot", the default).
   3. verify: both chosen worlds on held-out actions (another seed).
 
 The rules were written (and committed) before the search first ran.  Writes DIR/calibration.json (every
@@ -112,8 +114,10 @@ def palm_offset_of(actions):
     return (actions[:, 3] - heading + np.pi) % (2 * np.pi) - np.pi
 
 
-def evaluate(config, n: int, seed: int) -> dict:
-    """Statistics of ``config``'s world on n actions of ``seed`` (C engine)."""
+def evaluate(configs, n: int, seed: int) -> list[dict]:
+    """Statistics of each world of ``configs`` on n actions of ``seed``: every candidate's actions in one
+    C-engine call (each row with its own world's model and control constants; ``CEngine`` with several
+    worlds), then each candidate's statistics from its rows."""
     import jax
     import numpy as np
 
@@ -124,28 +128,34 @@ def evaluate(config, n: int, seed: int) -> dict:
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import finalize, plan_batch
 
-    actions = np.asarray(sample_actions(jax.random.key(seed), n, config), np.float32)
-    plans = plan_batch(actions, config)
-    engine = CEngine(config)
+    actions = [np.asarray(sample_actions(jax.random.key(seed), n, c), np.float32) for c in configs]
+    plans = [plan_batch(a, c) for a, c in zip(actions, configs)]
+    engine = CEngine(configs)
     try:
-        raw = engine.run(np.asarray(plans.arm), np.asarray(plans.fingers))
+        raw = engine.run(np.concatenate([np.asarray(p.arm) for p in plans]),
+                         np.concatenate([np.asarray(p.fingers) for p in plans]),
+                         world=np.repeat(np.arange(len(configs)), n))
     finally:
         engine.close()
-    out = finalize(np, raw, np.asarray(plans.reachable), config)
-    outcome = jax.tree.map(jax.numpy.asarray, out)
-    stats = effect_statistics(outcome, plans)
-    cat = np.asarray(categorize(outcome))
-    grasp, push = int(np.sum(cat == Category.GRASP)), int(np.sum(cat == Category.PUSH))
-    offset = np.abs(palm_offset_of(actions))
-    share = grasp / max(grasp + push, 1)
-    stats.update(
-        grasps=grasp, pushes=push,
-        grasp_share_of_contacts=share,
-        share_se=float(np.sqrt(max(share * (1 - share), 1e-12) / max(grasp + push, 1))),
-        back_push_fraction=float(np.mean((cat == Category.PUSH) & (offset > np.pi / 2))),
-        grasp_within_45deg=float(np.mean(offset[cat == Category.GRASP] <= np.pi / 4)) if grasp else 0.0,
-    )
-    return stats
+    result = []
+    for w, (config, a, p) in enumerate(zip(configs, actions, plans)):
+        rows = slice(w * n, (w + 1) * n)
+        out = finalize(np, {k: v[rows] for k, v in raw.items()}, np.asarray(p.reachable), config)
+        outcome = jax.tree.map(jax.numpy.asarray, out)
+        stats = effect_statistics(outcome, p)
+        cat = np.asarray(categorize(outcome))
+        grasp, push = int(np.sum(cat == Category.GRASP)), int(np.sum(cat == Category.PUSH))
+        offset = np.abs(palm_offset_of(a))
+        share = grasp / max(grasp + push, 1)
+        stats.update(
+            grasps=grasp, pushes=push,
+            grasp_share_of_contacts=share,
+            share_se=float(np.sqrt(max(share * (1 - share), 1e-12) / max(grasp + push, 1))),
+            back_push_fraction=float(np.mean((cat == Category.PUSH) & (offset > np.pi / 2))),
+            grasp_within_45deg=float(np.mean(offset[cat == Category.GRASP] <= np.pi / 4)) if grasp else 0.0,
+        )
+        result.append(stats)
+    return result
 
 
 def meets_constraints(s: dict) -> bool:
@@ -200,29 +210,30 @@ def run(args) -> dict:
     base = DATASHEET
     rows, t0 = [], time.perf_counter()
 
-    def add(config, stage):
-        s = evaluate(config, args.n, args.seed)
-        rows.append((config, s))
-        print(f"[{stage} {len(rows):2d}, {time.perf_counter() - t0:5.0f} s] {summary_line(label_of(config, base), s)}",
-              flush=True)
-        return s
+    def add(configs, stage):
+        """Evaluate ``configs`` together (one engine call) and print a line per candidate."""
+        print(f"[{stage}] {len(configs)} candidates × {args.n} actions in one engine call …", flush=True)
+        stats = evaluate(configs, args.n, args.seed)
+        for config, s in zip(configs, stats):
+            rows.append((config, s))
+            print(f"[{stage} {len(rows):2d}, {time.perf_counter() - t0:5.0f} s] "
+                  f"{summary_line(label_of(config, base), s)}", flush=True)
+        return stats
 
     print(f"stage 1 (physics): {args.n} uniform actions per candidate, seed {args.seed}", flush=True)
-    base_stats = add(base, "physics")
-    best_value = {}
+    singles = [(name, v) for name, values, _ in PARAMETERS for v in values]
+    stats = add([base] + [dataclasses.replace(base, **{name: v}) for name, v in singles], "physics")
+    base_stats, best_value = stats[0], {}
     for name, values, _ in PARAMETERS:
         scores = {getattr(base, name): base_stats["grasp_share_of_contacts"]}
-        for v in values:
-            scores[v] = add(dataclasses.replace(base, **{name: v}), "physics")["grasp_share_of_contacts"]
+        scores.update({v: s["grasp_share_of_contacts"] for (n, v), s in zip(singles, stats[1:]) if n == name})
         top = max(scores, key=scores.get)
         if scores[top] > base_stats["grasp_share_of_contacts"] + base_stats["share_se"]:
             best_value[name] = top
     if len(best_value) > 1:   # (one best value alone is a candidate already)
         combo = dataclasses.replace(base, **best_value)
-        add(combo, "physics")
-        if len(best_value) > 2:
-            for name in best_value:
-                add(dataclasses.replace(combo, **{name: getattr(base, name)}), "physics")
+        putback = [dataclasses.replace(combo, **{name: getattr(base, name)}) for name in best_value]
+        add([combo] + (putback if len(best_value) > 2 else []), "physics")
     chosen = choose_physics(rows, base)
     if chosen is None:
         raise SystemExit("error: no candidate world meets the constraints (see the table above)")
@@ -230,24 +241,24 @@ def run(args) -> dict:
     n_physics = len(rows)
     print(f"physically calibrated world: {label_of(literal, base)}", flush=True)
 
-    print("stage 2 (departure): θ drawn around facing the motion, wrapped Cauchy ρ", flush=True)
-    departure, reference = [], None
-    for rho in RHO_GRID:
-        config = dataclasses.replace(literal, theta_concentration=rho)
-        s = evaluate(config, args.n, args.seed)
-        departure.append((config, s))
-        print(f"[departure ρ={rho:.2f}, {time.perf_counter() - t0:5.0f} s] {summary_line('', s)}", flush=True)
+    print("stage 2 (departure): θ drawn around facing the motion, wrapped Cauchy ρ; the whole grid in one "
+          "engine call", flush=True)
+    grid = [dataclasses.replace(literal, theta_concentration=rho) for rho in RHO_GRID]
+    departure, reference = list(zip(grid, evaluate(grid, args.n, args.seed))), None
+    for config, s in departure:
+        print(f"[departure ρ={config.theta_concentration:.2f}, {time.perf_counter() - t0:5.0f} s] {summary_line('', s)}",
+              flush=True)
         inside = band_distance(s["grasp_share_of_contacts"]) == 0.0
-        if inside and meets_constraints(s) and s["back_push_fraction"] >= MIN_BACK_PUSH:
-            reference = config
-            break
+        if reference is None and inside and meets_constraints(s) and s["back_push_fraction"] >= MIN_BACK_PUSH:
+            reference = config     # the smallest ρ of the grid that meets the rule
     if reference is None:
         raise SystemExit("error: no ρ of the grid meets RULE_DEPARTURE (see the table above)")
+    print(f"reference world: ρ = {reference.theta_concentration}", flush=True)
 
     print(f"stage 3 (verify): {args.verify_n} held-out actions, seed {args.verify_seed}", flush=True)
-    verify = {}
-    for name, config in (("robot", reference), ("robot-literal", literal), ("robot-datasheet", base)):
-        verify[name] = evaluate(config, args.verify_n, args.verify_seed)
+    names = ("robot", "robot-literal", "robot-datasheet")
+    verify = dict(zip(names, evaluate((reference, literal, base), args.verify_n, args.verify_seed)))
+    for name in names:
         print(f"[verify, {time.perf_counter() - t0:5.0f} s] {summary_line(name, verify[name])}", flush=True)
 
     def row(config, s):
@@ -261,7 +272,7 @@ def run(args) -> dict:
                        for n, v, g in PARAMETERS],
         "fixed": FIXED,
         "physics": [row(c, s) for c, s in rows[:n_physics]],
-        "departure": [dict(row(c, s), rho=c.theta_concentration) for c, s in departure],
+        "departure": [dict(row(c, s), rho=c.theta_concentration, chosen=c == reference) for c, s in departure],
         "chosen": {"robot-literal": changes(literal, base), "robot": changes(reference, base)},
         "verify": verify,
     }
@@ -292,7 +303,7 @@ def markdown(result: dict) -> str:
               "## Stage 2: departure (θ around facing the motion, wrapped Cauchy ρ)", "",
               lines[10], lines[11]]
     for r in result["departure"]:
-        lines.append(cells(f"ρ = {r['rho']:.2f}", r["stats"]))
+        lines.append(cells(f"ρ = {r['rho']:.2f}" + (" (chosen)" if r.get("chosen") else ""), r["stats"]))
     lines += ["", f"Chosen (robot): **{label(result['chosen']['robot'])}**", "",
               f"## Stage 3: verification ({result['verify_n']} held-out actions, seed {result['verify_seed']})", "",
               lines[10], lines[11]]

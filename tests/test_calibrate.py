@@ -50,3 +50,16 @@ def test_candidate_labels_name_only_what_changed():
     assert cal.label_of(DATASHEET, DATASHEET) == "datasheet"
     assert cal.label_of(dataclasses.replace(DATASHEET, reflex_trigger="inner"), DATASHEET) == "reflex_trigger=inner"
     assert cal.relative_change(dataclasses.replace(DATASHEET, object_mass=0.6), DATASHEET) == pytest.approx(1.0)
+
+
+def test_candidates_evaluated_together_give_what_each_gives_alone():
+    """``evaluate`` runs a stage's candidates in one engine call; each candidate's statistics are the ones
+    it gets evaluated on its own (worlds of different lengths, physics and θ sampling mixed)."""
+    import numpy as np
+
+    worlds = [DATASHEET, dataclasses.replace(DATASHEET, reflex_pause_periods=0, object_friction=0.5),
+              dataclasses.replace(DATASHEET, theta_concentration=0.8, reflex_trigger="inner")]
+    together = cal.evaluate(worlds, 8, 3)
+    assert len(together) == 3 and together[0] != together[2]
+    for config, stats in zip(worlds, together):
+        np.testing.assert_equal(stats, cal.evaluate([config], 8, 3)[0])

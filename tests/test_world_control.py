@@ -13,7 +13,7 @@ def _run(xp, touches):
     state = control.initial_period_state(xp, np.float32)
     targets, records = [], []
     for i, (g, r) in enumerate(touches):
-        state, target, rec = control.period_control(xp, i, state, arm, pre, xp.asarray(g), xp.asarray(r), DEFAULT)
+        state, target, rec = control.period_control(xp, i, state, arm, pre, xp.asarray(g), xp.asarray(r), control.control_params(DEFAULT))
         targets.append(np.asarray(target))
         records.append(int(rec))
     return state, np.stack(targets), records
@@ -57,7 +57,7 @@ def test_reflex_after_the_last_waypoint_holds_the_last_one_in_numpy_and_jax():
 def test_period_control_jits():
     arm = jnp.zeros((60, 6))
     pre = jnp.zeros(9)
-    f = jax.jit(lambda i, s, g, r: control.period_control(jnp, i, s, arm, pre, g, r, DEFAULT))
+    f = jax.jit(lambda i, s, g, r: control.period_control(jnp, i, s, arm, pre, g, r, control.control_params(DEFAULT)))
     s = control.initial_period_state(jnp, jnp.float32)
     s, t, rec = f(0, s, jnp.asarray(False), jnp.asarray(False))
     s, t, rec = f(1, s, jnp.asarray(True), jnp.asarray(True))

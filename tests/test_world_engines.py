@@ -182,6 +182,37 @@ def test_c_engine_results_do_not_depend_on_threads_lanes_or_batch_neighbours():
     assert serial["hand"].shape == (5, 60, 3) and serial["contact_time"].dtype == np.int32
 
 
+def test_c_engine_runs_several_worlds_in_one_call_as_it_runs_each_alone():
+    """Candidate worlds side by side (experiments.calibrate's batched call): each row runs its own world's
+    model (friction, object size), reflex trigger, closing speed and reflex pause — a shorter pause ends
+    its rows earlier — and gets exactly the result that world gives alone."""
+    import dataclasses
+
+    from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.execute import plan_batch
+
+    worlds = (DEFAULT,
+              dataclasses.replace(DEFAULT, reflex_trigger="gripper", object_friction=0.5, reflex_pause_periods=0),
+              dataclasses.replace(DEFAULT, object_radius=0.03, finger_close_speed=0.5, object_mass=0.1))
+    assert len({w.n_periods for w in worlds}) == 2
+    a = aligned_actions([-1.5, 2.0, 0.4])
+    plans = [plan_batch(a, w) for w in worlds]
+    arm = np.concatenate([np.asarray(p.arm) for p in plans])
+    fingers = np.concatenate([np.asarray(p.fingers) for p in plans])
+    mixed = np.asarray([0, 3, 6, 1, 4, 7, 2, 5, 8])                     # rows interleaved across worlds
+    world = np.repeat(np.arange(3), 3)[mixed]
+    together = CEngine(worlds, nthread=2).run(arm[mixed], fingers[mixed], world=world)
+    for w, config in enumerate(worlds):
+        alone = CEngine(config, nthread=1).run(np.asarray(plans[w].arm), np.asarray(plans[w].fingers))
+        for key in alone:
+            np.testing.assert_array_equal(together[key][world == w], alone[key], err_msg=f"world {w}: {key}")
+    assert together["reflex"].any()   # the reflex fired, so the pause and closing speed were exercised
+    with pytest.raises(ValueError, match="timestep"):
+        CEngine((DEFAULT, dataclasses.replace(DEFAULT, timestep=0.002)))
+    with pytest.raises(ValueError, match="world must be"):
+        CEngine(worlds).run(arm, fingers, world=np.full(9, 3))
+
+
 def test_world_cli_rejects_bad_values_in_one_line():
     import subprocess
     import sys

@@ -55,18 +55,30 @@ class PeriodState(NamedTuple):
     contact_time: object   # int: control period of the first contact, −1 before
 
 
+class ControlParams(NamedTuple):
+    """The control law's per-world constants: scalars for one world, or (B,) arrays for a batch whose rows
+    belong to different worlds (the C engine running several candidate worlds in one call)."""
+    pause_periods: object  # int: control periods the arm holds still after the reflex fires
+    max_delta: object      # rad: the most a finger target moves in one control period (closing speed)
+
+
+def control_params(config) -> ControlParams:
+    return ControlParams(config.reflex_pause_periods, config.finger_close_speed * config.substeps * config.timestep)
+
+
 def initial_period_state(xp, dtype=np.float64) -> PeriodState:
     return PeriodState(xp.asarray(OPEN_FINGERS, dtype=dtype), xp.asarray(False), xp.asarray(0),
                        xp.asarray(0), xp.asarray(False), xp.asarray(-1))
 
 
-def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_touch, config):
+def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_touch, params: ControlParams):
     """One control update at the start of period ``i`` (SPEC §2), for one interaction (MJX, vmapped) or a
-    batch (the C engine: state fields, touches and ``record`` with a leading batch axis, arm (B, 60, 6)).
+    batch (the C engine: state fields, touches and ``record`` with a leading batch axis, arm (B, 60, 6);
+    ``params`` scalars, or per-row arrays with ``max_delta`` of shape (B, 1)).
 
     The reflex fires at the first control instant after a gripper–object contact at any physics step
     (``grip_touch``: touched during the last period; latency ≤ one period): the fingers then
-    close at the gripper's speed and the arm holds its last target for ``reflex_pause_periods`` before
+    close at the gripper's speed and the arm holds its last target for ``params.pause_periods`` before
     moving on through the remaining waypoints to the final position.  Returns the new state, the arm
     target (6,), and the waypoint index whose measured tool position is recorded after this period
     (−1 for none: paused or past the last waypoint).
@@ -76,10 +88,9 @@ def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_
     contact_time = xp.where(first_contact, i, state.contact_time)
     fire = grip_touch & ~state.reflex
     reflex = state.reflex | grip_touch
-    pause_left = xp.where(fire, config.reflex_pause_periods, state.pause_left)
+    pause_left = xp.where(fire, params.pause_periods, state.pause_left)
     paused = pause_left > 0
-    max_delta = config.finger_close_speed * config.substeps * config.timestep
-    fingers = finger_command(xp, state.fingers, pre_shape, reflex, max_delta)
+    fingers = finger_command(xp, state.fingers, pre_shape, reflex, params.max_delta)
     w = state.next_waypoint
     held = xp.clip(w - 1, 0, n_wp - 1)   # a reflex after the last waypoint holds the last one
     index = xp.where(paused, held, xp.minimum(w, n_wp - 1))

@@ -63,6 +63,7 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
     sizes = {} if impl != "warp" else {"naconmax": CONTACTS_PER_WORLD * batch, "njmax": CONSTRAINTS_PER_WORLD}
     d0 = mjx.put_data(scene.model, data, impl=impl, **sizes)
     n_wp, tool = config.n_waypoints, scene.tool_site
+    params = control.control_params(config)
 
     def simulate(arm: jax.Array, pre_shape: jax.Array) -> dict[str, jax.Array]:
         dtype = d0.qpos.dtype
@@ -87,7 +88,7 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
 
         def period(carry, i):
             d, state, hand, niter, grip, robot = carry
-            state, target, record = control.period_control(jnp, i, state, arm, pre_shape, grip, robot, config)
+            state, target, record = control.period_control(jnp, i, state, arm, pre_shape, grip, robot, params)
             d = d.replace(ctrl=jnp.concatenate([target, state.fingers]))
             no = jnp.zeros((), bool)
             d, niter, grip, robot = jax.lax.fori_loop(0, config.substeps, substep, (d, niter, no, no))
