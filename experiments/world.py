@@ -2,6 +2,7 @@
 
     python -m experiments.world --n 500 [--seed 0] [--world robot] [--backend auto] [--json FILE] [--plot FILE]
     python -m experiments.world --basin [--world robot] [--json FILE]
+    python -m experiments.world --sensitivity [--n 1000] [--eps 1e-5,1e-7,1e-9,1e-12] [--solvers pyramidal,…]
 
 Samples actions from the world's action distribution (SPEC §2), executes them, and prints the fractions of
 grasp (object lifted and held at the end), push (moved on the table, toppled or rolled), miss (no contact)
@@ -19,6 +20,17 @@ from pathlib import Path
 
 from experiments.cli import OneLineParser
 from experiments.sweep import ROBOT_WORLDS
+
+# Contact-model variants for --sensitivity: mjOption overrides on the compiled model (the named worlds use
+# "pyramidal", MuJoCo's default).  The others are the usual ways to make a grasp slip less: an elliptic
+# friction cone with a higher impedance ratio, or the noslip post-solver (the C engine only; MJX has none).
+SOLVERS = {
+    "pyramidal": {},
+    "elliptic-impratio3": {"cone": 1, "impratio": 3.0},      # cone 1 = mjCONE_ELLIPTIC
+    "elliptic-impratio10": {"cone": 1, "impratio": 10.0},
+    "noslip10": {"noslip_iterations": 10},
+}
+DEFAULT_EPS = (1e-5, 1e-7, 1e-9, 1e-12)
 
 
 def parse_args(argv):
@@ -38,6 +50,16 @@ def parse_args(argv):
     p.add_argument("--compare-engines", action="store_true",
                    help="instead: the same --n actions on MJX and on the C engine; per-action category agreement, "
                         "grasp end positions and contact flags (slow on a CPU: MJX runs ≈ 0.4 K physics steps/s)")
+    p.add_argument("--sensitivity", action="store_true",
+                   help="instead: run the --n actions on the C engine, then again with every joint angle of the arm "
+                        "plan moved by N(0, ε²) for each ε of --eps, and report how far grasp ends land apart (the "
+                        "floor under any engine parity: the C engine against itself), per contact model of --solvers")
+    p.add_argument("--eps", default=",".join(f"{e:g}" for e in DEFAULT_EPS),
+                   help="--sensitivity: comma-separated plan perturbations in rad, each in (0, 0.01] "
+                        "(default 1e-5,1e-7,1e-9,1e-12; 1e-7 ≈ float32 rounding of a 1 rad joint angle)")
+    p.add_argument("--solvers", default="pyramidal",
+                   help=f"--sensitivity: comma-separated contact models, of {', '.join(SOLVERS)} (default pyramidal, "
+                        "the named worlds')")
     p.add_argument("--clusters", type=int, default=0, metavar="SEEDS",
                    help="instead: the sweep's bootstrap (--n interactions, spectral clustering) for seeds 0 … SEEDS−1 "
                         "of the sweep's key schedule; prints each seed's grasp / push cluster sizes and purity")
@@ -48,6 +70,16 @@ def parse_args(argv):
         p.error(f"--clusters must be in [0, 100], got {args.clusters}")
     if args.seed < 0:
         p.error(f"--seed must be ≥ 0, got {args.seed}")
+    try:
+        args.eps = tuple(float(e) for e in args.eps.split(","))
+    except ValueError:
+        p.error(f"--eps must be comma-separated numbers, got {args.eps!r}")
+    if not all(0 < e <= 0.01 for e in args.eps):
+        p.error(f"--eps values must lie in (0, 0.01] rad, got {args.eps}")
+    args.solvers = tuple(args.solvers.split(","))
+    unknown = [x for x in args.solvers if x not in SOLVERS]
+    if unknown:
+        p.error(f"--solvers: unknown {', '.join(unknown)}; choose from {', '.join(SOLVERS)}")
     for path in (args.json, args.plot):
         if path is not None and not path.resolve().parent.is_dir():
             p.error(f"directory for {path} does not exist")
@@ -244,8 +276,73 @@ def run_compare_engines(args) -> int:
     return 0
 
 
+def grasp_end_spread(category_a, effect_a, category_b, effect_b) -> dict:
+    """How two runs of the same actions agree: categories, and where the objects both grasped end (mm)."""
+    import numpy as np
+
+    from lppa_jax.labels import Category
+
+    both = (category_a == Category.GRASP) & (category_b == Category.GRASP)
+    d = np.linalg.norm(effect_a[both, :3] - effect_b[both, :3], axis=-1) * 1e3
+    q = (lambda f: float(f(d)) if d.size else None)
+    return {"category_agreement": float(np.mean(category_a == category_b)), "grasps_in_both": int(both.sum()),
+            "grasp_end_mm": {"median": q(np.median), "p90": q(lambda x: np.percentile(x, 90)), "max": q(np.max)},
+            "grasps_over_10mm": int(np.sum(d > 10.0))}
+
+
+def run_sensitivity(args) -> int:
+    import jax
+    import numpy as np
+
+    from lppa_jax.labels import Category
+    from lppa_jax.outcome import categorize
+    from lppa_jax.world import WORLDS, sample_actions
+    from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.execute import finalize, plan_batch
+
+    config = WORLDS[args.world]
+    plans = plan_batch(np.asarray(sample_actions(jax.random.key(args.seed), args.n, config)), config)
+    arm, fingers, reachable = (np.asarray(plans.arm, np.float64), np.asarray(plans.fingers),
+                               np.asarray(plans.reachable))
+    result = {"world": args.world, "n": args.n, "seed": args.seed, "eps": list(args.eps), "solvers": {}}
+    print(f"world {args.world}, {args.n} actions (seed {args.seed}), C engine against itself with the arm plan "
+          f"moved by N(0, ε²) rad per joint and waypoint", flush=True)
+    t0 = time.perf_counter()
+    for solver in args.solvers:
+        engine = CEngine(config, options=SOLVERS[solver])
+        try:
+            def run(a):
+                out = finalize(np, engine.run(a, fingers), reachable, config)
+                return np.asarray(categorize(jax.tree.map(jax.numpy.asarray, out))), np.asarray(out.effect)
+
+            cat, effect = run(arm)
+            grasp, push = int(np.sum(cat == Category.GRASP)), int(np.sum(cat == Category.PUSH))
+            row = {"options": SOLVERS[solver], "grasp_share_of_contacts": grasp / max(grasp + push, 1),
+                   "grasps": grasp, "invalid_fraction": float(np.mean(cat == Category.INVALID)), "by_eps": {}}
+            print(f"  {solver}: grasp share of contacts {row['grasp_share_of_contacts']:.3f} ({grasp} grasps, "
+                  f"{push} pushes), invalid {row['invalid_fraction']:.3f}", flush=True)
+            for eps in args.eps:
+                noise = np.random.default_rng(args.seed).normal(0.0, eps, arm.shape)
+                s = grasp_end_spread(cat, effect, *run(arm + noise))
+                row["by_eps"][f"{eps:g}"] = s
+                e = s["grasp_end_mm"]
+                print(f"    ε {eps:<6g} categories agree {s['category_agreement']:.3f}; grasp ends apart (mm) median "
+                      f"{e['median']:.3f} p90 {e['p90']:.2f} max {e['max']:.1f}; {s['grasps_over_10mm']} of "
+                      f"{s['grasps_in_both']} over 10 mm   [{time.perf_counter() - t0:.0f} s]" if e["median"] is not None
+                      else f"    ε {eps:<6g} categories agree {s['category_agreement']:.3f}; no grasp in both runs", flush=True)
+        finally:
+            engine.close()
+        result["solvers"][solver] = row
+    result["wall_s"] = time.perf_counter() - t0
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=1))
+    return 0
+
+
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
+    if args.sensitivity:
+        return run_sensitivity(args)
     if args.compare_engines:
         return run_compare_engines(args)
     if args.basin:

@@ -213,11 +213,36 @@ def test_c_engine_runs_several_worlds_in_one_call_as_it_runs_each_alone():
         CEngine(worlds).run(arm, fingers, world=np.full(9, 3))
 
 
+def test_contact_model_options_reach_the_compiled_model_and_the_sensitivity_probe_reports_them(tmp_path):
+    """``CEngine(options=…)`` sets mjOption fields on a copy of the compiled model (the cached model the
+    named worlds use keeps MuJoCo's defaults); ``experiments.world --sensitivity`` runs each variant."""
+    import json
+
+    from experiments import world as world_cli
+    from lppa_jax.world.engine_mujoco import CEngine, sensor_model
+
+    engine = CEngine(DEFAULT, nthread=1, options=world_cli.SOLVERS["elliptic-impratio10"])
+    assert int(engine.model.opt.cone) == 1 and engine.model.opt.impratio == 10.0
+    assert int(sensor_model(DEFAULT)[0].opt.cone) == 0 and sensor_model(DEFAULT)[0].opt.impratio == 1.0
+    with pytest.raises(ValueError, match="no field"):
+        CEngine(DEFAULT, options={"friction_cone": 1})
+    out = tmp_path / "s.json"
+    assert world_cli.main(["--sensitivity", "--n", "4", "--seed", "2", "--eps", "1e-9", "--solvers",
+                           "pyramidal,noslip10", "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert set(r["solvers"]) == {"pyramidal", "noslip10"} and r["solvers"]["noslip10"]["options"] == {"noslip_iterations": 10}
+    for row in r["solvers"].values():
+        s = row["by_eps"]["1e-09"]
+        assert 0.0 <= s["category_agreement"] <= 1.0 and 0 <= s["grasps_in_both"] <= row["grasps"] <= 4
+
+
 def test_world_cli_rejects_bad_values_in_one_line():
     import subprocess
     import sys
 
-    for args in (["--n", "0"], ["--seed", "-1"], ["--backend", "bullet"], ["--json", "/no/such/dir/x.json"]):
+    for args in (["--n", "0"], ["--seed", "-1"], ["--backend", "bullet"], ["--json", "/no/such/dir/x.json"],
+                 ["--sensitivity", "--eps", "1e-7,x"], ["--sensitivity", "--eps", "0.5"],
+                 ["--sensitivity", "--solvers", "pyramidal,softer"]):
         r = subprocess.run([sys.executable, "-m", "experiments.world", *args], capture_output=True, text=True)
         assert r.returncode == 2, args
         lines = r.stderr.strip().splitlines()

@@ -16,6 +16,7 @@ unconstrained acceleration instead.  The solver converges within its tolerance e
 """
 from __future__ import annotations
 
+import copy
 import functools
 import os
 from collections.abc import Sequence
@@ -62,6 +63,18 @@ def _check_compatible(configs: tuple[WorldConfig, ...]) -> None:
             raise ValueError(f"worlds run in one CEngine must share {name}; got {sorted(values)}")
 
 
+def _with_options(model: mujoco.MjModel, options: dict | None) -> mujoco.MjModel:
+    """A copy of ``model`` with the mjOption fields ``options`` names set (the cached model is left alone)."""
+    if not options:
+        return model
+    model = copy.copy(model)
+    for name, value in options.items():
+        if not hasattr(model.opt, name):
+            raise ValueError(f"options: mjOption has no field {name!r}")
+        setattr(model.opt, name, value)
+    return model
+
+
 class CEngine:
     """Runs planned reaches on the C engine.  Results do not depend on ``nthread`` or ``lanes`` (each
     interaction is simulated from the same initial state by one thread at a time).
@@ -72,18 +85,21 @@ class CEngine:
     The worlds must share the time step, the substeps and the waypoints.  A row gives the same
     result whichever worlds share its call.
 
+    ``options``: mjOption fields to override on the compiled models, e.g. ``{"cone": 1, "impratio": 10}``
+    (probes of the contact model, ``experiments.world --sensitivity``; the named worlds set none).
+
     ``lanes``: Python threads the batch is split over, each with a rollout pool of ``nthread // lanes``
     threads (default 2 where ``nthread`` ≥ 2: on the 2-core machine 2 lanes of 1 thread ran 10–30 % more
     interactions per second than 1 lane of 2 threads; docs/DESIGN.md, "C-engine lanes")."""
 
     def __init__(self, config: WorldConfig | Sequence[WorldConfig], nthread: int | None = None,
-                 lanes: int | None = None):
+                 lanes: int | None = None, options: dict | None = None):
         configs = (config,) if isinstance(config, WorldConfig) else tuple(config)
         _check_compatible(configs)
         self.configs, self.config = configs, configs[0]
         scenes = [build_scene(c) for c in configs]
         sensed = [sensor_model(c) for c in configs]
-        self.models = tuple(m for m, *_ in sensed)
+        self.models = tuple(_with_options(m, options) for m, *_ in sensed)
         self.model = self.models[0]
         _, _, self._robot_cols, self._tool_cols = sensed[0]
         self._object_qpos = scenes[0].object_qpos
