@@ -128,8 +128,10 @@ def test_auto_uses_the_c_engine_on_a_cpu():
 @pytest.mark.slow
 def test_mjx_and_c_engine_agree(tmp_path):
     """Parity on the same actions of the reference world: category for ≥ 90%, grasp end positions within
-    1 cm, and the brief-contact reach fires the reflex in both engines (both engines run in
-    tests/mjx_parity.py, a process of its own that compiles at XLA's default optimisation level)."""
+    1 cm at the median and 5 cm at most, and the brief-contact reach fires the reflex in both engines (both
+    engines run in tests/mjx_parity.py, a process of its own that compiles at XLA's default optimisation
+    level).  Every grasp within 1 cm is not asked: the C engine does not hold it against itself (README,
+    "Engine parity": of 1000 reaches, 7 of 332 grasps end > 1 cm apart when the plan moves by 1e-7 rad)."""
     import os
     import subprocess
     import sys
