@@ -31,6 +31,7 @@ SOLVERS = {
     "noslip10": {"noslip_iterations": 10},
 }
 DEFAULT_EPS = (1e-5, 1e-7, 1e-9, 1e-12)
+FLOOR_EPS = 1e-7     # rad: float32's rounding of a 1 rad joint angle (MJX computes in float32)
 
 
 def parse_args(argv):
@@ -49,7 +50,8 @@ def parse_args(argv):
     p.add_argument("--plot", type=Path, default=None, help="also save a Fig. 7.2-style displacement plot here")
     p.add_argument("--compare-engines", action="store_true",
                    help="instead: the same --n actions on MJX and on the C engine; per-action category agreement, "
-                        "grasp end positions and contact flags (slow on a CPU: MJX runs ≈ 0.4 K physics steps/s)")
+                        "grasp end positions and contact flags, beside the C engine against itself with the plan "
+                        "moved by 1e-7 rad (the floor; see --sensitivity). Slow on a CPU: MJX runs ≈ 0.4 K physics steps/s")
     p.add_argument("--sensitivity", action="store_true",
                    help="instead: run the --n actions on the C engine, then again with every joint angle of the arm "
                         "plan moved by N(0, ε²) for each ε of --eps, and report how far grasp ends land apart (the "
@@ -240,19 +242,30 @@ def run_compare_engines(args) -> int:
 
     from lppa_jax.labels import Category
     from lppa_jax.outcome import categorize
-    from lppa_jax.world import WORLDS, execute, sample_actions
+    from lppa_jax.world import WORLDS, execute_with_plans, sample_actions
+    from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.execute import finalize
 
     config = WORLDS[args.world]
     actions = sample_actions(jax.random.key(args.seed), args.n, config)
     result, wall = {}, {}
     for name in ("mujoco", "mjx"):
         t0 = time.perf_counter()
-        out = execute(actions, name, config)
+        out, plans = execute_with_plans(actions, name, config)
         wall[name] = time.perf_counter() - t0
         result[name] = {"category": np.asarray(categorize(out)), "effect": np.asarray(out.effect),
                         "contact": np.asarray(out.contact)}
         print(f"  {name}: {wall[name]:.1f} s", flush=True)
     c, m = result["mujoco"], result["mjx"]
+    # The floor: the C engine against itself with the plan moved by float32's rounding (--sensitivity).
+    arm = np.asarray(plans.arm, np.float64)
+    engine = CEngine(config)
+    try:
+        raw = engine.run(arm + np.random.default_rng(args.seed).normal(0.0, FLOOR_EPS, arm.shape), np.asarray(plans.fingers))
+    finally:
+        engine.close()
+    floor = finalize(np, raw, np.asarray(plans.reachable), config)
+    floor_cat = np.asarray(categorize(jax.tree.map(jax.numpy.asarray, floor)))
     both = (c["category"] == Category.GRASP) & (m["category"] == Category.GRASP)
     diff = np.linalg.norm(c["effect"][:, :3] - m["effect"][:, :3], axis=-1)
     stats = {
@@ -266,11 +279,18 @@ def run_compare_engines(args) -> int:
         "grasp_share_of_contacts": {
             k: float(np.sum(r["category"] == Category.GRASP) / max(np.sum((r["category"] == Category.PUSH) | (r["category"] == Category.GRASP)), 1))
             for k, r in result.items()},
+        "mjx_vs_c": grasp_end_spread(c["category"], c["effect"], m["category"], m["effect"]),
+        "floor_eps": FLOOR_EPS,
+        "c_vs_c_floor": grasp_end_spread(c["category"], c["effect"], floor_cat, np.asarray(floor.effect)),
     }
     print(f"world {args.world}, {args.n} actions: categories agree {stats['category_agreement']:.3f}, contact flags "
           f"{stats['contact_agreement']:.3f}; grasps C {stats['grasps']['mujoco']} / MJX {stats['grasps']['mjx']} "
           f"(both {stats['grasps']['both']}), grasp end difference median/max "
           f"{stats['grasp_end_difference_m']['median']} / {stats['grasp_end_difference_m']['max']} m")
+    for label, key in (("MJX vs C", "mjx_vs_c"), (f"C vs C, plan moved by {FLOOR_EPS:g} rad (the floor)", "c_vs_c_floor")):
+        sp = stats[key]
+        print(f"  {label}: categories agree {sp['category_agreement']:.3f}; {sp['grasps_over_10mm']} of "
+              f"{sp['grasps_in_both']} grasps end > 10 mm apart; median {sp['grasp_end_mm']['median']} mm")
     if args.json:
         args.json.write_text(json.dumps(stats, indent=1))
     return 0

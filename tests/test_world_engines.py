@@ -238,6 +238,26 @@ def test_contact_model_options_reach_the_compiled_model_and_the_sensitivity_prob
         assert 0.0 <= s["category_agreement"] <= 1.0 and 0 <= s["grasps_in_both"] <= row["grasps"] <= 4
 
 
+def test_compare_engines_reports_parity_beside_the_floor(tmp_path, monkeypatch):
+    """``--compare-engines`` plumbing, with the C engine standing in for MJX (no MJX compile): identical
+    engines agree exactly, and the C engine's own floor (plan moved by 1e-7 rad) is reported beside."""
+    import json
+
+    import lppa_jax.world as world_pkg
+    from experiments import world as world_cli
+
+    c_only = world_pkg.execute_with_plans
+    monkeypatch.setattr(world_pkg, "execute_with_plans", lambda a, backend, config: c_only(a, "mujoco", config))
+    out = tmp_path / "e.json"
+    assert world_cli.main(["--compare-engines", "--n", "4", "--seed", "3", "--json", str(out)]) == 0
+    r = json.loads(out.read_text())
+    assert r["category_agreement"] == 1.0 and r["mjx_vs_c"]["grasps_over_10mm"] == 0
+    assert r["mjx_vs_c"]["grasps_in_both"] == r["grasps"]["both"]
+    if r["grasps"]["both"]:
+        assert r["mjx_vs_c"]["grasp_end_mm"]["max"] == 0.0
+    assert r["floor_eps"] == 1e-7 and 0.0 <= r["c_vs_c_floor"]["category_agreement"] <= 1.0
+
+
 def test_world_cli_rejects_bad_values_in_one_line():
     import subprocess
     import sys
