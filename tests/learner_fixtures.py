@@ -21,7 +21,9 @@ def boot(seed: int = 0):
     return bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=seed)
 
 
+@functools.lru_cache(maxsize=None)
 def state(seed: int = 0, strategy: int = 0):
+    """The learner's state after the bootstrap (≈ 20 s un-jitted on the CPU; cached: a state is immutable)."""
     import dataclasses
     return learner.init(CONFIG, boot(seed), dataclasses.replace(PARAMS, strategy=strategy), jax.random.key(seed))
 

@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from learner_fixtures import execute, one, state, tell
+from learner_fixtures import ask, execute, one, state, tell
 from lppa_jax import effects, evaluation, learner
 from lppa_jax.world.config import WorldConfig
 
@@ -79,12 +79,13 @@ def test_spin_about_the_object_axis_is_the_same_effect_in_gamma_splitting_and_er
     r = jnp.asarray(0, jnp.int32)
     # forward-model target and prediction
     a = jnp.asarray(np.asarray(s.memory.actions[3]))
-    np.testing.assert_allclose(learner.predict(spun, a, r), learner.predict(s, a, r), atol=1e-4)
+    predict = jax.jit(learner.predict)
+    np.testing.assert_allclose(predict(spun, a, r), predict(s, a, r), atol=1e-4)
     # γ: the correctness of loop predictions of outcomes that differ only by spin
     keys = jax.random.split(jax.random.key(2), 40)
     verdicts = []
     for k in keys:
-        a_k, r_k = learner.ask(k, s)
+        a_k, r_k = ask(k, s)
         out = one(execute(jax.random.fold_in(k, 1), a_k[None]))
         spun_out = out.replace(effect=out.effect.at[3:].set(jnp.asarray(_spun(np.asarray(out.effect[3:])[None],
                                                                                 np.asarray([2.0]))[0])))
@@ -93,11 +94,13 @@ def test_spin_about_the_object_axis_is_the_same_effect_in_gamma_splitting_and_er
         verdicts.append(bool(c))
     assert 0 < sum(verdicts) < len(verdicts)      # both kinds of prediction were compared
     # splitting: the 60 candidates score alike and the same cut wins
-    dim, value, ok = learner.best_split(s, r)
-    dim_s, value_s, ok_s = learner.best_split(spun, r)
+    best_split = jax.jit(learner.best_split)
+    dim, value, ok = best_split(s, r)
+    dim_s, value_s, ok_s = best_split(spun, r)
     assert (int(dim), float(value), bool(ok)) == (int(dim_s), float(value_s), bool(ok_s))
     # generalisation error
     n = 60
     test = evaluation.TestSet(actions=s.memory.actions[:n], effect=s.memory.effect[:n], valid=s.memory.valid[:n])
     test_spun = test.replace(effect=spun.memory.effect[:n])
-    np.testing.assert_allclose(evaluation.test_error(s, test_spun), evaluation.test_error(s, test), rtol=1e-4)
+    test_error = jax.jit(evaluation.test_error)
+    np.testing.assert_allclose(test_error(s, test_spun), test_error(s, test), rtol=1e-4)
