@@ -107,7 +107,7 @@ def hand_errors(sa: dict, sb: dict) -> list[str]:
     rows = []
     for name in sorted(set(sa["strategies"]) & set(sb["strategies"])):
         ha, hb = sa["strategies"][name].get("hand_error"), sb["strategies"][name].get("hand_error")
-        if not ha or not hb or ha["t"] != hb["t"]:
+        if not ha or not hb or not ha["t"] or ha["t"] != hb["t"]:   # a sweep without hand models has t = []
             continue
         for family in ("grasp", "push"):
             ma, sd, mb = _mm(ha[family]), _mm(ha[f"{family}_std"]), _mm(hb[family])

@@ -104,3 +104,5 @@ def test_hand_error_table_and_plot_against_the_seed_spread(tmp_path, capsys):
     assert compare.main([str(RESULTS), str(other), "--hand-plot", str(tmp_path / "no" / "h.png")]) == 2
     assert capsys.readouterr().err.startswith("error: --hand-plot ")
     assert compare.hand_errors({"strategies": {"lppa": {}}}, summary) == []   # hand models off: no table
+    off = {"strategies": {"lppa": {"hand_error": {k: [] for k in hand}}}}     # as a --hand-interval 0 sweep writes it
+    assert compare.hand_errors(off, off) == []
