@@ -244,7 +244,6 @@ def run_compare_engines(args) -> int:
     from lppa_jax.outcome import categorize
     from lppa_jax.world import WORLDS, execute_with_plans, sample_actions
     from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import finalize
 
     config = WORLDS[args.world]
     actions = sample_actions(jax.random.key(args.seed), args.n, config)
@@ -258,14 +257,11 @@ def run_compare_engines(args) -> int:
         print(f"  {name}: {wall[name]:.1f} s", flush=True)
     c, m = result["mujoco"], result["mjx"]
     # The floor: the C engine against itself with the plan moved by float32's rounding (--sensitivity).
-    arm = np.asarray(plans.arm, np.float64)
     engine = CEngine(config)
     try:
-        raw = engine.run(arm + np.random.default_rng(args.seed).normal(0.0, FLOOR_EPS, arm.shape), np.asarray(plans.fingers))
+        floor_cat, floor_effect = c_engine_outcome(engine, plans, config, FLOOR_EPS, args.seed)
     finally:
         engine.close()
-    floor = finalize(np, raw, np.asarray(plans.reachable), config)
-    floor_cat = np.asarray(categorize(jax.tree.map(jax.numpy.asarray, floor)))
     both = (c["category"] == Category.GRASP) & (m["category"] == Category.GRASP)
     diff = np.linalg.norm(c["effect"][:, :3] - m["effect"][:, :3], axis=-1)
     stats = {
@@ -281,7 +277,7 @@ def run_compare_engines(args) -> int:
             for k, r in result.items()},
         "mjx_vs_c": grasp_end_spread(c["category"], c["effect"], m["category"], m["effect"]),
         "floor_eps": FLOOR_EPS,
-        "c_vs_c_floor": grasp_end_spread(c["category"], c["effect"], floor_cat, np.asarray(floor.effect)),
+        "c_vs_c_floor": grasp_end_spread(c["category"], c["effect"], floor_cat, floor_effect),
     }
     print(f"world {args.world}, {args.n} actions: categories agree {stats['category_agreement']:.3f}, contact flags "
           f"{stats['contact_agreement']:.3f}; grasps C {stats['grasps']['mujoco']} / MJX {stats['grasps']['mjx']} "
@@ -294,6 +290,22 @@ def run_compare_engines(args) -> int:
     if args.json:
         args.json.write_text(json.dumps(stats, indent=1))
     return 0
+
+
+def c_engine_outcome(engine, plans, config, eps: float = 0.0, seed: int = 0):
+    """(category, effect) of ``plans`` on the C engine ``engine``, with every arm target moved by N(0, eps²)
+    rad (noise from ``seed``; eps 0: as planned)."""
+    import jax
+    import numpy as np
+
+    from lppa_jax.outcome import categorize
+    from lppa_jax.world.execute import finalize
+
+    arm = np.asarray(plans.arm, np.float64)
+    if eps:
+        arm = arm + np.random.default_rng(seed).normal(0.0, eps, arm.shape)
+    out = finalize(np, engine.run(arm, np.asarray(plans.fingers)), np.asarray(plans.reachable), config)
+    return np.asarray(categorize(jax.tree.map(jax.numpy.asarray, out))), np.asarray(out.effect)
 
 
 def grasp_end_spread(category_a, effect_a, category_b, effect_b) -> dict:
@@ -315,15 +327,12 @@ def run_sensitivity(args) -> int:
     import numpy as np
 
     from lppa_jax.labels import Category
-    from lppa_jax.outcome import categorize
     from lppa_jax.world import WORLDS, sample_actions
     from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import finalize, plan_batch
+    from lppa_jax.world.execute import plan_batch
 
     config = WORLDS[args.world]
     plans = plan_batch(np.asarray(sample_actions(jax.random.key(args.seed), args.n, config)), config)
-    arm, fingers, reachable = (np.asarray(plans.arm, np.float64), np.asarray(plans.fingers),
-                               np.asarray(plans.reachable))
     result = {"world": args.world, "n": args.n, "seed": args.seed, "eps": list(args.eps), "solvers": {}}
     print(f"world {args.world}, {args.n} actions (seed {args.seed}), C engine against itself with the arm plan "
           f"moved by N(0, ε²) rad per joint and waypoint", flush=True)
@@ -331,19 +340,14 @@ def run_sensitivity(args) -> int:
     for solver in args.solvers:
         engine = CEngine(config, options=SOLVERS[solver])
         try:
-            def run(a):
-                out = finalize(np, engine.run(a, fingers), reachable, config)
-                return np.asarray(categorize(jax.tree.map(jax.numpy.asarray, out))), np.asarray(out.effect)
-
-            cat, effect = run(arm)
+            cat, effect = c_engine_outcome(engine, plans, config)
             grasp, push = int(np.sum(cat == Category.GRASP)), int(np.sum(cat == Category.PUSH))
             row = {"options": SOLVERS[solver], "grasp_share_of_contacts": grasp / max(grasp + push, 1),
                    "grasps": grasp, "invalid_fraction": float(np.mean(cat == Category.INVALID)), "by_eps": {}}
             print(f"  {solver}: grasp share of contacts {row['grasp_share_of_contacts']:.3f} ({grasp} grasps, "
                   f"{push} pushes), invalid {row['invalid_fraction']:.3f}", flush=True)
             for eps in args.eps:
-                noise = np.random.default_rng(args.seed).normal(0.0, eps, arm.shape)
-                s = grasp_end_spread(cat, effect, *run(arm + noise))
+                s = grasp_end_spread(cat, effect, *c_engine_outcome(engine, plans, config, eps, args.seed))
                 row["by_eps"][f"{eps:g}"] = s
                 e = s["grasp_end_mm"]
                 print(f"    ε {eps:<6g} categories agree {s['category_agreement']:.3f}; grasp ends apart (mm) median "
