@@ -10,6 +10,21 @@ os.environ.setdefault("XLA_FLAGS", XLA_FLAGS_DEFAULT_OPT + " --xla_backend_optim
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
 
+# One persistent XLA compilation cache for the whole run, shared by both xdist workers and every subprocess a
+# test starts (they inherit the environment): a program that two processes compile, e.g. the learner's step
+# under the same config in two test files or a sweep and its resumed subprocess, is compiled once.  A fresh
+# directory per run (made by the first process, removed by it at the end), so nothing carries over between
+# runs and a timing of the suite is a timing from cold.  Compiles under 0.3 s are not worth a file.
+import atexit  # noqa: E402
+import shutil  # noqa: E402
+import tempfile  # noqa: E402
+
+if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
+    _cache_dir = tempfile.mkdtemp(prefix="lppa-jax-test-xla-cache-")
+    os.environ["JAX_COMPILATION_CACHE_DIR"] = _cache_dir
+    atexit.register(shutil.rmtree, _cache_dir, ignore_errors=True)
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.3")
+
 
 # --- the small toy sweep shared by tests/test_sweep_cli.py and tests/test_plots.py -----------------------
 import signal  # noqa: E402
