@@ -18,9 +18,12 @@ def draws(fn, n=N_DRAWS, seed=0):
 
 
 def assert_jit_vmap(fn, *args):
-    """jit(fn) equals fn, and vmap over a batch of 3 copies (args perturbed where float) equals a loop."""
+    """jit(fn) equals fn, and vmap over a batch of 3 copies (args perturbed where float) equals a loop of
+    jit(fn), both jitted (vmap and fn run eagerly, op by op, are what made this helper slow; jit(fn) = fn is
+    checked on the unperturbed arguments)."""
     plain = fn(*args)
-    jitted = jax.jit(fn)(*args)
+    jit_fn = jax.jit(fn)
+    jitted = jit_fn(*args)
     jax.tree.map(lambda a, b: np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-5, atol=1e-5), plain, jitted)
 
     def variant(i):
@@ -33,9 +36,9 @@ def assert_jit_vmap(fn, *args):
 
     batch = [variant(i) for i in range(3)]
     stacked = jax.tree.map(lambda *xs: jnp.stack(xs), *batch)
-    out = jax.vmap(fn)(*stacked)
+    out = jax.jit(jax.vmap(fn))(*stacked)
     for i, a in enumerate(batch):
-        one = fn(*a)
+        one = jit_fn(*a)
         jax.tree.map(lambda b, o: np.testing.assert_allclose(np.asarray(b)[i], np.asarray(o), rtol=1e-4, atol=1e-4), out, one)
 
 
