@@ -4,7 +4,7 @@ import os
 # The second compiles at XLA's optimisation level 0: most of the suite's time is compiling small programs
 # that then run for milliseconds, and level 0 compiles them in about half the time (docs/DESIGN.md, "test
 # compile level").  The MJX parity test, whose programs run for minutes, uses the default level in a
-# process of its own (tests/mjx_parity.py).
+# process of its own (tests/mjx_runs.py, the `mjx_runs` fixture below).
 XLA_FLAGS_DEFAULT_OPT = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
 os.environ.setdefault("XLA_FLAGS", XLA_FLAGS_DEFAULT_OPT + " --xla_backend_optimization_level=0")
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -77,13 +77,28 @@ def sweeps(tmp_path_factory):
     return out_a, out_b, killed_at
 
 
+# --- every MJX program of the suite, in one subprocess at the default optimisation level ---------------------
+@pytest.fixture(scope="session")
+def mjx_runs(tmp_path_factory):
+    """tests/mjx_runs.py, once, for the engine parity (test_world_engines.py) and the fused world
+    (test_world_fused.py): three MJX compiles in all, ≈ 5–6 min on the 2-core CPU, most of it compiling."""
+    out = tmp_path_factory.mktemp("mjx")
+    env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_DEFAULT_OPT, PYTHONPATH=os.getcwd())
+    p = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_runs.py"), str(out)],
+                       capture_output=True, text=True, env=env, timeout=1800)
+    assert p.returncode == 0, p.stderr[-3000:]
+    return out
+
+
 # --- two workers (pytest-xdist; `-n auto` in pyproject.toml) ------------------------------------------------
 # Each worker runs whole groups: one per test file, so that a file's module fixtures and compiled functions
-# are built once, and the sweep-CLI and figure tests together, because they share the `sweeps` fixture.
+# are built once, and the sweep-CLI and figure tests together, because they share the `sweeps` fixture (the
+# engine and fused-world tests likewise share `mjx_runs`).
 # The heaviest groups go first so that no long file is left to run alone at the end.  (A custom scheduler
 # rather than `--dist loadgroup`, whose group marks pytest 9 no longer sees.)
-SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps"}
-HEAVY_FIRST = ("test_world_fused", "test_world_engines", "test_sharding", "sweeps", "test_preliminary",
+SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps",
+                 "test_world_engines": "mjx_runs", "test_world_fused": "mjx_runs"}
+HEAVY_FIRST = ("mjx_runs", "test_sharding", "sweeps", "test_preliminary",
                "test_experiment", "test_driver_fingerprint", "test_learner_peers", "test_hand_model")
 
 

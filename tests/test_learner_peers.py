@@ -32,11 +32,12 @@ def _batch(config, ids):
 
 def _loop(states, steps):
     ask, tell = jax.jit(learner.ask_runs), jax.jit(learner.tell_runs)
+    # every row sees the same world noise: run r's outcome depends only on its own action
+    world = jax.jit(jax.vmap(lambda key, a: toy_world.execute(key, a[None]), in_axes=(None, 0)))
     n = states.t.shape[0]
     for i in range(steps):
         actions, regions = ask(jax.random.split(jax.random.key(i), n), states)
-        # every row sees the same world noise: run r's outcome depends only on its own action
-        outcome = jax.vmap(lambda a: toy_world.execute(jax.random.key(1000 + i), a[None]))(actions)
+        outcome = world(jax.random.key(1000 + i), actions)
         states = tell(states, actions, regions, jax.tree.map(lambda x: x[:, 0], outcome))
     return states
 

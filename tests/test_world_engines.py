@@ -126,35 +126,30 @@ def test_auto_uses_the_c_engine_on_a_cpu():
 
 
 @pytest.mark.slow
-def test_mjx_and_c_engine_agree(tmp_path):
+def test_mjx_and_c_engine_agree(mjx_runs):
     """Parity on the same actions of the reference world: category for ≥ 90%, grasp end positions within
-    1 cm at the median and 5 cm at most, and the brief-contact reach fires the reflex in both engines (both
-    engines run in tests/mjx_parity.py, a process of its own that compiles at XLA's default optimisation
-    level).  Every grasp within 1 cm is not asked: the C engine does not hold it against itself (README,
-    "Engine parity": of 1000 reaches, 7 of 332 grasps end > 1 cm apart when the plan moves by 1e-7 rad)."""
-    import os
-    import subprocess
-    import sys
-
-    from conftest import XLA_FLAGS_DEFAULT_OPT
-
-    env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_DEFAULT_OPT, PYTHONPATH=os.getcwd())
-    p = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_parity.py"),
-                        str(tmp_path / "parity.npz")], capture_output=True, text=True, env=env, timeout=1200)
-    assert p.returncode == 0, p.stderr[-3000:]
-    r = np.load(tmp_path / "parity.npz")
+    1 cm at the median and no farther apart than the worst of 302 grasps on 1000 held-out reaches, and the
+    brief-contact reach fires the reflex in both engines (both engines run in tests/mjx_runs.py, the process
+    of the session fixture ``mjx_runs``, which compiles at XLA's default optimisation level).  Every grasp
+    within 1 cm is not asked: the C engine does not hold it against itself (README, "Engine parity": of 1000
+    reaches, 7 of 332 grasps end > 1 cm apart when the plan moves by 1e-7 rad), nor does MJX against itself
+    at another batch width (below)."""
+    r = np.load(mjx_runs / "engines.npz")
     cat_c, cat_m = r["c_category"], r["m_category"]
     assert np.mean(cat_c == cat_m) >= 0.9
     both = (cat_c == Category.GRASP) & (cat_m == Category.GRASP)
     assert both.sum() >= 3                     # on the reference world (issue: ≥ 3 grasps among the actions)
     diff = np.linalg.norm(r["c_effect"][:, :3] - r["m_effect"][:, :3], axis=-1)
     # Most grasped objects end within 1 cm.  With the exact capsule–cylinder collider in MJX (world/collide.py)
-    # the paths agree to 0.01 mm until the fingers touch; measured on these 10 actions (CPU), 5 of 7 grasps
-    # end within 2 mm and two at 2.0 and 3.6 cm: one is as far apart between two C runs whose plans differ
-    # by 1e-5 rad, the other has a finger lying nearly flat over the object's rim, where the C engine's
-    # collider gives two contacts along the cap's normal and collide.py one along the rim's (docs/DESIGN.md,
-    # "MJX capsule–cylinder contacts").
-    assert np.median(diff[both]) < 0.01 and diff[both].max() < 0.05
+    # the paths agree to 0.01 mm until the fingers touch.  Where they end after a grasp is not a stable
+    # number per action: measured on these 10 actions (CPU), 7 grasps in both engines, with MJX at batch
+    # width 10 five ended within 2 mm of the C engine's and two at 2.0 and 3.6 cm; with MJX at width 2 (here)
+    # four within 2 mm and three at 1.3, 3.6 and 7.3 cm, the last on action 2, whose C-engine end moves by
+    # 1 mm when its plan moves by 1e-7 rad (16 draws) and by 2.5 cm at 1e-5 rad (docs/DESIGN.md, "MJX
+    # capsule–cylinder contacts"): MJX's float32 is a larger perturbation.  The bound on the worst grasp is
+    # therefore the measured worst of the 1000-reach comparison (12.4 cm, docs/results/world/
+    # robot-compare-engines-n1000-seed7.json), not a figure fitted to these 10.
+    assert np.median(diff[both]) < 0.01 and diff[both].max() < 0.125
     # The hand follows the same plan in both engines until the object is touched.
     first = int(min(r["c_contact_time"].min(), 19))
     assert np.abs(r["c_hand"][:, :first] - r["m_hand"][:, :first]).max() < 0.01

@@ -16,25 +16,11 @@ from lppa_jax.labels import Category
 from lppa_jax.outcome import Outcome
 
 
-@pytest.fixture(scope="module")
-def fused_run(tmp_path_factory):
-    """tests/mjx_fused.py, once: a process of its own at XLA's default optimisation level, three MJX compiles
-    in all (≈ 5–6 min on the 2-core CPU with a job beside it, most of it compiling)."""
-    from conftest import XLA_FLAGS_DEFAULT_OPT
-
-    out = tmp_path_factory.mktemp("fused")
-    env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_DEFAULT_OPT, PYTHONPATH=os.getcwd())
-    p = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_fused.py"), str(out)],
-                       capture_output=True, text=True, env=env, timeout=1500)
-    assert p.returncode == 0, p.stderr[-3000:]
-    return out
-
-
 @pytest.mark.slow
-def test_fused_world_outcome_equals_the_host_mjx_path(fused_run):
+def test_fused_world_outcome_equals_the_host_mjx_path(mjx_runs):
     """A grasp, a push and an unreachable action: the same categories, contact times and flags, effects and
     hand paths to float precision (the plans are computed at the host planner's widths, so they are equal)."""
-    r = np.load(fused_run / "parity.npz")
+    r = np.load(mjx_runs / "parity.npz")
     n = r["host_category"].shape[0]
     assert r["host_category"].tolist() == [Category.GRASP, Category.PUSH, Category.INVALID]
     np.testing.assert_array_equal(r["fused_category"][:n], r["host_category"])
@@ -47,20 +33,20 @@ def test_fused_world_outcome_equals_the_host_mjx_path(fused_run):
 
 
 @pytest.mark.slow
-def test_a_diverged_fused_interaction_is_flagged_never_averaged_in(fused_run):
+def test_a_diverged_fused_interaction_is_flagged_never_averaged_in(mjx_runs):
     """A NaN action (the host path refuses it before planning; inside a program it runs): NaN plan, NaN
     physics, and the outcome says invalid with zero effect and hand, no NaN left to average in."""
-    r = np.load(fused_run / "parity.npz")
+    r = np.load(mjx_runs / "parity.npz")
     assert r["fused_category"][3] == Category.INVALID and not r["fused_valid"][3]
     assert np.all(r["fused_effect"][3] == 0.0) and np.all(r["fused_hand"][3] == 0.0)
     assert np.isfinite(r["fused_lifted"][3])
 
 
 @pytest.mark.slow
-def test_tiny_fused_sweep_runs_through_the_scan_driver(fused_run):
+def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs):
     """``sweep --world robot --backend mjx-fused`` end to end: the loop is one jitted scan chunk (no host
     world phase), every output written."""
-    out = fused_run / "fused"
+    out = mjx_runs / "fused"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["timing"]["backend"] == "mjx-fused (jax)"
     phases = summary["timing"]["phases"]
@@ -71,10 +57,10 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(fused_run):
 
 
 @pytest.mark.slow
-def test_fused_sweep_makes_the_host_paths_decisions(fused_run):
+def test_fused_sweep_makes_the_host_paths_decisions(mjx_runs):
     """The same sweep on the host driver with the host MJX path (same keys, same width): the same bootstrap,
     regions, actions, categories and learner decisions; floats to float precision."""
-    fused, host = np.load(fused_run / "fused" / "runs.npz"), np.load(fused_run / "host_runs.npz")
+    fused, host = np.load(mjx_runs / "fused" / "runs.npz"), np.load(mjx_runs / "host_runs.npz")
     assert sorted(fused.files) == sorted(host.files)
     for name in fused.files:
         a, b = fused[name], host[name]

@@ -1,15 +1,22 @@
-"""The fused robot world (lppa_jax/world/fused.py) against the host MJX path, for tests/test_world_fused.py.
+"""Every MJX program the suite runs, in one process: the engine parity of tests/test_world_engines.py and the
+fused robot world (lppa_jax/world/fused.py) of tests/test_world_fused.py.
 
-    python tests/mjx_fused.py OUT_DIR
+    python tests/mjx_runs.py OUT_DIR
 
 Run in its own process so that XLA compiles MJX at its default optimisation level (the suite compiles at
 level 0, tests/conftest.py, under which one MJX interaction runs for minutes on a CPU).  Everything runs
 at one width (the tiny sweep's 2 runs), so that MJX compiles three times in all: the host path's
-``batched_simulate``, the fused world's standalone function (shared by the parity calls and the fused
-sweep's set-up calls) and the fused sweep's scan chunk.  Writes OUT_DIR/parity.npz (three actions through
-both paths, and a NaN action through the fused world), OUT_DIR/fused/ (a tiny sweep, ``--backend mjx-fused``, through the
-command line), OUT_DIR/host_runs.npz (the same sweep on the host driver with the host MJX path) and
-OUT_DIR/timing.json.
+``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
+the fused world's standalone function (shared by the fused parity calls and the fused sweep's set-up calls)
+and the fused sweep's scan chunk.  Writes
+
+- OUT_DIR/engines.npz: ten actions through the C engine and through MJX (the plan, each engine's raw
+  output, then ``finalize``, so that their reflex flags can be compared too);
+- OUT_DIR/parity.npz: three actions through the fused world and the host MJX path, and a NaN action
+  through the fused world;
+- OUT_DIR/fused/: a tiny sweep, ``--backend mjx-fused``, through the command line;
+- OUT_DIR/host_runs.npz: the same sweep on the host driver with the host MJX path;
+- OUT_DIR/timing.json.
 """
 import json
 import os
@@ -23,8 +30,11 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 from lppa_jax.outcome import categorize  # noqa: E402
 from lppa_jax.world import DEFAULT, execute, sample_actions  # noqa: E402
-from lppa_jax.world.execute import plan_batch  # noqa: E402
+from lppa_jax.world.engine_mjx import batched_simulate  # noqa: E402
+from lppa_jax.world.engine_mujoco import CEngine  # noqa: E402
+from lppa_jax.world.execute import finalize, plan_batch  # noqa: E402
 from lppa_jax.world.fused import robot_world  # noqa: E402
+from test_world_apparatus import BRIEF_CONTACT_ACTION  # noqa: E402
 from test_world_engines import aligned_actions  # noqa: E402
 
 WIDTH = 2    # interactions per world call everywhere below: the tiny sweep's R·K (2 runs, K = 1)
@@ -83,6 +93,32 @@ for name, o in (("fused", fused), ("host", host)):
                                                                     "valid", "lifted")}
     arrays[f"{name}_category"] = np.asarray(categorize(jax.tree.map(jnp.asarray, o)))
 np.savez(os.path.join(out_dir, "parity.npz"), **arrays)
+
+
+def engine_parity():
+    """Three palm-aligned reaches, six uniform actions and one whose contact falls between control instants,
+    through both engines from the same plans; MJX in calls of WIDTH rows (rows are independent)."""
+    a = jnp.concatenate([aligned_actions([-1.5, 2.0, 0.5]), sample_actions(jax.random.key(11), 6),
+                         jnp.asarray([BRIEF_CONTACT_ACTION], jnp.float32)])
+    plans = plan_batch(a, DEFAULT)
+    arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
+    simulate = batched_simulate(DEFAULT, None, WIDTH)
+    mjx_calls = [jax.tree.map(np.asarray, simulate(arm[i:i + WIDTH], fingers[i:i + WIDTH]))
+                 for i in range(0, a.shape[0], WIDTH)]
+    raws = {"c": CEngine(DEFAULT).run(arm, fingers),
+            "m": jax.tree.map(lambda *xs: np.concatenate(xs), *mjx_calls)}
+    out = {}
+    for name, raw in raws.items():
+        o = finalize(np, {k: np.asarray(v) for k, v in raw.items()}, np.asarray(plans.reachable), DEFAULT)
+        o = jax.tree.map(jnp.asarray, o)
+        out |= {f"{name}_category": np.asarray(categorize(o)), f"{name}_effect": np.asarray(o.effect),
+                f"{name}_contact_time": np.asarray(o.contact_time), f"{name}_hand": np.asarray(o.hand),
+                f"{name}_contact": np.asarray(o.contact), f"{name}_reflex": np.asarray(raw["reflex"])}
+    return out
+
+
+np.savez(os.path.join(out_dir, "engines.npz"), **timed("engine parity: C engine and MJX, 10 interactions",
+                                                       engine_parity))
 
 from experiments import sweep  # noqa: E402
 from lppa_jax import experiment  # noqa: E402
