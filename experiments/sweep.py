@@ -340,6 +340,9 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
     """(arguments, resume dir): defaults < config file < explicit flags; --resume reads DIR/config.json."""
     given = vars(build_parser(defaults=False).parse_args(argv))
     resume = given.pop("resume", None)
+    # --no-figures is a choice of this invocation, not of the sweep's configuration: never stored, never
+    # compared on --resume (a resumed sweep draws its figures unless told not to, like a fresh one).
+    no_figures = given.pop("no_figures", False)
     config_file = given.pop("config", None)
     values = {name: spec[0] for name, spec in OPTIONS.items()}
     if resume is not None:
@@ -356,6 +359,8 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
         except (OSError, ValueError, KeyError, TypeError):
             raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry") from None
         for key, value in stored.items():
+            if key == "no_figures":        # stored by versions before 2026-12-17, which then refused to resume
+                continue
             if key not in OPTIONS:
                 raise UsageError(f"--resume {resume}: config.json has unknown option {key!r}")
             values[key] = _check_type(key, value, f"--resume {path}")
@@ -370,7 +375,7 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
         if config_file is not None:
             values.update(load_config_file(config_file))
         values.update(given)
-    return argparse.Namespace(**values), resume
+    return argparse.Namespace(**values, no_figures=no_figures), resume
 
 
 GRID_INTS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is int)
@@ -525,7 +530,7 @@ def main(argv: list[str] | None = None) -> int:
             "learner": {k: v for k, v in dataclasses.asdict(cfg.resolved_learner()).items() if k != "world"},
             "params": {f.name: np.asarray(getattr(cfg.params, f.name)).tolist() for f in dataclasses.fields(cfg.params)},
             "hand": None if cfg.hand is None else dict(dataclasses.asdict(cfg.hand), models=cfg.hand_models),
-            "args": {**vars(args), "out": out},
+            "args": {**{k: v for k, v in vars(args).items() if k != "no_figures"}, "out": out},
         }
         with open(os.path.join(out, "config.json"), "w") as f:
             json.dump(resolved, f, indent=2)

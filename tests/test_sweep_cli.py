@@ -99,6 +99,26 @@ def test_config_file_values_and_flag_precedence(tmp_path):
     assert args.hand_models == "leaf" and args.chunk == 50 and args.interactions == 3000
 
 
+def test_no_figures_is_this_invocations_choice_and_never_blocks_a_resume(sweeps, tmp_path):
+    """--no-figures is not stored in config.json; a resume may give it or not; a config.json that holds it
+    (written before 2026-12-17, when such a sweep could not be resumed at all) still resumes."""
+    _, out_b, _ = sweeps
+    config = json.loads(open(os.path.join(out_b, "config.json")).read())
+    assert "no_figures" not in config["args"]
+    args, resume = sweep.resolve_args(["--resume", out_b, "--no-figures"])
+    assert resume == out_b and args.no_figures is True
+    args, _ = sweep.resolve_args(["--resume", out_b])
+    assert args.no_figures is False
+    old = tmp_path / "old"
+    old.mkdir()
+    config["args"]["no_figures"] = True
+    (old / "config.json").write_text(json.dumps(config))
+    args, _ = sweep.resolve_args(["--resume", str(old)])
+    assert args.no_figures is False and args.seeds == config["args"]["seeds"]
+    fresh, _ = sweep.resolve_args(["--world", "toy", "--no-figures"])
+    assert fresh.no_figures is True
+
+
 def test_help_names_every_option_with_default():
     text = sweep.build_parser().format_help()
     for name, (default, _, _) in sweep.OPTIONS.items():
