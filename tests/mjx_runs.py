@@ -15,11 +15,13 @@ and the fused sweep's scan chunk.  Writes
 - OUT_DIR/parity.npz: three actions through the fused world and the host MJX path, and a NaN action
   through the fused world;
 - OUT_DIR/fused/: a tiny sweep, ``--backend mjx-fused``, through the command line;
+- OUT_DIR/fused_resumed/: that sweep resumed from its first checkpoint;
 - OUT_DIR/host_runs.npz: the same sweep on the host driver with the host MJX path;
 - OUT_DIR/timing.json.
 """
 import json
 import os
+import shutil
 import sys
 import time
 
@@ -38,9 +40,10 @@ from test_world_apparatus import BRIEF_CONTACT_ACTION  # noqa: E402
 from test_world_engines import aligned_actions  # noqa: E402
 
 WIDTH = 2    # interactions per world call everywhere below: the tiny sweep's R·K (2 runs, K = 1)
-# The tiny sweep: 2 runs (seed 0; lppa and random), 1 test + 10 bootstrap interactions, 2 loop steps, one chunk.
+# The tiny sweep: 2 runs (seed 0; lppa and random), 1 test + 10 bootstrap interactions, 2 loop steps in chunks
+# of one, a checkpoint after each.
 SWEEP = ["--world", "robot", "--seeds", "1", "--strategies", "lppa,random", "--interactions", "12",
-         "--bootstrap", "10", "--test", "1", "--chunk", "2", "--hand-interval", "0", "--checkpoint-every", "0",
+         "--bootstrap", "10", "--test", "1", "--chunk", "1", "--hand-interval", "0", "--checkpoint-every", "1",
          "--no-figures"]
 
 out_dir = sys.argv[1]
@@ -127,6 +130,20 @@ from lppa_jax import experiment  # noqa: E402
 code = timed("sweep --backend mjx-fused", lambda: sweep.main([*SWEEP, "--backend", "mjx-fused",
                                                               "--out", os.path.join(out_dir, "fused")]))
 assert code == 0, f"sweep --backend mjx-fused exited {code}"
+# Resume on the fused path: a copy of that sweep's directory as a kill right after its first checkpoint leaves
+# it (the later checkpoints and the outputs gone), resumed through the command line.  It runs the second loop
+# step with the same compiled scan chunk (the run's compilation cache) and must end where the sweep ended.
+fused_dir, resumed_dir = os.path.join(out_dir, "fused"), os.path.join(out_dir, "fused_resumed")
+shutil.copytree(fused_dir, resumed_dir)
+ckpt = os.path.join(resumed_dir, "checkpoints")
+steps = sorted(int(n) for n in os.listdir(ckpt) if n.isdigit())
+assert len(steps) >= 2, f"the tiny fused sweep wrote checkpoints {steps}, not one per loop step"
+for step in steps[1:]:
+    shutil.rmtree(os.path.join(ckpt, str(step)))
+for name in ("summary.json", "runs.npz"):
+    os.remove(os.path.join(resumed_dir, name))
+code = timed("sweep --resume (fused)", lambda: sweep.main(["--resume", resumed_dir, "--no-figures"]))
+assert code == 0, f"sweep --resume of the fused sweep exited {code}"
 # The same sweep on the host driver with the host MJX path, in calls of WIDTH (rows are independent; the host
 # path compiles MJX once per call width, and WIDTH is compiled above).
 args, _ = sweep.resolve_args([*SWEEP, "--backend", "mjx"])

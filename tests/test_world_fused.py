@@ -53,7 +53,19 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs):
     assert "loop/scan chunk" in phases and "loop/world" not in phases
     assert json.loads((out / "config.json").read_text())["args"]["backend"] == "mjx-fused"
     runs = np.load(out / "runs.npz")
-    assert runs["test_error"].shape == (2, 2) and np.all(np.isfinite(runs["test_error"]))
+    assert runs["test_error"].shape == (2, 3) and np.all(np.isfinite(runs["test_error"]))   # t = 10, 11, 12
+
+
+@pytest.mark.slow
+def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_runs):
+    """``sweep --resume`` on the fused path, from the state a kill after the first loop step's checkpoint
+    leaves: every array of ``runs.npz`` equal to the uninterrupted sweep's, bit for bit."""
+    fused, resumed = np.load(mjx_runs / "fused" / "runs.npz"), np.load(mjx_runs / "fused_resumed" / "runs.npz")
+    summary = json.loads((mjx_runs / "fused_resumed" / "summary.json").read_text())
+    assert summary["timing"]["resumed_from"] == 11 and summary["timing"]["backend"] == "mjx-fused (jax)"
+    assert sorted(fused.files) == sorted(resumed.files)
+    for name in fused.files:
+        np.testing.assert_array_equal(fused[name], resumed[name], err_msg=name)
 
 
 @pytest.mark.slow
