@@ -57,16 +57,24 @@ def timed(name, fn):
     return value
 
 
-def in_calls(execute, a):
-    """``execute`` on (n, 5) actions in calls of WIDTH rows, the last padded with copies of its first row (as
-    driver.worlds.call_world does for a JaxWorld's set-up); numpy outcome of the n rows."""
-    a = np.asarray(a, np.float32)
-    rows = []
-    for i in range(0, a.shape[0], WIDTH):
-        part = a[i:i + WIDTH]
-        padded = np.concatenate([part, np.broadcast_to(part[:1], (WIDTH - part.shape[0], a.shape[1]))])
-        rows.append(jax.tree.map(lambda x, k=part.shape[0]: np.asarray(x)[:k], execute(padded)))
-    return jax.tree.map(lambda *xs: np.concatenate(xs), *rows)
+def in_calls(fn, *rows):
+    """``fn`` on arrays of n rows in calls of WIDTH rows, the last padded with copies of its first row (as
+    driver.worlds.call_world does for a JaxWorld's set-up); numpy output of the n rows."""
+    rows = [np.asarray(x) for x in rows]
+    n, out = rows[0].shape[0], []
+    for i in range(0, n, WIDTH):
+        k = min(WIDTH, n - i)
+        padded = [np.concatenate([x[i:i + k], np.repeat(x[i:i + 1], WIDTH - k, axis=0)]) for x in rows]
+        out.append(jax.tree.map(lambda y: np.asarray(y)[:k], fn(*padded)))
+    return jax.tree.map(lambda *xs: np.concatenate(xs), *out)
+
+
+def outcome_arrays(name, o):
+    """The Outcome ``o``'s fields and categories as npz entries ``name_field``."""
+    arrays = {f"{name}_{f}": np.asarray(getattr(o, f))
+              for f in ("effect", "hand", "contact", "contact_time", "valid", "lifted")}
+    arrays[f"{name}_category"] = np.asarray(categorize(jax.tree.map(jnp.asarray, o)))
+    return arrays
 
 
 world = robot_world(DEFAULT, WIDTH, None)
@@ -90,12 +98,7 @@ actions = jnp.concatenate([aligned_actions([-1.5]), aligned_actions([2.0], apert
 with_nan = jnp.concatenate([actions, actions[:1].at[0, 0].set(jnp.nan)])
 fused = timed("fused world: compile + 4 interactions", lambda: fused_rows(with_nan))
 host = timed("host MJX: compile + 3 interactions", lambda: host_rows(actions))
-arrays = {}
-for name, o in (("fused", fused), ("host", host)):
-    arrays |= {f"{name}_{f}": np.asarray(getattr(o, f)) for f in ("effect", "hand", "contact", "contact_time",
-                                                                    "valid", "lifted")}
-    arrays[f"{name}_category"] = np.asarray(categorize(jax.tree.map(jnp.asarray, o)))
-np.savez(os.path.join(out_dir, "parity.npz"), **arrays)
+np.savez(os.path.join(out_dir, "parity.npz"), **outcome_arrays("fused", fused), **outcome_arrays("host", host))
 
 
 def engine_parity():
@@ -105,18 +108,12 @@ def engine_parity():
                          jnp.asarray([BRIEF_CONTACT_ACTION], jnp.float32)])
     plans = plan_batch(a, DEFAULT)
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
-    simulate = batched_simulate(DEFAULT, None, WIDTH)
-    mjx_calls = [jax.tree.map(np.asarray, simulate(arm[i:i + WIDTH], fingers[i:i + WIDTH]))
-                 for i in range(0, a.shape[0], WIDTH)]
     raws = {"c": CEngine(DEFAULT).run(arm, fingers),
-            "m": jax.tree.map(lambda *xs: np.concatenate(xs), *mjx_calls)}
+            "m": in_calls(batched_simulate(DEFAULT, None, WIDTH), arm, fingers)}
     out = {}
     for name, raw in raws.items():
         o = finalize(np, {k: np.asarray(v) for k, v in raw.items()}, np.asarray(plans.reachable), DEFAULT)
-        o = jax.tree.map(jnp.asarray, o)
-        out |= {f"{name}_category": np.asarray(categorize(o)), f"{name}_effect": np.asarray(o.effect),
-                f"{name}_contact_time": np.asarray(o.contact_time), f"{name}_hand": np.asarray(o.hand),
-                f"{name}_contact": np.asarray(o.contact), f"{name}_reflex": np.asarray(raw["reflex"])}
+        out |= outcome_arrays(name, o) | {f"{name}_reflex": np.asarray(raw["reflex"])}
     return out
 
 
