@@ -145,10 +145,10 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     # number per action: measured on these 10 actions (CPU), 7 grasps in both engines, with MJX at batch
     # width 10 five ended within 2 mm of the C engine's and two at 2.0 and 3.6 cm; with MJX at width 2 (here)
     # four within 2 mm and three at 1.3, 3.6 and 7.3 cm, the last on action 2, whose C-engine end moves by
-    # 1 mm when its plan moves by 1e-7 rad (16 draws) and by 2.5 cm at 1e-5 rad (docs/DESIGN.md, "MJX
-    # capsule–cylinder contacts"): MJX's float32 is a larger perturbation.  The bound on the worst grasp is
-    # therefore the measured worst of the 1000-reach comparison (12.4 cm, docs/results/world/
-    # robot-compare-engines-n1000-seed7.json), not a figure fitted to these 10.
+    # 2.5 cm when its plan moves by 1e-5 rad (docs/DESIGN.md, "MJX capsule–cylinder contacts").  The bound
+    # on the worst grasp was 5 cm, an observation at width 10; at width 2 it would fail, so it was loosened
+    # to the measured worst of the 1000-reach comparison (12.4 cm, docs/results/world/
+    # robot-compare-engines-n1000-seed7.json), a committed measurement, not a figure fitted to these 10.
     assert np.median(diff[both]) < 0.01 and diff[both].max() < 0.125
     # The hand follows the same plan in both engines until the object is touched.
     first = int(min(r["c_contact_time"].min(), 19))
