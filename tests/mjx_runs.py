@@ -30,6 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
+from lppa_jax.driver.worlds import in_chunks  # noqa: E402
 from lppa_jax.outcome import categorize  # noqa: E402
 from lppa_jax.world import DEFAULT, execute, sample_actions  # noqa: E402
 from lppa_jax.world.engine_mjx import batched_simulate  # noqa: E402
@@ -57,18 +58,6 @@ def timed(name, fn):
     return value
 
 
-def in_calls(fn, *rows):
-    """``fn`` on arrays of n rows in calls of WIDTH rows, the last padded with copies of its first row (as
-    driver.worlds.call_world does for a JaxWorld's set-up); numpy output of the n rows."""
-    rows = [np.asarray(x) for x in rows]
-    n, out = rows[0].shape[0], []
-    for i in range(0, n, WIDTH):
-        k = min(WIDTH, n - i)
-        padded = [np.concatenate([x[i:i + k], np.repeat(x[i:i + 1], WIDTH - k, axis=0)]) for x in rows]
-        out.append(jax.tree.map(lambda y: np.asarray(y)[:k], fn(*padded)))
-    return jax.tree.map(lambda *xs: np.concatenate(xs), *out)
-
-
 def outcome_arrays(name, o):
     """The Outcome ``o``'s fields and categories as npz entries ``name_field``."""
     arrays = {f"{name}_{f}": np.asarray(getattr(o, f))
@@ -81,11 +70,11 @@ world = robot_world(DEFAULT, WIDTH, None)
 
 
 def fused_rows(a):   # jax.jit of the world's function: the executable the fused sweep's set-up calls reuse
-    return in_calls(lambda x: jax.jit(world.execute)(jax.random.key(0), x), a)
+    return in_chunks(lambda x: jax.jit(world.execute)(jax.random.key(0), x), WIDTH, a)
 
 
 def host_rows(a):   # the host MJX path at WIDTH (it compiles MJX once per call width)
-    return in_calls(lambda x: execute(x, backend="mjx", config=DEFAULT), a)
+    return in_chunks(lambda x: execute(x, backend="mjx", config=DEFAULT), WIDTH, a)
 
 
 # A grasp (palm aligned, open hand), a push (pre-closed hand) and an action the IK cannot reach (the first
@@ -109,7 +98,7 @@ def engine_parity():
     plans = plan_batch(a, DEFAULT)
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
     raws = {"c": CEngine(DEFAULT).run(arm, fingers),
-            "m": in_calls(batched_simulate(DEFAULT, None, WIDTH), arm, fingers)}
+            "m": in_chunks(batched_simulate(DEFAULT, None, WIDTH), WIDTH, arm, fingers)}
     out = {}
     for name, raw in raws.items():
         o = finalize(np, {k: np.asarray(v) for k, v in raw.items()}, np.asarray(plans.reachable), DEFAULT)

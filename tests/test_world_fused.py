@@ -11,7 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lppa_jax.driver.worlds import JaxWorld, call_world
+from lppa_jax.driver.worlds import JaxWorld, call_world, in_chunks
 from lppa_jax.labels import Category
 from lppa_jax.outcome import Outcome
 
@@ -103,6 +103,28 @@ def test_set_up_calls_in_chunks_equal_one_call():
         for x, y in zip(jax.tree.leaves(whole), jax.tree.leaves(chunked)):
             assert x.shape == y.shape
             np.testing.assert_array_equal(np.asarray(x), np.asarray(y))
+
+
+def test_in_chunks_calls_only_its_width():
+    """``in_chunks``: every call of ``fn`` sees exactly ``width`` rows of every row array, and the joined
+    output is ``fn`` of all rows (a jitted two-argument ``fn`` with a pytree output)."""
+    seen = []
+
+    @jax.jit
+    def fn(x, y):
+        return {"sum": x + y, "first": x[:, 0]}
+
+    def counted(x, y):
+        seen.append((x.shape[0], y.shape[0]))
+        return fn(x, y)
+
+    x, y = np.arange(14.0).reshape(7, 2), np.ones((7, 2))
+    for width in (1, 3, 7, 16):
+        seen.clear()
+        out = in_chunks(counted, width, x, y)
+        assert set(seen) == {(width, width)} and len(seen) == -(-7 // width)
+        np.testing.assert_array_equal(out["sum"], x + y)
+        np.testing.assert_array_equal(out["first"], x[:, 0])
 
 
 def test_backend_choice_and_help():

@@ -100,6 +100,20 @@ def hand_key(cfg) -> jax.Array:
     return jax.random.fold_in(jax.random.key(cfg.seed), 0x48414E44)
 
 
+def in_chunks(fn: Callable, width: int, *rows):
+    """``fn(*rows)`` for row arrays of n rows, computed in calls of exactly ``width`` rows: the last call padded
+    with copies of its first row and the padding cut off, the pieces joined (numpy leaves).  For a batch-first
+    ``fn`` whose rows are independent and whose every new width is a compile (an MJX world)."""
+    rows = [np.asarray(x) for x in rows]
+    n, pieces = rows[0].shape[0], []
+    for start in range(0, n, width):
+        k = min(width, n - start)
+        padded = [np.concatenate([x[start:start + k], np.repeat(x[start:start + 1], width - k, axis=0)])
+                  for x in rows]
+        pieces.append(jax.tree.map(lambda y, k=k: np.asarray(y)[:k], fn(*padded)))
+    return jax.tree.map(lambda *xs: np.concatenate(xs), *pieces)
+
+
 def call_world(world: JaxWorld | HostWorld, key: jax.Array, call: int, actions) -> Outcome:
     """One set-up call (test set, bootstrap) of either kind of world."""
     if isinstance(world, JaxWorld):
@@ -107,11 +121,6 @@ def call_world(world: JaxWorld | HostWorld, key: jax.Array, call: int, actions) 
         w = world.setup_width
         if w is None or len(actions) == 0:
             return execute(call_key, jnp.asarray(actions))
-        a = np.asarray(actions, np.float32)
-        pieces = []
-        for start in range(0, a.shape[0], w):
-            part = a[start:start + w]
-            padded = np.concatenate([part, np.broadcast_to(part[:1], (w - part.shape[0],) + part.shape[1:])])
-            pieces.append(jax.tree.map(lambda x, k=part.shape[0]: np.asarray(x)[:k], execute(call_key, padded)))
-        return jax.tree.map(lambda *xs: jnp.asarray(np.concatenate(xs)), *pieces)
+        chunked = in_chunks(lambda a: execute(call_key, a), w, np.asarray(actions, np.float32))
+        return jax.tree.map(jnp.asarray, chunked)
     return world.execute(call, np.asarray(actions))
