@@ -1,9 +1,8 @@
 """experiments.bench: the dispatcher, one-line errors, and the T1–T4 table on a CPU-only machine (where T1
 and T3 are reported as skipped rather than measured).  No timing is asserted."""
 import json
-import subprocess
-import sys
 
+from cli import as_typed, assert_one_line_refusal, in_process
 from experiments import bench, bench_sweep
 
 
@@ -27,13 +26,11 @@ def test_bench_table_formats_a_measured_row():
         "hand models on, 10 interactions per run per step |")
 
 
-def test_bench_errors_are_one_line():
-    for args in (["nope"], ["sweep", "--targets", "T9"], ["sweep", "--scale", "2"], ["sweep", "--json", "/no/dir/x.json"],
+def test_bench_errors_are_one_line(capsys):
+    assert_one_line_refusal(as_typed("experiments.bench", ["nope"]), "nope")
+    for args in (["sweep", "--targets", "T9"], ["sweep", "--scale", "2"], ["sweep", "--json", "/no/dir/x.json"],
                  ["sweep", "--batch", "0"], ["world", "--sizes", "0"]):
-        p = subprocess.run([sys.executable, "-m", "experiments.bench", *args], capture_output=True, text=True, timeout=120)
-        assert p.returncode == 2, (args, p.stderr)
-        err = [line for line in p.stderr.strip().splitlines() if not line.startswith("Failed to import")]
-        assert len(err) == 1 and err[0].startswith("error:") and "Traceback" not in p.stderr, (args, p.stderr)
+        assert_one_line_refusal(in_process(bench.main, args, capsys), args)
 
 
 def test_a_stopped_bench_sweep_still_reports_its_phases(capsys):

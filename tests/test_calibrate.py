@@ -5,6 +5,7 @@ import sys
 
 import pytest
 
+from cli import as_typed, assert_one_line_refusal, in_process
 from experiments import calibrate as cal
 from lppa_jax.world import DATASHEET
 
@@ -14,14 +15,13 @@ def _stats(share, se=0.01, invalid=0.0, miss=0.0, lift=0.13, grasps=10, back=0.2
             "grasp_lift_m_median": lift, "grasps": grasps, "nan_in_valid": nan, "back_push_fraction": back}
 
 
-def test_help_and_one_line_errors():
+def test_help_and_one_line_errors(capsys):
     r = subprocess.run([sys.executable, "-m", "experiments.calibrate", "--help"], capture_output=True, text=True)
     assert r.returncode == 0 and "RULE_PHYSICS" in r.stdout and "--verify-n" in r.stdout
-    for args in (["--n", "5"], ["--verify-n", "50"], ["--seed", "-1"], ["--seed", "3", "--verify-seed", "3"],
+    assert_one_line_refusal(as_typed("experiments.calibrate", ["--n", "5"]), "--n 5")
+    for args in (["--verify-n", "50"], ["--seed", "-1"], ["--seed", "3", "--verify-seed", "3"],
                  ["--out", "/proc/no/such"]):
-        r = subprocess.run([sys.executable, "-m", "experiments.calibrate", *args], capture_output=True, text=True)
-        lines = r.stderr.strip().splitlines()
-        assert r.returncode == 2 and len(lines) == 1 and lines[0].startswith("error:"), (args, r.stderr)
+        assert_one_line_refusal(in_process(cal.main, args, capsys), args)
 
 
 def test_constraints_and_band_distance():

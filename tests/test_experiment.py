@@ -1,6 +1,4 @@
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -93,12 +91,13 @@ def test_summary_keys(scan_result):
     assert np.all(np.isfinite(scan_result.test_error))
 
 
-def test_sweep_cli_rejects_bad_input_in_one_line():
+def test_sweep_cli_rejects_bad_input_in_one_line(capsys):
+    # (as a user types them, in fresh processes: tests/test_bad_inputs.py)
+    from cli import assert_one_line_refusal, in_process
+    from experiments import sweep
+
     for args in (["--seeds", "0"], ["--strategies", "lppa,nope"], ["--interactions", "100", "--bootstrap", "500"]):
-        p = subprocess.run([sys.executable, "-m", "experiments.sweep", "--world", "toy", *args],
-                           capture_output=True, text=True, timeout=60)
-        assert p.returncode == 2 and p.stderr.startswith("error:") and "Traceback" not in p.stderr
-        assert len(p.stderr.strip().splitlines()) == 1
+        assert_one_line_refusal(in_process(sweep.main, ["--world", "toy", *args], capsys), args)
 
 
 def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_result, tmp_path):

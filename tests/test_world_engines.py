@@ -253,17 +253,15 @@ def test_compare_engines_reports_parity_beside_the_floor(tmp_path, monkeypatch):
     assert r["floor_eps"] == 1e-7 and 0.0 <= r["c_vs_c_floor"]["category_agreement"] <= 1.0
 
 
-def test_world_cli_rejects_bad_values_in_one_line():
-    import subprocess
-    import sys
+def test_world_cli_rejects_bad_values_in_one_line(capsys):
+    from cli import as_typed, assert_one_line_refusal, in_process
+    from experiments import world
 
-    for args in (["--n", "0"], ["--seed", "-1"], ["--backend", "bullet"], ["--json", "/no/such/dir/x.json"],
+    assert_one_line_refusal(as_typed("experiments.world", ["--n", "0"]), "--n 0")
+    for args in (["--seed", "-1"], ["--backend", "bullet"], ["--json", "/no/such/dir/x.json"],
                  ["--sensitivity", "--eps", "1e-7,x"], ["--sensitivity", "--eps", "0.5"],
                  ["--sensitivity", "--solvers", "pyramidal,softer"]):
-        r = subprocess.run([sys.executable, "-m", "experiments.world", *args], capture_output=True, text=True)
-        assert r.returncode == 2, args
-        lines = r.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in r.stderr, (args, r.stderr)
+        assert_one_line_refusal(in_process(world.main, args, capsys), args)
 
 
 def test_mjx_capsule_cylinder_contacts_match_the_c_engine():
