@@ -5,8 +5,8 @@ fused robot world (lppa_jax/world/fused.py) of tests/test_world_fused.py.
 
 Run in its own process so that XLA compiles MJX at its default optimisation level (the suite compiles at
 level 0, tests/conftest.py, under which one MJX interaction runs for minutes on a CPU).  Everything runs
-at one width (the tiny sweep's 2 runs), so that MJX compiles three times in all: the host path's
-``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
+at one width (the tiny sweep's 2 runs × K interactions per step), so that MJX compiles three times in all:
+the host path's ``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
 the fused world's standalone function (shared by the fused parity calls and the fused sweep's set-up calls)
 and the fused sweep's scan chunk.  Writes
 
@@ -40,12 +40,17 @@ from lppa_jax.world.fused import robot_world  # noqa: E402
 from test_world_apparatus import BRIEF_CONTACT_ACTION  # noqa: E402
 from test_world_engines import aligned_actions  # noqa: E402
 
-WIDTH = 2    # interactions per world call everywhere below: the tiny sweep's R·K (2 runs, K = 1)
-# The tiny sweep: 2 runs (seed 0; lppa and random), 1 test + 10 bootstrap interactions, 2 loop steps in chunks
-# of one, a checkpoint after each.
-SWEEP = ["--world", "robot", "--seeds", "1", "--strategies", "lppa,random", "--interactions", "12",
-         "--bootstrap", "10", "--test", "1", "--chunk", "1", "--hand-interval", "0", "--checkpoint-every", "1",
-         "--no-figures"]
+# K, the tiny sweep's interactions per run per loop step: 1 in the suite.  LPPA_TEST_MJX_BATCH=2 runs every
+# program below at width 4 instead (K = 2 on the fused path, its resume and its parity with the host path):
+# ≈ 100 s more of this process on the 2-core CPU, so it is not part of the default run (README, "Test").
+K = int(os.environ.get("LPPA_TEST_MJX_BATCH", "1"))
+WIDTH = 2 * K    # interactions per world call everywhere below: the tiny sweep's R·K (2 runs)
+# The tiny sweep: 2 runs (seed 0; lppa and random), 1 test + 10 bootstrap interactions, then 2 loop steps of
+# K interactions per run (proposed from one learning-progress snapshot), one step per chunk and a checkpoint
+# after each.
+SWEEP = ["--world", "robot", "--seeds", "1", "--strategies", "lppa,random", "--interactions", str(10 + 2 * K),
+         "--bootstrap", "10", "--test", "1", "--batch", str(K), "--chunk", str(K), "--hand-interval", "0",
+         "--checkpoint-every", "1", "--no-figures"]
 
 out_dir = sys.argv[1]
 timing = {}

@@ -143,10 +143,11 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     # Most grasped objects end within 1 cm.  With the exact capsule–cylinder collider in MJX (world/collide.py)
     # the paths agree to 0.01 mm until the fingers touch.  Where they end after a grasp is not a stable
     # number per action: measured on these 10 actions (CPU), 7 grasps in both engines, with MJX at batch
-    # width 10 five ended within 2 mm of the C engine's and two at 2.0 and 3.6 cm; with MJX at width 2 (here)
-    # four within 2 mm and three at 1.3, 3.6 and 7.3 cm, the last on action 2, whose C-engine end moves by
-    # 2.5 cm when its plan moves by 1e-5 rad (docs/DESIGN.md, "MJX capsule–cylinder contacts").  The bound
-    # on the worst grasp was 5 cm, an observation at width 10; at width 2 it would fail, so it was loosened
+    # width 10 five ended within 2 mm of the C engine's and two at 2.0 and 3.6 cm; with MJX at width 2 (the
+    # suite) four within 2 mm and three at 1.3, 3.6 and 7.3 cm, the last on action 2, whose C-engine end moves
+    # by 2.5 cm when its plan moves by 1e-5 rad (docs/DESIGN.md, "MJX capsule–cylinder contacts"); at width 4
+    # (LPPA_TEST_MJX_BATCH=2) four within 2 mm and three at 2.9, 3.6 and 6.8 cm.  The bound on the worst
+    # grasp was 5 cm, an observation at width 10; at width 2 it would fail, so it was loosened
     # to the measured worst of the 1000-reach comparison (12.4 cm, docs/results/world/
     # robot-compare-engines-n1000-seed7.json), a committed measurement, not a figure fitted to these 10.
     assert np.median(diff[both]) < 0.01 and diff[both].max() < 0.125

@@ -51,9 +51,14 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs):
     assert summary["timing"]["backend"] == "mjx-fused (jax)"
     phases = summary["timing"]["phases"]
     assert "loop/scan chunk" in phases and "loop/world" not in phases
-    assert json.loads((out / "config.json").read_text())["args"]["backend"] == "mjx-fused"
+    args = json.loads((out / "config.json").read_text())["args"]
+    assert args["backend"] == "mjx-fused"
+    k = args["batch"]                                  # 1 (LPPA_TEST_MJX_BATCH, tests/mjx_runs.py)
     runs = np.load(out / "runs.npz")
-    assert runs["test_error"].shape == (2, 3) and np.all(np.isfinite(runs["test_error"]))   # t = 10, 11, 12
+    assert runs["eval_t"].tolist() == [10, 10 + k, 10 + 2 * k]      # two loop steps of K, one per chunk
+    assert runs["test_error"].shape == (2, 3) and np.all(np.isfinite(runs["test_error"]))
+    assert runs["step_t"].tolist() == list(range(10, 10 + 2 * k))   # a record per interaction
+    assert runs["memory_actions"].shape == (2, 10 + 2 * k, 5) and runs["step_region"].shape == (2, 2 * k)
 
 
 @pytest.mark.slow
@@ -62,7 +67,8 @@ def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_
     leaves: every array of ``runs.npz`` equal to the uninterrupted sweep's, bit for bit."""
     fused, resumed = np.load(mjx_runs / "fused" / "runs.npz"), np.load(mjx_runs / "fused_resumed" / "runs.npz")
     summary = json.loads((mjx_runs / "fused_resumed" / "summary.json").read_text())
-    assert summary["timing"]["resumed_from"] == 11 and summary["timing"]["backend"] == "mjx-fused (jax)"
+    k = json.loads((mjx_runs / "fused" / "config.json").read_text())["args"]["batch"]
+    assert summary["timing"]["resumed_from"] == 10 + k and summary["timing"]["backend"] == "mjx-fused (jax)"
     assert sorted(fused.files) == sorted(resumed.files)
     for name in fused.files:
         np.testing.assert_array_equal(fused[name], resumed[name], err_msg=name)
@@ -125,6 +131,20 @@ def test_in_chunks_calls_only_its_width():
         assert set(seen) == {(width, width)} and len(seen) == -(-7 // width)
         np.testing.assert_array_equal(out["sum"], x + y)
         np.testing.assert_array_equal(out["first"], x[:, 0])
+
+
+def test_the_fused_world_is_built_for_the_loops_width():
+    """``--backend mjx-fused`` with K interactions per run per step: the robot world is built for R·K rows a
+    call (the scan driver's world call), and its set-up calls go in chunks of that width (nothing compiled)."""
+    from experiments import sweep
+
+    args, _ = sweep.resolve_args(["--world", "robot", "--backend", "mjx-fused", "--seeds", "2", "--strategies",
+                                  "lppa,random", "--batch", "3", "--interactions", "40", "--bootstrap", "10",
+                                  "--chunk", "6", "--hand-interval", "0"])
+    cfg = sweep.make_config(args, sweep.validate(args))
+    world, _, backend = sweep.make_world(args, cfg)
+    assert isinstance(world, JaxWorld) and backend == "mjx-fused (jax)"
+    assert cfg.n_runs == 4 and cfg.batch == 3 and world.setup_width == 12
 
 
 def test_backend_choice_and_help():
