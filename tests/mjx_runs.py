@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from lppa_jax.driver.worlds import in_chunks  # noqa: E402
+from lppa_jax.driver.worlds import call_world, in_chunks  # noqa: E402
 from lppa_jax.outcome import categorize  # noqa: E402
 from lppa_jax.world import DEFAULT, execute, sample_actions  # noqa: E402
 from lppa_jax.world.engine_mjx import batched_simulate  # noqa: E402
@@ -74,8 +74,8 @@ def outcome_arrays(name, o):
 world = robot_world(DEFAULT, WIDTH, None)
 
 
-def fused_rows(a):   # jax.jit of the world's function: the executable the fused sweep's set-up calls reuse
-    return in_chunks(lambda x: jax.jit(world.execute)(jax.random.key(0), x), WIDTH, a)
+def fused_rows(a):   # the fused sweep's set-up call itself: its compiled executable is the one the sweep reuses
+    return call_world(world, jax.random.key(0), 0, a)
 
 
 def host_rows(a):   # the host MJX path at WIDTH (it compiles MJX once per call width)

@@ -5,14 +5,13 @@ memory estimate that refuses oversized runs, and one flag per LearnerParams fiel
 import dataclasses
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import jax
 import numpy as np
 import pytest
 
+from cli import as_typed, in_process
 from experiments import sweep
 from lppa_jax.peers.alpgmm import AlpGmmParams
 
@@ -186,11 +185,7 @@ def test_every_rejected_input_is_one_line_before_anything_runs(case, expected, t
     monkeypatch.chdir(tmp_path)
     before = _listing(tmp_path)
     COMPILES.clear()
-    try:
-        code = sweep.main(_argv(case, files))
-    except SystemExit as stop:   # argparse's own errors (type, choice, unknown flag)
-        code = stop.code
-    err = capsys.readouterr().err
+    code, _, err = in_process(sweep.main, _argv(case, files), capsys)
     lines = err.strip().splitlines()
     assert code == 2, (case, err)
     assert len(lines) == 1 and lines[0].startswith("error:") and "Traceback" not in err, (case, err)
@@ -207,11 +202,10 @@ def test_every_rejected_input_is_one_line_before_anything_runs(case, expected, t
 def test_command_line_refusal_is_one_line_and_leaves_nothing(args, expected, tmp_path):
     """As a user types it: a fresh process (JAX_LOG_COMPILES=1 would add a line for any compile)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT), JAX_LOG_COMPILES="1")
-    p = subprocess.run([sys.executable, "-m", "experiments.sweep", "--world", "toy", *args], cwd=tmp_path,
-                       env=env, capture_output=True, text=True, timeout=120)
-    assert p.returncode == 2, p.stderr
-    lines = p.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("error:") and expected in lines[0], p.stderr
+    code, _, err = as_typed("experiments.sweep", ["--world", "toy", *args], cwd=tmp_path, env=env)
+    assert code == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error:") and expected in lines[0], err
     assert list(tmp_path.iterdir()) == []   # no runs/sweep-…/config.json
 
 

@@ -3,14 +3,13 @@ against the host MJX path, invalid and diverged interactions flagged, and a tiny
 driver against the same sweep on the host driver."""
 import json
 import os
-import subprocess
-import sys
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from cli import as_typed
 from lppa_jax.driver.worlds import JaxWorld, call_world, in_chunks
 from lppa_jax.labels import Category
 from lppa_jax.outcome import Outcome
@@ -157,7 +156,7 @@ def test_backend_choice_and_help():
     assert "mjx-fused" in sweep.CHOICES["backend"]
     help_text = " ".join(sweep.build_parser().format_help().split())
     assert "mjx-fused (MJX inside the jitted loop" in help_text and "auto never picks mjx-fused" in help_text
-    r = subprocess.run([sys.executable, "-m", "experiments.sweep", "--world", "toy", "--backend", "mjx-fused"],
-                       capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=os.getcwd()))
-    assert r.returncode == 2 and r.stderr.strip() == \
+    code, _, err = as_typed("experiments.sweep", ["--world", "toy", "--backend", "mjx-fused"],
+                            env=dict(os.environ, PYTHONPATH=os.getcwd()))
+    assert code == 2 and err.strip() == \
         "error: --backend mjx-fused applies to the robot worlds only (--world toy is pure JAX)"
