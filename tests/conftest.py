@@ -3,10 +3,12 @@ import os
 # vmapped mjx.step deadlocks XLA's CPU thread pool on small machines without the first flag (see README).
 # The second compiles at XLA's optimisation level 0: most of the suite's time is compiling small programs
 # that then run for milliseconds, and level 0 compiles them in about half the time (docs/DESIGN.md, "test
-# compile level").  The MJX parity test, whose programs run for minutes, uses the default level in a
-# process of its own (tests/mjx_runs.py, the `mjx_runs` fixture below).
-XLA_FLAGS_DEFAULT_OPT = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
-os.environ.setdefault("XLA_FLAGS", XLA_FLAGS_DEFAULT_OPT + " --xla_backend_optimization_level=0")
+# compile level").  The MJX programs, which run for minutes at level 0, compile at level 2 in a process of
+# their own (tests/mjx_runs.py, the `mjx_runs` fixture below): on this CPU level 2 runs an MJX interaction
+# ≈ 7× faster than XLA's default level 3, and compiles it a little faster too.
+XLA_CPU_SCHEDULER = "--xla_cpu_enable_concurrency_optimized_scheduler=false"
+os.environ.setdefault("XLA_FLAGS", XLA_CPU_SCHEDULER + " --xla_backend_optimization_level=0")
+XLA_FLAGS_MJX = XLA_CPU_SCHEDULER + " --xla_backend_optimization_level=2"
 os.environ.setdefault("MUJOCO_GL", "egl")
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
 
@@ -77,13 +79,13 @@ def sweeps(tmp_path_factory):
     return out_a, out_b, killed_at
 
 
-# --- every MJX program of the suite, in one subprocess at the default optimisation level ---------------------
+# --- every MJX program of the suite, in one subprocess at optimisation level 2 ---------------------------------
 @pytest.fixture(scope="session")
 def mjx_runs(tmp_path_factory):
     """tests/mjx_runs.py, once, for the engine parity (test_world_engines.py) and the fused world
-    (test_world_fused.py): three MJX compiles in all, ≈ 5–6 min on the 2-core CPU, most of it compiling."""
+    (test_world_fused.py): three MJX compiles in all, ≈ 3 min on the 2-core CPU, most of it compiling."""
     out = tmp_path_factory.mktemp("mjx")
-    env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_DEFAULT_OPT, PYTHONPATH=os.getcwd())
+    env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_MJX, PYTHONPATH=os.getcwd())
     p = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_runs.py"), str(out)],
                        capture_output=True, text=True, env=env, timeout=1800)
     assert p.returncode == 0, p.stderr[-3000:]

@@ -3,8 +3,9 @@ fused robot world (lppa_jax/world/fused.py) of tests/test_world_fused.py.
 
     python tests/mjx_runs.py OUT_DIR
 
-Run in its own process so that XLA compiles MJX at its default optimisation level (the suite compiles at
-level 0, tests/conftest.py, under which one MJX interaction runs for minutes on a CPU).  Everything runs
+Run in its own process so that XLA compiles MJX at optimisation level 2 (the suite compiles at level 0,
+tests/conftest.py, under which one MJX interaction runs for minutes on a CPU; at XLA's default, level 3, it
+runs ≈ 7× slower than at level 2 on the 2-core CPU).  Everything runs
 at one width (the tiny sweep's 2 runs × K interactions per step), so that MJX compiles three times in all:
 the host path's ``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
 the fused world's standalone function (shared by the fused parity calls and the fused sweep's set-up calls)

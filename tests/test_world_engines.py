@@ -130,7 +130,7 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     """Parity on the same actions of the reference world: category for ≥ 90%, grasp end positions within
     1 cm at the median and no farther apart than the worst of 302 grasps on 1000 held-out reaches, and the
     brief-contact reach fires the reflex in both engines (both engines run in tests/mjx_runs.py, the process
-    of the session fixture ``mjx_runs``, which compiles at XLA's default optimisation level).  Every grasp
+    of the session fixture ``mjx_runs``, which compiles at XLA's optimisation level 2).  Every grasp
     within 1 cm is not asked: the C engine does not hold it against itself (README, "Engine parity": of 1000
     reaches, 7 of 332 grasps end > 1 cm apart when the plan moves by 1e-7 rad), nor does MJX against itself
     at another batch width (below)."""
@@ -146,7 +146,9 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     # width 10 five ended within 2 mm of the C engine's and two at 2.0 and 3.6 cm; with MJX at width 2 (the
     # suite) four within 2 mm and three at 1.3, 3.6 and 7.3 cm, the last on action 2, whose C-engine end moves
     # by 2.5 cm when its plan moves by 1e-5 rad (docs/DESIGN.md, "MJX capsule–cylinder contacts"); at width 4
-    # (LPPA_TEST_MJX_BATCH=2) four within 2 mm and three at 2.9, 3.6 and 6.8 cm.  The bound on the worst
+    # (LPPA_TEST_MJX_BATCH=2) four within 2 mm and three at 2.9, 3.6 and 6.8 cm (these three at XLA's default
+    # level 3); at width 2 and level 2, the suite's since session 15, four within 2 mm and three at 1.0, 1.9 and
+    # 3.7 cm: another compile rounds differently, as another width does.  The bound on the worst
     # grasp was 5 cm, an observation at width 10; at width 2 it would fail, so it was loosened
     # to the measured worst of the 1000-reach comparison (12.4 cm, docs/results/world/
     # robot-compare-engines-n1000-seed7.json), a committed measurement, not a figure fitted to these 10.
