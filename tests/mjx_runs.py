@@ -5,11 +5,12 @@ fused robot world (lppa_jax/world/fused.py) of tests/test_world_fused.py.
 
 Run in its own process so that XLA compiles MJX at optimisation level 2 (the suite compiles at level 0,
 tests/conftest.py, under which one MJX interaction runs for minutes on a CPU; at XLA's default, level 3, it
-runs ≈ 7× slower than at level 2 on the 2-core CPU).  Everything runs
-at one width (the tiny sweep's 2 runs × K interactions per step), so that MJX compiles three times in all:
-the host path's ``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
+runs ≈ 7× faster than at level 2 on the 2-core CPU).  Everything but the last sweep runs at one width, the
+tiny sweep's 2 runs × 1 interaction per step, so that MJX compiles three times for it: the host path's
+``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
 the fused world's standalone function (shared by the fused parity calls and the fused sweep's set-up calls)
-and the fused sweep's scan chunk.  Writes
+and the fused sweep's scan chunk.  The same sweep with ``--batch 2`` (K = 2 interactions per run per step,
+world calls of R·K = 4 rows) compiles the last two again at width 4.  Writes
 
 - OUT_DIR/engines.npz: ten actions through the C engine and through MJX (the plan, each engine's raw
   output, then ``finalize``, so that their reflex flags can be compared too);
@@ -18,6 +19,7 @@ and the fused sweep's scan chunk.  Writes
 - OUT_DIR/fused/: a tiny sweep, ``--backend mjx-fused``, through the command line;
 - OUT_DIR/fused_resumed/: that sweep resumed from its first checkpoint;
 - OUT_DIR/host_runs.npz: the same sweep on the host driver with the host MJX path;
+- OUT_DIR/fused_k2/, OUT_DIR/fused_k2_resumed/: the tiny sweep at ``--batch 2``, and resumed;
 - OUT_DIR/timing.json.
 """
 import json
@@ -41,17 +43,17 @@ from lppa_jax.world.fused import robot_world  # noqa: E402
 from test_world_apparatus import BRIEF_CONTACT_ACTION  # noqa: E402
 from test_world_engines import aligned_actions  # noqa: E402
 
-# K, the tiny sweep's interactions per run per loop step: 1 in the suite.  LPPA_TEST_MJX_BATCH=2 runs every
-# program below at width 4 instead (K = 2 on the fused path, its resume and its parity with the host path):
-# ≈ 100 s more of this process on the 2-core CPU, so it is not part of the default run (README, "Test").
-K = int(os.environ.get("LPPA_TEST_MJX_BATCH", "1"))
-WIDTH = 2 * K    # interactions per world call everywhere below: the tiny sweep's R·K (2 runs)
-# The tiny sweep: 2 runs (seed 0; lppa and random), 1 test + 10 bootstrap interactions, then 2 loop steps of
-# K interactions per run (proposed from one learning-progress snapshot), one step per chunk and a checkpoint
-# after each.
-SWEEP = ["--world", "robot", "--seeds", "1", "--strategies", "lppa,random", "--interactions", str(10 + 2 * K),
-         "--bootstrap", "10", "--test", "1", "--batch", str(K), "--chunk", str(K), "--hand-interval", "0",
-         "--checkpoint-every", "1", "--no-figures"]
+WIDTH = 2    # interactions per world call everywhere below but the K = 2 sweep: the tiny sweep's R·K (2 runs, K = 1)
+
+
+def tiny_sweep(k):
+    """The tiny sweep's arguments: 2 runs (seed 0; lppa and random), 1 test + 10 bootstrap interactions, then 2
+    loop steps of k interactions per run (proposed from one learning-progress snapshot), one step per chunk and
+    a checkpoint after each."""
+    return ["--world", "robot", "--seeds", "1", "--strategies", "lppa,random", "--interactions", str(10 + 2 * k),
+            "--bootstrap", "10", "--test", "1", "--batch", str(k), "--chunk", str(k), "--hand-interval", "0",
+            "--checkpoint-every", "1", "--no-figures"]
+
 
 out_dir = sys.argv[1]
 timing = {}
@@ -118,31 +120,41 @@ np.savez(os.path.join(out_dir, "engines.npz"), **timed("engine parity: C engine 
 from experiments import sweep  # noqa: E402
 from lppa_jax import experiment  # noqa: E402
 
-# The fused sweep through the command line, end to end.
-code = timed("sweep --backend mjx-fused", lambda: sweep.main([*SWEEP, "--backend", "mjx-fused",
-                                                              "--out", os.path.join(out_dir, "fused")]))
-assert code == 0, f"sweep --backend mjx-fused exited {code}"
-# Resume on the fused path: a copy of that sweep's directory as a kill right after its first checkpoint leaves
-# it (the later checkpoints and the outputs gone), resumed through the command line.  It runs the second loop
-# step with the same compiled scan chunk (the run's compilation cache) and must end where the sweep ended.
-fused_dir, resumed_dir = os.path.join(out_dir, "fused"), os.path.join(out_dir, "fused_resumed")
-shutil.copytree(fused_dir, resumed_dir)
-ckpt = os.path.join(resumed_dir, "checkpoints")
-steps = sorted(int(n) for n in os.listdir(ckpt) if n.isdigit())
-assert len(steps) >= 2, f"the tiny fused sweep wrote checkpoints {steps}, not one per loop step"
-for step in steps[1:]:
-    shutil.rmtree(os.path.join(ckpt, str(step)))
-for name in ("summary.json", "runs.npz"):
-    os.remove(os.path.join(resumed_dir, name))
-code = timed("sweep --resume (fused)", lambda: sweep.main(["--resume", resumed_dir, "--no-figures"]))
-assert code == 0, f"sweep --resume of the fused sweep exited {code}"
+
+def fused_sweep_and_resume(name, k):
+    """The tiny fused sweep through the command line, end to end, into OUT_DIR/name; then its resume: a copy
+    of its directory as a kill right after its first checkpoint leaves it (the later checkpoints and the
+    outputs gone), resumed through the command line.  The resume runs the second loop step with the same
+    compiled scan chunk (the run's compilation cache) and must end where the sweep ended."""
+    fused_dir, resumed_dir = os.path.join(out_dir, name), os.path.join(out_dir, name + "_resumed")
+    code = timed(f"sweep --backend mjx-fused --batch {k}",
+                 lambda: sweep.main([*tiny_sweep(k), "--backend", "mjx-fused", "--out", fused_dir]))
+    assert code == 0, f"sweep --backend mjx-fused --batch {k} exited {code}"
+    shutil.copytree(fused_dir, resumed_dir)
+    ckpt = os.path.join(resumed_dir, "checkpoints")
+    steps = sorted(int(n) for n in os.listdir(ckpt) if n.isdigit())
+    assert len(steps) >= 2, f"the tiny fused sweep wrote checkpoints {steps}, not one per loop step"
+    for step in steps[1:]:
+        shutil.rmtree(os.path.join(ckpt, str(step)))
+    for f in ("summary.json", "runs.npz"):
+        os.remove(os.path.join(resumed_dir, f))
+    code = timed(f"sweep --resume (fused, --batch {k})",
+                 lambda: sweep.main(["--resume", resumed_dir, "--no-figures"]))
+    assert code == 0, f"sweep --resume of the fused sweep at --batch {k} exited {code}"
+
+
+fused_sweep_and_resume("fused", 1)
 # The same sweep on the host driver with the host MJX path, in calls of WIDTH (rows are independent; the host
 # path compiles MJX once per call width, and WIDTH is compiled above).
-args, _ = sweep.resolve_args([*SWEEP, "--backend", "mjx"])
+args, _ = sweep.resolve_args([*tiny_sweep(1), "--backend", "mjx"])
 cfg = sweep.make_config(args, sweep.validate(args))
 result = timed("host driver, host MJX", lambda: experiment.run_experiment(cfg, host_rows, report=lambda line: None))
 assert cfg.n_runs * cfg.batch == WIDTH
 np.savez(os.path.join(out_dir, "host_runs.npz"), **experiment.run_arrays(result))
+# K > 1 on the fused path: the loop asks K = 2 interactions per run from one learning-progress snapshot and
+# tells them in order, in one world call of R·K = 4 rows (the K > 1 driver is the pure driver's code, also
+# tested on the toy world, where the scan and host paths are equal at K = 4).
+fused_sweep_and_resume("fused_k2", 2)
 with open(os.path.join(out_dir, "timing.json"), "w") as f:
     json.dump(timing, f, indent=1)
 print(json.dumps(timing, indent=1))

@@ -146,7 +146,7 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     # width 10 five ended within 2 mm of the C engine's and two at 2.0 and 3.6 cm; with MJX at width 2 (the
     # suite) four within 2 mm and three at 1.3, 3.6 and 7.3 cm, the last on action 2, whose C-engine end moves
     # by 2.5 cm when its plan moves by 1e-5 rad (docs/DESIGN.md, "MJX capsule–cylinder contacts"); at width 4
-    # (LPPA_TEST_MJX_BATCH=2) four within 2 mm and three at 2.9, 3.6 and 6.8 cm (these three at XLA's default
+    # (measured once, session 14) four within 2 mm and three at 2.9, 3.6 and 6.8 cm (these three at XLA's default
     # level 3); at width 2 and level 2, the suite's since session 15, four within 2 mm and three at 1.0, 1.9 and
     # 3.7 cm: another compile rounds differently, as another width does.  The bound on the worst
     # grasp was 5 cm, an observation at width 10; at width 2 it would fail, so it was loosened

@@ -41,18 +41,21 @@ def test_a_diverged_fused_interaction_is_flagged_never_averaged_in(mjx_runs):
     assert np.isfinite(r["fused_lifted"][3])
 
 
+SWEEPS = pytest.mark.parametrize("name, k", [("fused", 1), ("fused_k2", 2)])   # tests/mjx_runs.py's two
+
+
 @pytest.mark.slow
-def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs):
-    """``sweep --world robot --backend mjx-fused`` end to end: the loop is one jitted scan chunk (no host
-    world phase), every output written."""
-    out = mjx_runs / "fused"
+@SWEEPS
+def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, name, k):
+    """``sweep --world robot --backend mjx-fused [--batch 2]`` end to end: the loop is one jitted scan chunk
+    (no host world phase), every output written, K interactions per run per loop step."""
+    out = mjx_runs / name
     summary = json.loads((out / "summary.json").read_text())
     assert summary["timing"]["backend"] == "mjx-fused (jax)"
     phases = summary["timing"]["phases"]
     assert "loop/scan chunk" in phases and "loop/world" not in phases
     args = json.loads((out / "config.json").read_text())["args"]
-    assert args["backend"] == "mjx-fused"
-    k = args["batch"]                                  # 1 (LPPA_TEST_MJX_BATCH, tests/mjx_runs.py)
+    assert args["backend"] == "mjx-fused" and args["batch"] == k
     runs = np.load(out / "runs.npz")
     assert runs["eval_t"].tolist() == [10, 10 + k, 10 + 2 * k]      # two loop steps of K, one per chunk
     assert runs["test_error"].shape == (2, 3) and np.all(np.isfinite(runs["test_error"]))
@@ -61,12 +64,12 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs):
 
 
 @pytest.mark.slow
-def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_runs):
+@SWEEPS
+def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_runs, name, k):
     """``sweep --resume`` on the fused path, from the state a kill after the first loop step's checkpoint
     leaves: every array of ``runs.npz`` equal to the uninterrupted sweep's, bit for bit."""
-    fused, resumed = np.load(mjx_runs / "fused" / "runs.npz"), np.load(mjx_runs / "fused_resumed" / "runs.npz")
-    summary = json.loads((mjx_runs / "fused_resumed" / "summary.json").read_text())
-    k = json.loads((mjx_runs / "fused" / "config.json").read_text())["args"]["batch"]
+    fused, resumed = np.load(mjx_runs / name / "runs.npz"), np.load(mjx_runs / f"{name}_resumed" / "runs.npz")
+    summary = json.loads((mjx_runs / f"{name}_resumed" / "summary.json").read_text())
     assert summary["timing"]["resumed_from"] == 10 + k and summary["timing"]["backend"] == "mjx-fused (jax)"
     assert sorted(fused.files) == sorted(resumed.files)
     for name in fused.files:
