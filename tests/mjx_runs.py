@@ -5,12 +5,12 @@ fused robot world (lppa_jax/world/fused.py) of tests/test_world_fused.py.
 
 Run in its own process so that XLA compiles MJX at optimisation level 2 (the suite compiles at level 0,
 tests/conftest.py, under which one MJX interaction runs for minutes on a CPU; at XLA's default, level 3, it
-runs ≈ 7× faster than at level 2 on the 2-core CPU).  Everything but the last sweep runs at one width, the
-tiny sweep's 2 runs × 1 interaction per step, so that MJX compiles three times for it: the host path's
+runs ≈ 7× slower than at level 2 on the 2-core CPU).  Everything but the K = 2 sweeps runs at one width,
+the tiny sweep's 2 runs × 1 interaction per step, so that MJX compiles three times for it: the host path's
 ``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
 the fused world's standalone function (shared by the fused parity calls and the fused sweep's set-up calls)
-and the fused sweep's scan chunk.  The same sweep with ``--batch 2`` (K = 2 interactions per run per step,
-world calls of R·K = 4 rows) compiles the last two again at width 4.  Writes
+and the fused sweep's scan chunk.  The same sweeps with ``--batch 2`` (K = 2 interactions per run per step,
+world calls of R·K = 4 rows) compile all three again at width 4.  Writes
 
 - OUT_DIR/engines.npz: ten actions through the C engine and through MJX (the plan, each engine's raw
   output, then ``finalize``, so that their reflex flags can be compared too);
@@ -19,7 +19,7 @@ world calls of R·K = 4 rows) compiles the last two again at width 4.  Writes
 - OUT_DIR/fused/: a tiny sweep, ``--backend mjx-fused``, through the command line;
 - OUT_DIR/fused_resumed/: that sweep resumed from its first checkpoint;
 - OUT_DIR/host_runs.npz: the same sweep on the host driver with the host MJX path;
-- OUT_DIR/fused_k2/, OUT_DIR/fused_k2_resumed/: the tiny sweep at ``--batch 2``, and resumed;
+- OUT_DIR/fused_k2/, OUT_DIR/fused_k2_resumed/, OUT_DIR/host_runs_k2.npz: the same three at ``--batch 2``;
 - OUT_DIR/timing.json.
 """
 import json
@@ -43,7 +43,7 @@ from lppa_jax.world.fused import robot_world  # noqa: E402
 from test_world_apparatus import BRIEF_CONTACT_ACTION  # noqa: E402
 from test_world_engines import aligned_actions  # noqa: E402
 
-WIDTH = 2    # interactions per world call everywhere below but the K = 2 sweep: the tiny sweep's R·K (2 runs, K = 1)
+WIDTH = 2    # interactions per world call everywhere below but the K = 2 sweeps: the tiny sweep's R·K (2 runs, K = 1)
 
 
 def tiny_sweep(k):
@@ -81,8 +81,8 @@ def fused_rows(a):   # the fused sweep's set-up call itself: its compiled execut
     return call_world(world, jax.random.key(0), 0, a)
 
 
-def host_rows(a):   # the host MJX path at WIDTH (it compiles MJX once per call width)
-    return in_chunks(lambda x: execute(x, backend="mjx", config=DEFAULT), WIDTH, a)
+def host_rows(a, width=WIDTH):   # the host MJX path in calls of `width` rows (it compiles MJX once per width)
+    return in_chunks(lambda x: execute(x, backend="mjx", config=DEFAULT), width, a)
 
 
 # A grasp (palm aligned, open hand), a push (pre-closed hand) and an action the IK cannot reach (the first
@@ -143,18 +143,23 @@ def fused_sweep_and_resume(name, k):
     assert code == 0, f"sweep --resume of the fused sweep at --batch {k} exited {code}"
 
 
-fused_sweep_and_resume("fused", 1)
-# The same sweep on the host driver with the host MJX path, in calls of WIDTH (rows are independent; the host
-# path compiles MJX once per call width, and WIDTH is compiled above).
-args, _ = sweep.resolve_args([*tiny_sweep(1), "--backend", "mjx"])
-cfg = sweep.make_config(args, sweep.validate(args))
-result = timed("host driver, host MJX", lambda: experiment.run_experiment(cfg, host_rows, report=lambda line: None))
-assert cfg.n_runs * cfg.batch == WIDTH
-np.savez(os.path.join(out_dir, "host_runs.npz"), **experiment.run_arrays(result))
-# K > 1 on the fused path: the loop asks K = 2 interactions per run from one learning-progress snapshot and
-# tells them in order, in one world call of R·K = 4 rows (the K > 1 driver is the pure driver's code, also
-# tested on the toy world, where the scan and host paths are equal at K = 4).
-fused_sweep_and_resume("fused_k2", 2)
+def host_sweep(name, k):
+    """The same sweep on the host driver with the host MJX path, in calls of R·K rows (rows are independent),
+    into OUT_DIR/name.npz."""
+    args, _ = sweep.resolve_args([*tiny_sweep(k), "--backend", "mjx"])
+    cfg = sweep.make_config(args, sweep.validate(args))
+    width = cfg.n_runs * cfg.batch
+    result = timed(f"host driver, host MJX, --batch {k}", lambda: experiment.run_experiment(
+        cfg, lambda a: host_rows(a, width), report=lambda line: None))
+    np.savez(os.path.join(out_dir, f"{name}.npz"), **experiment.run_arrays(result))
+
+
+# K = 1 (the thesis's loop) at WIDTH, whose three MJX programs are compiled above; then K = 2: the loop asks
+# 2 interactions per run from one learning-progress snapshot and tells them in order, in one world call of
+# R·K = 4 rows, which compiles the fused world, its scan chunk and the host path's MJX again at width 4.
+for k, suffix in ((1, ""), (2, "_k2")):
+    fused_sweep_and_resume("fused" + suffix, k)
+    host_sweep("host_runs" + suffix, k)
 with open(os.path.join(out_dir, "timing.json"), "w") as f:
     json.dump(timing, f, indent=1)
 print(json.dumps(timing, indent=1))

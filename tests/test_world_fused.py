@@ -77,10 +77,13 @@ def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_
 
 
 @pytest.mark.slow
-def test_fused_sweep_makes_the_host_paths_decisions(mjx_runs):
-    """The same sweep on the host driver with the host MJX path (same keys, same width): the same bootstrap,
-    regions, actions, categories and learner decisions; floats to float precision."""
-    fused, host = np.load(mjx_runs / "fused" / "runs.npz"), np.load(mjx_runs / "host_runs.npz")
+@SWEEPS
+def test_fused_sweep_makes_the_host_paths_decisions(mjx_runs, name, k):
+    """The same sweep on the host driver with the host MJX path (same keys, same width R·K): the same
+    bootstrap, regions, actions, categories and learner decisions; floats to float precision."""
+    host_name = "host_runs" + name.removeprefix("fused")
+    fused, host = np.load(mjx_runs / name / "runs.npz"), np.load(mjx_runs / f"{host_name}.npz")
+    assert host["step_t"].tolist() == fused["step_t"].tolist() == list(range(10, 10 + 2 * k))
     assert sorted(fused.files) == sorted(host.files)
     for name in fused.files:
         a, b = fused[name], host[name]
