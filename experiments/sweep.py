@@ -463,6 +463,15 @@ def make_world(args, cfg=None):
     return (lambda actions: execute(actions, backend=backend, config=config)), device, backend
 
 
+def mjx_on_cpu_note(backend: str, device: str) -> str | None:
+    """The line a robot sweep prints when it runs MJX on a CPU, where the C engine is the fast engine."""
+    if backend.startswith("mjx") and device.startswith("cpu"):
+        return ("note: MJX on a CPU runs ≈ 25× slower than the C engine (--backend mujoco, or auto). If you want "
+                "MJX here, XLA_FLAGS=--xla_backend_optimization_level=2 ran it ≈ 7× faster than XLA's default on a "
+                "2-core CPU (docs/PERFORMANCE.md, \"MJX on a CPU\")")
+    return None
+
+
 def _fmt(x, spec=".3f"):
     return "n/a" if x is None else format(x, spec)
 
@@ -519,6 +528,10 @@ def main(argv: list[str] | None = None) -> int:
 
     from lppa_jax import experiment
     from lppa_jax.checkpoint import NoCheckpointError
+
+    note = mjx_on_cpu_note(backend, device)
+    if note:
+        print(note, file=sys.stderr)
 
     ckpt_dir = os.path.join(out, "checkpoints")
     if resume is None:

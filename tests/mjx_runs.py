@@ -22,6 +22,8 @@ world calls of R·K = 4 rows) compile all three again at width 4.  Writes
 - OUT_DIR/fused_k2/, OUT_DIR/fused_k2_resumed/, OUT_DIR/host_runs_k2.npz: the same three at ``--batch 2``;
 - OUT_DIR/timing.json.
 """
+import contextlib
+import io
 import json
 import os
 import shutil
@@ -127,9 +129,13 @@ def fused_sweep_and_resume(name, k):
     outputs gone), resumed through the command line.  The resume runs the second loop step with the same
     compiled scan chunk (the run's compilation cache) and must end where the sweep ended."""
     fused_dir, resumed_dir = os.path.join(out_dir, name), os.path.join(out_dir, name + "_resumed")
-    code = timed(f"sweep --backend mjx-fused --batch {k}",
-                 lambda: sweep.main([*tiny_sweep(k), "--backend", "mjx-fused", "--out", fused_dir]))
-    assert code == 0, f"sweep --backend mjx-fused --batch {k} exited {code}"
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr):   # kept in OUT_DIR/name/stderr.txt (the note on MJX on a CPU)
+        code = timed(f"sweep --backend mjx-fused --batch {k}",
+                     lambda: sweep.main([*tiny_sweep(k), "--backend", "mjx-fused", "--out", fused_dir]))
+    assert code == 0, f"sweep --backend mjx-fused --batch {k} exited {code}: {stderr.getvalue()[-2000:]}"
+    with open(os.path.join(fused_dir, "stderr.txt"), "w") as f:
+        f.write(stderr.getvalue())
     shutil.copytree(fused_dir, resumed_dir)
     ckpt = os.path.join(resumed_dir, "checkpoints")
     steps = sorted(int(n) for n in os.listdir(ckpt) if n.isdigit())

@@ -54,6 +54,7 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, name, k):
     assert summary["timing"]["backend"] == "mjx-fused (jax)"
     phases = summary["timing"]["phases"]
     assert "loop/scan chunk" in phases and "loop/world" not in phases
+    assert (out / "stderr.txt").read_text().count("note: MJX on a CPU runs ≈ 25× slower than the C engine") == 1
     args = json.loads((out / "config.json").read_text())["args"]
     assert args["backend"] == "mjx-fused" and args["batch"] == k
     runs = np.load(out / "runs.npz")
@@ -150,6 +151,16 @@ def test_the_fused_world_is_built_for_the_loops_width():
     world, _, backend = sweep.make_world(args, cfg)
     assert isinstance(world, JaxWorld) and backend == "mjx-fused (jax)"
     assert cfg.n_runs == 4 and cfg.batch == 3 and world.setup_width == 12
+
+
+def test_mjx_on_a_cpu_gets_one_note_pointing_to_the_c_engine():
+    from experiments.sweep import mjx_on_cpu_note
+
+    for backend in ("mjx", "mjx-fused (jax)"):
+        note = mjx_on_cpu_note(backend, "cpu:cpu")
+        assert "--backend mujoco" in note and "--xla_backend_optimization_level=2" in note and "\n" not in note
+    assert mjx_on_cpu_note("mjx-fused (jax)", "gpu:NVIDIA H100 80GB HBM3") is None
+    assert mjx_on_cpu_note("mujoco", "cpu:cpu") is None and mjx_on_cpu_note("auto", "cpu:cpu") is None
 
 
 def test_backend_choice_and_help():
