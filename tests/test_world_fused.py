@@ -41,15 +41,15 @@ def test_a_diverged_fused_interaction_is_flagged_never_averaged_in(mjx_runs):
     assert np.isfinite(r["fused_lifted"][3])
 
 
-SWEEPS = pytest.mark.parametrize("name, k", [("fused", 1), ("fused_k2", 2)])   # tests/mjx_runs.py's two
+SWEEPS = pytest.mark.parametrize("suffix, k", [("", 1), ("_k2", 2)])   # tests/mjx_runs.py's two: fused{suffix}/, …
 
 
 @pytest.mark.slow
 @SWEEPS
-def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, name, k):
+def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, suffix, k):
     """``sweep --world robot --backend mjx-fused [--batch 2]`` end to end: the loop is one jitted scan chunk
     (no host world phase), every output written, K interactions per run per loop step."""
-    out = mjx_runs / name
+    out = mjx_runs / f"fused{suffix}"
     summary = json.loads((out / "summary.json").read_text())
     assert summary["timing"]["backend"] == "mjx-fused (jax)"
     phases = summary["timing"]["phases"]
@@ -66,11 +66,12 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, name, k):
 
 @pytest.mark.slow
 @SWEEPS
-def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_runs, name, k):
+def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_runs, suffix, k):
     """``sweep --resume`` on the fused path, from the state a kill after the first loop step's checkpoint
     leaves: every array of ``runs.npz`` equal to the uninterrupted sweep's, bit for bit."""
-    fused, resumed = np.load(mjx_runs / name / "runs.npz"), np.load(mjx_runs / f"{name}_resumed" / "runs.npz")
-    summary = json.loads((mjx_runs / f"{name}_resumed" / "summary.json").read_text())
+    fused = np.load(mjx_runs / f"fused{suffix}" / "runs.npz")
+    resumed = np.load(mjx_runs / f"fused{suffix}_resumed" / "runs.npz")
+    summary = json.loads((mjx_runs / f"fused{suffix}_resumed" / "summary.json").read_text())
     assert summary["timing"]["resumed_from"] == 10 + k and summary["timing"]["backend"] == "mjx-fused (jax)"
     assert sorted(fused.files) == sorted(resumed.files)
     for name in fused.files:
@@ -79,11 +80,10 @@ def test_fused_sweep_resumed_from_its_first_checkpoint_ends_bit_identically(mjx_
 
 @pytest.mark.slow
 @SWEEPS
-def test_fused_sweep_makes_the_host_paths_decisions(mjx_runs, name, k):
+def test_fused_sweep_makes_the_host_paths_decisions(mjx_runs, suffix, k):
     """The same sweep on the host driver with the host MJX path (same keys, same width R·K): the same
     bootstrap, regions, actions, categories and learner decisions; floats to float precision."""
-    host_name = "host_runs" + name.removeprefix("fused")
-    fused, host = np.load(mjx_runs / name / "runs.npz"), np.load(mjx_runs / f"{host_name}.npz")
+    fused, host = np.load(mjx_runs / f"fused{suffix}" / "runs.npz"), np.load(mjx_runs / f"host_runs{suffix}.npz")
     assert host["step_t"].tolist() == fused["step_t"].tolist() == list(range(10, 10 + 2 * k))
     assert sorted(fused.files) == sorted(host.files)
     for name in fused.files:
