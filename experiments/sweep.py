@@ -51,7 +51,9 @@ OPTIONS: dict[str, tuple] = {
     "world": ("robot", str, "robot (UR10 + gripper simulation, §7; the reference world, calibrated to the thesis's "
                             "grasp : push), robot-literal (θ uniform as §7.2 draws it), robot-datasheet (datasheet "
                             "values, uncalibrated), robot-between (θ concentration 0.6, grasp share between "
-                            "literal and robot), or toy (analytic stand-in, pure JAX)"),
+                            "literal and robot), toy (analytic stand-in, pure JAX), or control (the positive "
+                            "control: an analytic world with the effect structure the thesis reports, built so that "
+                            "LPPA's narrative is the expected behaviour; pure JAX, a test world)"),
     "backend": ("auto", str, "physics engine of the robot world (SPEC §10): mujoco (the C engine on host threads), "
                              "mjx (MJX, called from the host every loop step), mjx-fused (MJX inside the jitted loop: "
                              "plan, rollout and outcome in one program, no host round trip; docs/DESIGN.md), or auto "
@@ -72,7 +74,8 @@ OPTIONS: dict[str, tuple] = {
                                 "steps (faster; docs/design/hand_model.md, 'Warm start')"),
     "grid": (None, str, "hyper-parameter grid as one more run axis, e.g. \"epsilon=0.05,0.1,0.2 tau=5,10\": the "
                         "Cartesian product of the listed values of learner parameters (those with a flag of their "
-                        "own below); runs = seeds × points × strategies"),
+                        "own below); groups separated by ';' are concatenated (\"boot_weight=1; gamma_clock=1\": "
+                        "two points); runs = seeds × points × strategies"),
     "batch": (1, int, "interactions per run per loop step, proposed from one learning-progress snapshot and "
                       "simulated together (wider physics); 1 is the thesis's exact one-at-a-time loop; must divide "
                       "--chunk and --hand-interval"),
@@ -141,7 +144,8 @@ def _peer_options() -> tuple[dict[str, tuple], dict[str, tuple[str, str]]]:
 PEER_OPTIONS, PEER_FIELDS = _peer_options()
 OPTIONS.update(PEER_OPTIONS)
 ROBOT_WORLDS = ("robot", "robot-literal", "robot-datasheet", "robot-between")   # = lppa_jax.world.WORLDS (no jax import here)
-CHOICES = {"world": ROBOT_WORLDS + ("toy",), "backend": ("auto", "mjx", "mjx-fused", "mujoco"), "hand_models": ("family", "leaf"),
+PURE_WORLDS = ("toy", "control")   # analytic, pure JAX: lppa_jax.toy_world, lppa_jax.control_world
+CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mjx-fused", "mujoco"), "hand_models": ("family", "leaf"),
            "alpgmm_criterion": ("aic", "bic")}
 
 
@@ -271,8 +275,8 @@ def machine_memory() -> int | None:
 def validate(args) -> list[str]:
     """Every value, before anything compiles: the command line's own rules, then ExperimentConfig.validate
     (with this machine's memory) in flag words; returns the strategy list."""
-    if args.world == "toy" and args.backend != "auto":
-        raise UsageError(f"--backend {args.backend} applies to the robot worlds only (--world toy is pure JAX)")
+    if args.world in PURE_WORLDS and args.backend != "auto":
+        raise UsageError(f"--backend {args.backend} applies to the robot worlds only (--world {args.world} is pure JAX)")
     if args.hand_interval < 0:
         raise UsageError(f"--hand-interval {args.hand_interval} must be ≥ 0 (0: no hand models)")
     if args.hand_warm_steps < 0:
@@ -383,11 +387,27 @@ GRID_FLOATS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is f
 
 
 def parse_grid(text: str | None) -> tuple:
-    """"name=v1,v2 name2=w1" → the Cartesian product as ((("name", v1), ("name2", w1)), ...)."""
-    import itertools
-
+    """"name=v1,v2 name2=w1" → the Cartesian product as ((("name", v1), ("name2", w1)), ...); groups
+    separated by ';' are concatenated in order ("a=1; b=2,3" → three points); a point given twice is refused."""
     if not text:
         return ()
+    points = []
+    for group in text.split(";"):
+        if not group.strip():
+            raise UsageError(f"--grid: an empty group in {text!r} (groups are separated by ';')")
+        points.extend(_grid_product(group))
+    seen = set()
+    for point in points:
+        key = tuple(sorted(point))
+        if key in seen:
+            raise UsageError(f"--grid: the point {', '.join(f'{n}={v}' for n, v in point)} is given twice")
+        seen.add(key)
+    return tuple(points)
+
+
+def _grid_product(text: str) -> list:
+    import itertools
+
     axes = []
     for part in text.split():
         name, sep, values = part.partition("=")
@@ -403,7 +423,7 @@ def parse_grid(text: str | None) -> tuple:
             kind = "integers" if name in GRID_INTS else "numbers"
             raise UsageError(f"--grid: values of {name} must be {kind} (got {values!r})") from None
         axes.append((name, vals))
-    return tuple(tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes]))
+    return [tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes])]
 
 
 def make_config(args, strategies):
@@ -412,12 +432,14 @@ def make_config(args, strategies):
     from lppa_jax import experiment
     from lppa_jax.hand_model import HandModelConfig
     from lppa_jax.learner import LearnerConfig
+    from lppa_jax.control_world import CONTROL_DEFAULT
     from lppa_jax.toy_world import TOY_DEFAULT
     from lppa_jax.world import WORLDS
 
     given = {name: getattr(args, name, None) for name in PARAM_OPTIONS}
     params = LearnerParams(**{name: value for name, value in given.items() if value is not None})
-    world = TOY_DEFAULT.world if args.world == "toy" else WORLDS[args.world]   # the action distribution
+    pure = {"toy": TOY_DEFAULT.world, "control": CONTROL_DEFAULT.world}
+    world = pure[args.world] if args.world in pure else WORLDS[args.world]   # the action distribution
     hand = None
     if args.hand_interval > 0:
         warm = args.hand_warm_steps > 0
@@ -444,11 +466,13 @@ def make_world(args, cfg=None):
     loop's width, R·K interactions per call (``cfg``; 1 without one), so the pure driver scans over it."""
     import jax
 
-    from lppa_jax import experiment, toy_world
+    from lppa_jax import control_world, experiment, toy_world
 
     device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind}"
     if args.world == "toy":
         return experiment.JaxWorld(toy_world.execute), device, "toy (pure JAX)"
+    if args.world == "control":
+        return experiment.JaxWorld(control_world.execute), device, "control (pure JAX)"
     try:
         from lppa_jax.world import WORLDS, execute  # the robot world (written separately)
     except ImportError as err:

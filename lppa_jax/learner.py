@@ -38,6 +38,11 @@ from lppa_jax.splitting import (N_CUTS, SplitLog, apply_split, choose_cut, empty
                                 split_candidates)
 from lppa_jax.world.config import DEFAULT, WorldConfig
 
+# The γ clock (LearnerParams.gamma_clock) and the in-box sampling (LearnerParams.sampling): see
+# docs/design/learner.md, "Open readings".
+VISIT_CLOCK, INTERACTION_CLOCK = 0, 1
+ACTION_UNIFORM, LATENT_UNIFORM = 0, 1
+
 # Samples a child must own for its 7-parameter local linear fit to count (10 per parameter; see design).
 MIN_CHILD = 10 * fm.N_PARAMS
 # Split when more than this many interactions were sampled from a region (§6.4; see docs/design/learner.md).
@@ -92,6 +97,16 @@ class LearnerParams:
     split_threshold: jax.Array = SPLIT_THRESHOLD   # split when interactions sampled from a region exceed this
     min_child: jax.Array = MIN_CHILD               # degenerate-child guard
     strategy: jax.Array = strategies.LPPA          # strategies.LPPA / RANDOM / VARIANCE / RIAC / ALPGMM
+    # The readings of what §6.2–§6.4 leave open (docs/design/learner.md, "Open readings"); the defaults are
+    # the pre-registered reading.  Each is traced, so a --grid over them is one vmapped sweep.
+    boot_weight: jax.Array = 1.0   # weight of the bootstrap interactions in a region's forward model and its
+                                   # split scoring: 1 fitted on them, 0 on the loop's own interactions only,
+                                   # between: a weak prior that the loop's interactions outweigh
+    gamma_clock: jax.Array = VISIT_CLOCK   # γ_i indexed by the region's own visits, or by every interaction
+                                           # (INTERACTION_CLOCK: an unvisited region repeats its last value)
+    lp_partial: jax.Array = 0      # LP of a history shorter than τ + ω + 1: 0 (0), or over what exists (1)
+    sampling: jax.Array = ACTION_UNIFORM   # an action in a box: uniform actions whose latent image falls in it,
+                                           # or LATENT_UNIFORM: the candidate nearest a uniform point of the box
 
     def resolve(self, config: LearnerConfig) -> "LearnerParams":
         """The tolerances left None set by the object-size rule of ``config.world`` (effects.object_units)."""
@@ -100,7 +115,7 @@ class LearnerParams:
                                    rot_tol=units.tilt if self.rot_tol is None else self.rot_tol)
 
     def as_arrays(self) -> "LearnerParams":
-        ints = {"tau", "omega", "split_threshold", "min_child", "strategy"}
+        ints = {"tau", "omega", "split_threshold", "min_child", "strategy", "gamma_clock", "lp_partial", "sampling"}
         return LearnerParams(**{f.name: jnp.asarray(getattr(self, f.name), jnp.int32 if f.name in ints else jnp.float32)
                                 for f in dataclasses.fields(self)})
 
@@ -125,6 +140,12 @@ class LearnerParams:
             ("split_threshold", np.all(v["split_threshold"] >= 2 * v["min_child"]), "≥ 2 · min_child"),
             ("split_threshold", np.all(v["split_threshold"] < config.capacity), f"< capacity={config.capacity}"),
             ("strategy", np.all(np.isin(v["strategy"], allowed)), f"one of {named}{peers_note}"),
+            ("boot_weight", np.all((v["boot_weight"] >= 0) & (v["boot_weight"] <= 1)), "in [0, 1]"),
+            ("gamma_clock", np.all(np.isin(v["gamma_clock"], [VISIT_CLOCK, INTERACTION_CLOCK])),
+             "0 (per visit) or 1 (per interaction)"),
+            ("lp_partial", np.all(np.isin(v["lp_partial"], [0, 1])), "0 or 1"),
+            ("sampling", np.all(np.isin(v["sampling"], [ACTION_UNIFORM, LATENT_UNIFORM])),
+             "0 (action-uniform) or 1 (latent-uniform)"),
         ]
         for name, ok, allowed in checks:
             if not ok:
@@ -229,11 +250,19 @@ def region_data(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.
     return rows, idx >= 0, effects.learner_effect(state.memory.effect[rows])
 
 
+def region_weights(state: LearnerState, rows: jax.Array, mask: jax.Array) -> jax.Array:
+    """(C,) float32 weight of each owned interaction in the region's model: 1 for the loop's own (scored)
+    interactions, ``params.boot_weight`` for the bootstrap's, 0 outside ``mask``."""
+    w = jnp.where(state.memory.scored[rows], 1.0, state.params.boot_weight)
+    return jnp.where(mask, w, 0.0).astype(jnp.float32)
+
+
 def region_model(state: LearnerState, region: jax.Array) -> fm.LinearModel:
-    """Ridge model of one region, fitted on the interactions it owns (targets: learner effects)."""
+    """Ridge model of one region, fitted on the interactions it owns (targets: learner effects), the
+    bootstrap's weighted by ``params.boot_weight``."""
     rows, mask, target = region_data(state, region)
     design = fm.design_matrix(state.memory.actions[rows], state.scaler)
-    return fm.fit(design, target, mask, state.params.ridge)
+    return fm.fit(design, target, region_weights(state, rows, mask), state.params.ridge)
 
 
 def predict(state: LearnerState, action: jax.Array, region: jax.Array) -> jax.Array:
@@ -241,12 +270,34 @@ def predict(state: LearnerState, action: jax.Array, region: jax.Array) -> jax.Ar
     return fm.predict(region_model(state, region), fm.design_matrix(action, state.scaler))
 
 
+def gamma_histories(state: LearnerState) -> tuple[jax.Array, jax.Array]:
+    """(values (R, G), count (R,)): every slot's γ history, newest last, right-aligned, under the run's
+    ``params.gamma_clock``.
+
+    Per visit (the default): the correctness of the interactions scored in the region, in order.  Per
+    interaction: one entry per memory row t − G … t − 1 (t = ``state.t``), the correctness of the region's
+    latest scored interaction at or before that row (a region not visited at a row repeats its last value;
+    rows before its first visit do not count).  Both come from the same index buffer (``Regions.gamma``),
+    which holds at least the τ + ω + 1 newest visits either clock needs."""
+    idx = state.regions.gamma                                                   # (R, G) memory rows, −1 empty
+    correct = jnp.where(idx >= 0, state.memory.correct[jnp.maximum(idx, 0)], False)
+    visit_values, visit_count = correct.astype(jnp.float32), jnp.sum(idx >= 0, axis=-1)
+    g = idx.shape[-1]
+    rows = state.t - g + jnp.arange(g, dtype=jnp.int32)                          # (G,) oldest … newest row
+    latest = jax.vmap(lambda buf: jnp.searchsorted(buf, rows, side="right") - 1)(idx)   # (R, G)
+    at = jnp.maximum(latest, 0)
+    held = (latest >= 0) & (jnp.take_along_axis(idx, at, axis=-1) >= 0)
+    clock_values = jnp.where(held, jnp.take_along_axis(correct, at, axis=-1), False).astype(jnp.float32)
+    clock_count = jnp.sum(held, axis=-1)
+    per_interaction = state.params.gamma_clock == INTERACTION_CLOCK
+    return (jnp.where(per_interaction, clock_values, visit_values),
+            jnp.where(per_interaction, clock_count, visit_count))
+
+
 def region_lp(state: LearnerState) -> jax.Array:
     """(R,) learning progress of every slot (0 for slots that are not leaves or have short histories)."""
-    idx = state.regions.gamma
-    values = jnp.where(idx >= 0, state.memory.correct[jnp.maximum(idx, 0)], False).astype(jnp.float32)
-    count = jnp.sum(idx >= 0, axis=-1)
-    lp = progress.learning_progress(values, state.params.tau, state.params.omega, count)
+    values, count = gamma_histories(state)
+    lp = progress.learning_progress(values, state.params.tau, state.params.omega, count, state.params.lp_partial)
     return jnp.where(state.regions.leaf, lp, 0.0)
 
 
@@ -286,7 +337,8 @@ def ask(key: jax.Array, state: LearnerState) -> tuple[jax.Array, jax.Array]:
     key_region, key_action = jax.random.split(key)
     region = choose_region(state, key_region)
     action, _ = sample_in_box(key_action, state.regions.lo[region], state.regions.hi[region], state.latent_map,
-                              state.config.world, state.config.sample_attempts)
+                              state.config.world, state.config.sample_attempts,
+                              latent_uniform=state.params.sampling == LATENT_UNIFORM)
     for peer, ask_peer, strategy in ((state.riac, peers.ask_riac, strategies.RIAC),
                                      (state.alpgmm, peers.ask_alpgmm, strategies.ALPGMM)):
         if peer is not None:            # static: only in sweeps that include this peer
@@ -352,7 +404,7 @@ def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.A
     dims, values = split_candidates(key, state.regions.lo[region], state.regions.hi[region], state.config.n_cuts)
     scores = score_candidates(dims, values, state.memory.latent[rows],
                               fm.design_matrix(state.memory.actions[rows], state.scaler),
-                              target, mask, state.params.pos_tol, state.params.rot_tol,
+                              target, region_weights(state, rows, mask), state.params.pos_tol, state.params.rot_tol,
                               state.params.ridge, units(state))
     best, ok = choose_cut(scores, state.params.min_child, strategies.splits_by_variance(state.params.strategy))
     if state.riac is not None:          # static: R-IAC cuts where the children's interests differ most

@@ -6,7 +6,14 @@
 γ_i is indexed by the region's own visits: the history of region i is the sequence of correctness values
 (1 correct, 0 wrong) of the interactions it owns, newest last.  Histories are kept in fixed-length buffers
 (static length L) with the valid values right-aligned, so τ and ω are ordinary (traced) numbers and can be
-vmapped in sweeps.  A history shorter than τ + ω + 1 values has LP 0 (SPEC §5.3).
+vmapped in sweeps.
+
+The thesis does not say what LP is while a history is shorter than τ + ω + 1 values (docs/design/learner.md,
+"Open readings"); ``available`` (traced) chooses between its two readings:
+
+* ``available = 0`` (the default): LP is 0 until τ + ω + 1 values exist;
+* ``available = 1``: both means are taken over the values that exist (the newest min(n, ω + 1), and those
+  aged τ … τ + ω), and LP is their difference as soon as one value is τ or more steps old (n ≥ τ + 1).
 """
 from __future__ import annotations
 
@@ -22,6 +29,7 @@ def learning_progress(
     tau: jax.Array | int = TAU,
     omega: jax.Array | int = OMEGA,
     count: jax.Array | int | None = None,
+    available: jax.Array | int = 0,
 ) -> jax.Array:
     """LP at the newest step of each history (eq. 6.1).
 
@@ -30,7 +38,9 @@ def learning_progress(
         anything, NaN included: they are masked with ``where``, never multiplied.
     tau, omega: scalars or arrays broadcastable to the batch shape; may be traced.
     count: (...,) number of valid trailing entries.
-    Returns (...,) float32; 0 where fewer than τ + ω + 1 values are available (or L is too short).
+    available: 0: LP is 0 where fewer than τ + ω + 1 values exist (or L is too short); 1: means over the
+        values that exist, LP 0 only where fewer than τ + 1 exist.  Scalar or batch-shaped; may be traced.
+    Returns (...,) float32.
     """
     gamma = jnp.asarray(gamma, jnp.float32)
     length = gamma.shape[-1]
@@ -46,4 +56,12 @@ def learning_progress(
     mean_before = jnp.sum(jnp.where(previous, gamma, 0.0), axis=-1)
     lp = (mean_now - mean_before) / (omega[..., 0] + 1).astype(jnp.float32)
     enough = count >= tau[..., 0] + omega[..., 0] + 1
-    return jnp.where(enough, lp, 0.0)
+    full = jnp.where(enough, lp, 0.0)
+    # the 'available' reading: the same windows restricted to the entries that exist
+    exists = age < count[..., None]
+    n_now = jnp.sum(current & exists, axis=-1)
+    n_before = jnp.sum(previous & exists, axis=-1)
+    avg_now = jnp.sum(jnp.where(current & exists, gamma, 0.0), axis=-1) / jnp.maximum(n_now, 1).astype(jnp.float32)
+    avg_before = jnp.sum(jnp.where(previous & exists, gamma, 0.0), axis=-1) / jnp.maximum(n_before, 1).astype(jnp.float32)
+    partial = jnp.where(n_before >= 1, avg_now - avg_before, 0.0)
+    return jnp.where(jnp.asarray(available, jnp.int32) == 1, partial, full)

@@ -159,21 +159,28 @@ def subtree(regions: Regions, node: jax.Array) -> jax.Array:
 # sampling
 
 def sample_in_box(
-    key: jax.Array, lo: jax.Array, hi: jax.Array, latent_map: LatentMap, world: WorldConfig, attempts: int
+    key: jax.Array, lo: jax.Array, hi: jax.Array, latent_map: LatentMap, world: WorldConfig, attempts: int,
+    latent_uniform: jax.Array | bool = False,
 ) -> tuple[jax.Array, jax.Array]:
-    """One action (5,) from the uniform action distribution conditioned on its latent image lying in the
-    box [lo, hi] (§6.3, SPEC §4): vectorised rejection sampling with a static number of attempts.
+    """One action (5,) drawn for the box [lo, hi] (§6.1.2 "direct parameter sampling from the desired
+    region"; SPEC §4), from ``attempts`` candidates of the uniform action distribution drawn at once.
 
-    All ``attempts`` candidates are drawn at once; the first inside the box is returned.  If none is
-    inside (a tiny box), the candidate whose latent image is nearest the box is returned instead and the
-    second output is False: sampling never stalls, and the action still belongs to the region it was
-    drawn for (the learner counts these fallbacks).
+    ``latent_uniform`` False (the default reading): the uniform action distribution conditioned on its
+    latent image lying in the box — the first candidate inside is returned (rejection sampling).
+    ``latent_uniform`` True (traced; docs/design/learner.md, "Open readings"): the box's latent point is
+    drawn first, uniformly in the box, and the candidate inside the box whose latent image is nearest to it
+    is returned — latent points spread evenly over the box instead of following the action density.
+    If no candidate is inside (a tiny box), the candidate whose latent image is nearest the box is
+    returned instead and the second output is False: sampling never stalls, and the action still belongs
+    to the region it was drawn for (the learner counts these fallbacks).
     """
     candidates = sample_actions(key, attempts, world)
     z = to_latent(latent_map, candidates)
     dist = box_distance(z, lo[None], hi[None])
     inside = dist <= 0.0
-    first = jnp.argmax(inside)
+    target = lo + jax.random.uniform(jax.random.fold_in(key, 1), lo.shape) * (hi - lo)
+    closest = jnp.argmin(jnp.where(inside, jnp.sum((z - target[None]) ** 2, axis=-1), jnp.inf))
+    first = jnp.where(jnp.asarray(latent_uniform, bool), closest, jnp.argmax(inside))
     nearest = jnp.argmin(dist)
     found = jnp.any(inside)
     return candidates[jnp.where(found, first, nearest)], found

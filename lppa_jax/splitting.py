@@ -65,7 +65,9 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
                      units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
     """Scores of all K candidate cuts in one batched computation.
 
-    dims, values (K,); latent (C, 2), design (C, 7), targets (C, 6), mask (C,) over the parent's rows;
+    dims, values (K,); latent (C, 2), design (C, 7), targets (C, 6), mask (C,) over the parent's rows: bool,
+    or non-negative weights (``learner.region_weights``: the fits and the accuracy are weighted, a row of
+    weight > 0 counts once towards ``n_low`` / ``n_high``);
     targets are learner effects (``effects.learner_effect``), scored with ``effects.is_correct`` against
     the tolerances pos_tol (m) and rot_tol (tilt, rad) and scaled by ``units``.
     The 2K children's Gram matrices are one matrix product of the (K·2, C) child weights with the C
@@ -74,12 +76,15 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
     """
     n_rows, n_par = design.shape
     n_out = targets.shape[-1]
+    weight = jnp.asarray(mask, jnp.float32)                              # (C,) 1.0 where a bool mask is True
+    mask = weight > 0
     x = jnp.where(mask[:, None], design, 0.0)
     y = jnp.where(mask[:, None], targets, 0.0)
     high = latent[:, dims].T >= values[:, None]                          # (K, C)
     w_low = mask[None] & ~high
     w_high = mask[None] & high
-    weights = jnp.concatenate([w_low, w_high], 0).astype(jnp.float32)    # (2K, C)
+    weights = jnp.concatenate([jnp.where(w_low, weight[None], 0.0),
+                               jnp.where(w_high, weight[None], 0.0)], 0)  # (2K, C)
     xx = (x[:, :, None] * x[:, None, :]).reshape(n_rows, n_par * n_par)
     xy = (x[:, :, None] * y[:, None, :]).reshape(n_rows, n_par * n_out)
     penalty = jnp.concatenate([jnp.full((n_par - 1,), 1.0), jnp.full((1,), 1e-4)]) * ridge
@@ -89,21 +94,22 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
     pred_all = jnp.einsum("ci,bie->bce", x, coef)                        # (2K, C, 6)
     k = dims.shape[0]
     pred = jnp.where(high[..., None], pred_all[k:], pred_all[:k])        # (K, C, 6)
-    n = jnp.maximum(jnp.sum(mask), 1).astype(jnp.float32)
+    total = jnp.sum(weight)
+    n = jnp.where(total > 0, total, 1.0)
     correct = effects.is_correct(pred, targets[None], pos_tol, rot_tol) & mask[None]
     sq_err = jnp.sum(effects.scale(pred - targets[None], units) ** 2, axis=-1)
     scaled = effects.scale(y, units)                                     # (C, 6)
 
     def child_sse(w):                                                    # w (K, C) bool
-        wf = w.astype(jnp.float32)
-        cnt = jnp.maximum(jnp.sum(wf, -1), 1.0)
+        wf = jnp.where(w, weight[None], 0.0)
+        cnt = jnp.maximum(jnp.sum(wf, -1), jnp.finfo(jnp.float32).tiny)
         s1 = wf @ scaled                                                 # (K, 6)
         s2 = wf @ jnp.sum(scaled**2, -1)                                 # (K,)
         return s2 - jnp.sum(s1**2, -1) / cnt
 
     return CandidateScores(
-        accuracy=jnp.sum(correct, -1).astype(jnp.float32) / n,
-        error=jnp.sum(jnp.where(mask[None], sq_err, 0.0), -1) / n,
+        accuracy=jnp.sum(jnp.where(correct, weight[None], 0.0), -1) / n,
+        error=jnp.sum(jnp.where(mask[None], weight[None] * sq_err, 0.0), -1) / n,
         variance=(child_sse(w_low) + child_sse(w_high)) / n,
         n_low=jnp.sum(w_low, -1).astype(jnp.int32),
         n_high=jnp.sum(w_high, -1).astype(jnp.int32),

@@ -64,6 +64,10 @@ def gamma_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
     nonzero = np.asarray(result.records.lp_nonzero)[rows]
     out["lp_nonzero_share"] = float(nonzero.mean()) if nonzero.size else None
     out["lp_nonzero_per_seed"] = nonzero.mean(1).tolist() if nonzero.size else []
+    # the sign of the chosen region's LP at selection: how often LP, not a tie-break, made the choice
+    chosen = np.asarray(result.records.lp_chosen)[rows]
+    out["lp_chosen_sign"] = ({"positive": float((chosen > 0).mean()), "zero": float((chosen == 0).mean()),
+                              "negative": float((chosen < 0).mean())} if chosen.size else None)
     params = result.states.params
     out["tolerance"] = {"pos_tol_m": float(np.asarray(params.pos_tol)[rows[0]]),
                         "rot_tol_rad": float(np.asarray(params.rot_tol)[rows[0]])}
@@ -163,7 +167,7 @@ def run_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
         "run_point": result.run_point,
         "eval_t": result.eval_t, "test_error": result.test_error,
         "step_t": result.step_t, "step_region": r.region, "step_family": r.family, "step_lp": r.lp,
-        "step_valid": r.valid, "step_lp_nonzero": r.lp_nonzero,
+        "step_valid": r.valid, "step_lp_nonzero": r.lp_nonzero, "step_lp_chosen": r.lp_chosen,
         "memory_actions": s.memory.actions, "memory_latent": s.memory.latent, "memory_effect": s.memory.effect,
         "memory_valid": s.memory.valid, "memory_scored": s.memory.scored, "memory_correct": s.memory.correct,
         "memory_region": s.memory.region, "memory_family": s.memory.family,

@@ -57,9 +57,10 @@ def _smoothstep(s: jax.Array) -> jax.Array:
     return s * s * (3.0 - 2.0 * s)
 
 
-def _hand_path(action: jax.Array, config: ToyConfig, deflection: jax.Array) -> jax.Array:
-    """(60, 3) tool-point positions: eased straight segments home→approach→centre→final."""
-    points = jnp.concatenate([jnp.asarray(config.home, jnp.float32)[None], task_waypoints(action, config.world)], 0)
+def hand_path(action: jax.Array, home, world: WorldConfig, deflection: jax.Array) -> jax.Array:
+    """(60, 3) tool-point positions: eased straight segments home→approach→centre→final, the last one
+    bowed by ``deflection`` (3,) (the analytic worlds' hand trajectory)."""
+    points = jnp.concatenate([jnp.asarray(home, jnp.float32)[None], task_waypoints(action, world)], 0)
     n_seg = N_WAYPOINTS // 3
     s = _smoothstep((jnp.arange(n_seg, dtype=jnp.float32) + 1.0) / n_seg)  # (20,), ends at 1
     segs = [points[i][None] + s[:, None] * (points[i + 1] - points[i])[None] for i in range(3)]
@@ -108,7 +109,7 @@ def _execute_one(key: jax.Array, action: jax.Array, config: ToyConfig) -> Outcom
     effect = jnp.where(is_grasp, jnp.concatenate([g_pos, g_rot]), jnp.concatenate([p_pos, p_rot]))
     effect = jnp.where(is_miss, 0.0, effect)
     deflection = jnp.where(is_grasp | is_miss, 0.0, 0.01) * jnp.sin(rel) * n3
-    hand = _hand_path(action, config, deflection)
+    hand = hand_path(action, config.home, config.world, deflection)
     contact_at = N_WAYPOINTS // 3 + int(round((N_WAYPOINTS // 3) * (1 - (wcfg.object_radius + 0.01) / wcfg.approach_radius)))
     valid = jax.random.uniform(k_invalid) >= config.invalid_rate
     nan = jnp.float32(jnp.nan)

@@ -172,8 +172,8 @@ class ExperimentConfig:
             # latent map, scaler, params, key data, 4 counters; the run keys; t
             "split logs, keys, counters": R * ((slots // 2) * 7 * 4 + 4 + (12 + 2) * 4 + 12 * 4
                                                + 4 * n_params + 8 + 4 * 4 + 8) + 4,
-            # StepRecord: region, family int32, lp (2,) float32, valid, lp_nonzero bool
-            "records": R * n_steps * (4 + 4 + 8 + 2),
+            # StepRecord: region, family int32, lp (2,) float32, valid, lp_nonzero bool, lp_chosen float32
+            "records": R * n_steps * (4 + 4 + 8 + 2 + 4),
             "test set and errors": self.n_test * (11 * 4 + 1) + R * n_eval * 4,
             # bootstrap.cluster_effects: (n, n, 6) float64 differences and their squares, (n, n) distances,
             # triangle indices and the affinity matrix (one seed at a time)

@@ -38,6 +38,7 @@ class StepRecord:
     lp: jax.Array       # (2,) float32 mean LP of push / grasp leaves at selection time (labels.Family index)
     valid: jax.Array    # bool outcome validity
     lp_nonzero: jax.Array  # bool some leaf's LP was non-zero at selection (else the choice is a random tie-break)
+    lp_chosen: jax.Array   # float32 LP of the region drawn from, at selection (the LP the choice was made on)
 
 
 @struct.dataclass
@@ -150,7 +151,7 @@ def make_state(cfg: ExperimentConfig, learners: LearnerState, run_keys: jax.Arra
     sch = schedule(cfg)
     records = StepRecord(region=np.zeros((R, n_steps), np.int32), family=np.zeros((R, n_steps), np.int32),
                          lp=np.zeros((R, n_steps, 2), np.float32), valid=np.zeros((R, n_steps), bool),
-                         lp_nonzero=np.zeros((R, n_steps), bool))
+                         lp_nonzero=np.zeros((R, n_steps), bool), lp_chosen=np.zeros((R, n_steps), np.float32))
     hand = hand_params = hand_error = None
     if cfg.hand is not None:
         dtype = np.dtype(cfg.hand_dtype)

@@ -36,11 +36,14 @@ def ask_group(states: LearnerState, run_keys: jax.Array, t: jax.Array, k: int):
     def at(tj):
         keys = jax.vmap(lambda key: jax.random.fold_in(key, tj))(run_keys)
         lp = jax.vmap(learner.family_lp)(states)
-        nonzero = jnp.any(jax.vmap(learner.region_lp)(states) != 0.0, axis=-1)
+        region_lp = jax.vmap(learner.region_lp)(states)
+        nonzero = jnp.any(region_lp != 0.0, axis=-1)
         actions, regions = learner.ask_runs(keys, states)
         family = jnp.take_along_axis(states.regions.family, regions[:, None], axis=1)[:, 0]
+        chosen = jnp.take_along_axis(region_lp, regions[:, None], axis=1)[:, 0]
         return actions, regions, StepRecord(region=regions, family=family, lp=lp,
-                                            valid=jnp.zeros_like(regions, bool), lp_nonzero=nonzero)
+                                            valid=jnp.zeros_like(regions, bool), lp_nonzero=nonzero,
+                                            lp_chosen=chosen)
 
     if k == 1:
         return jax.tree.map(lambda x: x[:, None], at(t))
