@@ -143,6 +143,27 @@ def windows(arrays) -> dict:
     return {"b": b, "L": L, "early": (b, b + EARLY_FRAC * L), "late": (b + LATE_FRAC * L, b + L)}
 
 
+# runs.npz keys without a leading run axis (everything else whose first axis has the run count has one)
+NOT_PER_RUN = ("strategy_names", "eval_t", "step_t", "hand_t", "hand_models", "bootstrap_labels",
+               "bootstrap_categories")
+
+
+def point_arrays(arrays, point: int) -> dict:
+    """The runs.npz contents of one grid point's runs alone, as a sweep of that point would write them
+    (``run_point`` all 0), so that every rule judges that point (the multiverse table, issue 30)."""
+    point_of_run = np.asarray(arrays["run_point"]) if "run_point" in arrays else np.zeros(
+        np.asarray(arrays["run_strategy"]).shape, int)
+    rows = np.flatnonzero(point_of_run == point)
+    n_runs = point_of_run.shape[0]
+    out = {}
+    for key in arrays:
+        value = np.asarray(arrays[key])
+        per_run = key not in NOT_PER_RUN and value.ndim >= 1 and value.shape[0] == n_runs
+        out[key] = value[rows] if per_run else value
+    out["run_point"] = np.zeros(rows.size, np.int64)
+    return out
+
+
 def strategy_rows(arrays, name: str) -> np.ndarray:
     """Run rows of strategy ``name``, ordered by seed (of grid point 0 in a hyper-parameter grid sweep)."""
     rs = np.asarray(arrays["run_strategy"])
@@ -391,21 +412,22 @@ RULE_HAND = ("LPPA hand error per seed: (a) relative fall from the first evaluat
              "relative gap |push − grasp| / mean(push, grasp) < 0.25 on a 95 % t-interval")
 
 
-def hand_error_order(summary: dict, arrays: dict | None = None) -> Verdict:
-    """Fig. 9.1: hand error falls earlier / faster for grasp than push; they meet near 3000."""
-    he = summary.get("strategies", {}).get("lppa", {}).get("hand_error", {})
+def _hand_curves(summary: dict, arrays: dict | None, name: str, claim: str, rule: str):
+    """(t, grasp (seeds, P), push (seeds, P), early mask, late mask) of strategy ``name``'s per-seed hand
+    errors, or the inconclusive Verdict saying why they cannot be used."""
+    he = summary.get("strategies", {}).get(name, {}).get("hand_error", {})
     t = np.asarray(he.get("t", []), float)
     g = he.get("per_seed_grasp") or []
     p = he.get("per_seed_push") or []
     if t.size < 2 or not g or not p:
-        return _inconclusive("9.1", "hand error not recorded in summary.json (strategies.lppa.hand_error is empty)",
-                             RULE_HAND)
+        return _inconclusive(claim, f"hand error not recorded in summary.json (strategies.{name}.hand_error is "
+                                    "empty)", rule)
     conv = lambda rows: np.array([[np.nan if x is None else x for x in r] for r in rows], float)  # noqa: E731
     g, p = conv(g), conv(p)
     if not np.isfinite(g).any() or not np.isfinite(p).any():
         missing = "grasp" if not np.isfinite(g).any() else "push"
-        return _inconclusive("9.1", f"no seed has a {missing}-family hand error (no {missing} region to train on)",
-                             RULE_HAND)
+        return _inconclusive(claim, f"no seed has a {missing}-family hand error (no {missing} region to train on)",
+                             rule)
     if arrays is not None and "step_t" in arrays:
         w = windows(arrays)
     else:
@@ -416,11 +438,25 @@ def hand_error_order(summary: dict, arrays: dict | None = None) -> Verdict:
     if not early.any():
         early = np.zeros_like(t, bool)
         early[1] = True
-    late = t >= w["late"][0]
+    return t, g, p, early, t >= w["late"][0]
+
+
+def _relative_fall(curve: np.ndarray, early: np.ndarray) -> np.ndarray:
+    """Per seed: (error at the first point − mean error over ``early``) / error at the first point."""
     with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)   # a seed without a family: all-NaN row → NaN, dropped
-        fall_g = (g[:, 0] - np.nanmean(g[:, early], axis=1)) / g[:, 0]
-        fall_p = (p[:, 0] - np.nanmean(p[:, early], axis=1)) / p[:, 0]
+        return (curve[:, 0] - np.nanmean(curve[:, early], axis=1)) / curve[:, 0]
+
+
+def hand_error_order(summary: dict, arrays: dict | None = None) -> Verdict:
+    """Fig. 9.1: hand error falls earlier / faster for grasp than push; they meet near 3000."""
+    curves = _hand_curves(summary, arrays, "lppa", "9.1", RULE_HAND)
+    if isinstance(curves, Verdict):
+        return curves
+    t, g, p, early, late = curves
+    fall_g, fall_p = _relative_fall(g, early), _relative_fall(p, early)
+    with np.errstate(invalid="ignore", divide="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
         gap = np.nanmean(np.abs(p[:, late] - g[:, late]) / (0.5 * (p[:, late] + g[:, late])), axis=1)
     ma, ca, n = t_interval(fall_g - fall_p)
     mb, cb, _ = t_interval(gap)
@@ -430,6 +466,32 @@ def hand_error_order(summary: dict, arrays: dict | None = None) -> Verdict:
     return Verdict("9.1", v, nums, _r(ca, 3),
                    f"early relative fall grasp − push {ma:+.2f}; late relative gap {mb:.2f} (mean of {n} seeds)",
                    RULE_HAND)
+
+
+RULE_HAND_LPPA = ("per seed, LPPA's (relative fall grasp − relative fall push, as in 9.1 part a) minus random "
+                  "region choice's, paired by seed: > 0 on a 95 % t-interval (written 2026-12-21 before it was "
+                  "computed: docs/results/multiverse/PREREGISTRATION.md)")
+
+
+def hand_order_is_lppas(summary: dict, arrays: dict | None = None) -> Verdict:
+    """Fig. 9.1 as the thesis explains it (§8.3: the grasp models had more samples): the faster fall of the
+    grasp family's hand error is due to LPPA's sampling, i.e. larger under LPPA than under random choice."""
+    curves = {}
+    for name in ("lppa", "random"):
+        c = _hand_curves(summary, arrays, name, "9.1-lppa", RULE_HAND_LPPA)
+        if isinstance(c, Verdict):
+            return c
+        curves[name] = c
+    gaps = {name: _relative_fall(c[1], c[3]) - _relative_fall(c[2], c[3]) for name, c in curves.items()}
+    if gaps["lppa"].shape != gaps["random"].shape:
+        return _inconclusive("9.1-lppa", "LPPA and random have different seed counts", RULE_HAND_LPPA)
+    m, ci, n = t_interval(gaps["lppa"] - gaps["random"])
+    ml, _, _ = t_interval(gaps["lppa"])
+    mr, _, _ = t_interval(gaps["random"])
+    nums = {"lppa_gap": _r(ml, 3), "random_gap": _r(mr, 3), "lppa_minus_random": _r(m, 3), "seeds": n}
+    return Verdict("9.1-lppa", decide(ci, 0.0), nums, _r(ci, 3),
+                   f"grasp − push relative fall: LPPA {ml:+.2f}, random {mr:+.2f}, paired difference {m:+.2f} "
+                   f"(mean of {n} seeds)", RULE_HAND_LPPA)
 
 
 RULE_FAR = ("LPPA: per seed, far-side share = share of interactions whose approach position lies beyond the "
@@ -482,6 +544,8 @@ CLAIMS: list[tuple[str, str, Callable]] = [
      error_falls),
     ("9.1", "Fig. 9.1: hand error falls earlier and faster for grasp than push; they meet near 3000",
      hand_error_order),
+    ("9.1-lppa", "Fig. 9.1 as §8.3 explains it: grasp's faster fall is due to LPPA's sampling (LPPA's grasp − push "
+     "gap above random region choice's)", hand_order_is_lppas),
     ("9.4", "§9.4: approaches from the far side of the object die out", far_side_die_out),
 ]
 
@@ -521,6 +585,7 @@ THESIS_TIMES = {
     "8.7b": (LATE_FRAC, 2500),  # push LP overtakes grasp LP around t ≈ 2500
     "8.8": (EARLY_FRAC, 1500),  # LPPA below variance "after ≈ 1500 interactions"
     "9.1": (LATE_FRAC, 2500),   # hand errors "meet near 3000" (LATE = [2500, 3000))
+    "9.1-lppa": (EARLY_FRAC, 1500),  # the early fall (EARLY = [500, 1500) in the thesis)
     "9.4": (LATE_FRAC, 2500),   # far-side approaches have died out by the end of the run (LATE)
 }
 
