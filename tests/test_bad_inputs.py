@@ -105,6 +105,10 @@ TABLE = [
     ("grid-name-twice", ["--grid", "epsilon=0.1 epsilon=0.2"], "given twice"),
     ("grid-value-out-of-range", ["--grid", "epsilon=1.5"], "--grid point epsilon 1.5"),
     ("grid-and-flag", ["--grid", "epsilon=0.1,0.2", "--epsilon", "0.3"], "both set epsilon"),
+    ("grid-empty-group", ["--grid", "epsilon=0.1;;tau=5"], "an empty group"),
+    ("grid-point-twice", ["--grid", "boot_weight=1; boot_weight=0,1"], "the point boot_weight=1.0 is given twice"),
+    ("grid-reading-out-of-range", ["--grid", "boot_weight=1; gamma_clock=2"], "--grid point gamma_clock 2"),
+    ("control-with-backend", ["--world", "control", "--backend", "mujoco"], "--world control is pure JAX"),
     # strategies, world, backend, flags
     ("strategy-unknown", ["--strategies", "lppa,nope"], "unknown nope"),
     ("strategy-twice", ["--strategies", "lppa,lppa"], "duplicates"),

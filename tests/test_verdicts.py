@@ -62,6 +62,10 @@ def hand(summary, grasp_fast=True, meet=True, seeds=S):
     summary["strategies"]["lppa"]["hand_error"] = {
         "t": t.tolist(), "per_seed_grasp": (g + rng.normal(0, .05, (seeds, t.size))).tolist(),
         "per_seed_push": (p + rng.normal(0, .05, (seeds, t.size))).tolist()}
+    # random region choice: both families fall alike (the ordering is then LPPA's: claim 9.1-lppa)
+    summary["strategies"]["random"] = {"hand_error": {
+        "t": t.tolist(), "per_seed_grasp": (slow + rng.normal(0, .05, (seeds, t.size))).tolist(),
+        "per_seed_push": (slow + rng.normal(0, .05, (seeds, t.size))).tolist()}}
     return summary
 
 
@@ -107,6 +111,32 @@ def test_hand_rules():
     he["per_seed_grasp"] = [[None] * len(row) for row in he["per_seed_grasp"]]   # no seed has a grasp family
     v = V.hand_error_order(s, a)
     assert v.verdict == V.INCONCLUSIVE and "no seed has a grasp-family" in v.explanation
+
+
+def test_hand_order_is_lppas_compares_with_random_paired_by_seed():
+    s, a = synth()
+    assert V.hand_order_is_lppas(s, a).verdict == V.INCONCLUSIVE           # not recorded
+    hand(s)
+    v = V.hand_order_is_lppas(s, a)
+    assert v.verdict == V.REPRODUCED and v.numbers["random_gap"] == pytest.approx(0.0, abs=0.02)
+    s["strategies"]["random"]["hand_error"] = dict(s["strategies"]["lppa"]["hand_error"])   # random the same
+    assert V.hand_order_is_lppas(s, a).verdict != V.REPRODUCED
+    del s["strategies"]["random"]
+    assert "strategies.random.hand_error" in V.hand_order_is_lppas(s, a).explanation
+
+
+def test_point_arrays_is_one_grid_points_runs():
+    s, a = synth()
+    R = a["run_seed"].size
+    a["run_point"] = np.tile([0, 1], R // 2 + 1)[:R]
+    a["bootstrap_categories"] = np.zeros((S, B), np.int32)
+    one = V.point_arrays(a, 1)
+    rows = np.flatnonzero(a["run_point"] == 1)
+    np.testing.assert_array_equal(one["step_family"], a["step_family"][rows])
+    np.testing.assert_array_equal(one["run_point"], 0)
+    np.testing.assert_array_equal(one["step_t"], a["step_t"])                  # not per run
+    np.testing.assert_array_equal(one["bootstrap_categories"], a["bootstrap_categories"])   # per seed
+    assert V.strategy_rows(one, "lppa").size == (a["run_strategy"][rows] == 0).sum()
 
 
 def test_missing_family_or_data_is_inconclusive():

@@ -69,8 +69,11 @@ def load_run(path) -> Run:
                arrays)
 
 
-def save(fig, path) -> None:
-    fig.tight_layout()
+def save(fig, path, caption: str | None = None) -> None:
+    """Lay out and write ``fig``; ``caption``: a small note under the axes (one or two lines)."""
+    if caption:
+        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=6.5)
+    fig.tight_layout(rect=(0, 0.09 if caption else 0, 1, 1))
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
 

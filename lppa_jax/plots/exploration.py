@@ -41,6 +41,9 @@ def fig_8_7(run: Run, path) -> str:
         band(ax1, fs["t"], fs[n], fs[f"{n}_std"], FAMILY_COLOURS[f], n)
         if lp.get("t"):
             band(ax2, lp["t"], lp[n], lp[f"{n}_std"], FAMILY_COLOURS[f], n)
+    physical = physical_grasp_share(run.arrays, "lppa", len(fs["t"]))
+    if physical is not None:
+        ax1.plot(fs["t"], physical, "--", color=FAMILY_COLOURS[1], lw=1.2, label="object lifted (physical grasp)")
     ax1.set_title("(a) exploration frequencies (Fig. 8.7a)", fontsize=9)
     ax1.set_ylabel("share of interactions"), ax1.set_xlabel("interactions")
     ax2.set_title("(b) learning progress (Fig. 8.7b)", fontsize=9)
@@ -50,8 +53,35 @@ def fig_8_7(run: Run, path) -> str:
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, title=f"LPPA, mean ± std, {n_seeds} seeds", title_fontsize=7)
-    save(fig, path)
-    return "from summary.json family_share and lp (windows of one chunk)"
+    save(fig, path, caption="(a) solid: share drawn from each family's regions; dashed: share that lifted the object.\n"
+         "(b) LP < 0: that family's predictions are becoming less accurate; a leaf with negative LP is chosen "
+         "mostly by ε, so a family mean can stay below 0 (eq. 6.1)")
+    return ("from summary.json family_share and lp (windows of one chunk); the dashed line is the physical grasp share "
+            "of LPPA's interactions (runs.npz memory_effect: lifted > 5 cm)")
+
+
+def physical_grasp_share(arrays, strategy: str, n_windows: int):
+    """(W,) mean over a strategy's runs of the share of loop interactions per window (one chunk each, as
+    summary.json's family_share) that lifted the object; None when runs.npz lacks what it needs."""
+    from lppa_jax.outcome import GRASP_LIFT_M
+    from lppa_jax.verdicts import strategy_rows
+
+    need = ("memory_effect", "memory_valid", "step_t", "run_strategy", "run_seed")
+    if arrays is None or any(k not in arrays for k in need) or n_windows < 1:
+        return None
+    try:
+        rows = strategy_rows(arrays, strategy)
+    except KeyError:
+        return None
+    if rows.size == 0:
+        return None
+    st = np.asarray(arrays["step_t"])
+    loop = slice(int(st[0]), int(st[0]) + st.size)
+    lifted = np.asarray(arrays["memory_effect"])[rows, loop, 2] > GRASP_LIFT_M
+    valid = np.asarray(arrays["memory_valid"])[rows, loop]
+    edges = np.linspace(0, st.size, n_windows + 1).round().astype(int)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.asarray([(lifted[:, a:b] & valid[:, a:b]).sum() / valid[:, a:b].sum() for a, b in zip(edges[:-1], edges[1:])])
 
 
 def fig_gamma(run: Run, path) -> str:
@@ -69,14 +99,17 @@ def fig_gamma(run: Run, path) -> str:
         band(ax, g["t"], mean, std, FAMILY_COLOURS[f], n if share is None else f"{n} (loop: {share:.1%} correct)")
     tol = g.get("tolerance", {})
     lp_share = g.get("lp_nonzero_share")
+    sign = g.get("lp_chosen_sign")
     ax.set_ylim(-0.02, 1.02)
     ax.set_xlabel("interactions"), ax.set_ylabel("share of loop predictions correct")
     ax.set_title("(c) γ per family: correct predictions per window", fontsize=9)
     ax.grid(alpha=0.3)
     n_seeds = len(s.get("test_error", {}).get("per_seed", [])) or "?"
     ax.legend(fontsize=7, title=f"LPPA, mean ± std, {n_seeds} seeds", title_fontsize=7)
-    note = (f"tolerance {tol['pos_tol_m'] * 100:.1f} cm, {tol['rot_tol_rad']:.2f} rad tilt; " if tol else "") + (
-        f"LP ≠ 0 at {lp_share:.1%} of selections" if lp_share is not None else "")
+    chosen = (f"chosen region's LP > 0 / = 0 / < 0 at {sign['positive']:.0%} / {sign['zero']:.0%} / "
+              f"{sign['negative']:.0%} of selections" if sign else
+              f"some leaf's LP ≠ 0 at {lp_share:.1%} of selections" if lp_share is not None else "")
+    note = (f"tolerance {tol['pos_tol_m'] * 100:.1f} cm, {tol['rot_tol_rad']:.2f} rad tilt; " if tol else "") + chosen
     if note:
         ax.text(0.01, 0.99, note, transform=ax.transAxes, fontsize=6.5, va="top")
     save(fig, path)
