@@ -524,7 +524,60 @@ def headline_table(summary: dict) -> str:
     return "\n".join(lines)
 
 
+class Interrupted(Exception):
+    """SIGINT or SIGTERM during a sweep (``signum``)."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _interrupt(signum, frame):
+    raise Interrupted(signum)
+
+
+def interrupted_line(out: str | None, signum: int, checkpoint_every: int | None) -> str:
+    """The one line a stopped sweep prints: where its newest checkpoint is and how to continue it."""
+    import signal
+
+    name = signal.Signals(signum).name
+    ckpt = None if out is None else os.path.join(out, "checkpoints")
+    steps = sorted(int(n) for n in os.listdir(ckpt) if n.isdigit()) if ckpt and os.path.isdir(ckpt) else []
+    if steps:
+        return (f"stopped by {name}; the newest checkpoint is {os.path.join(ckpt, str(steps[-1]))} (t = {steps[-1]}): "
+                f"continue with python -m experiments.sweep --resume {out}")
+    every = f" (one is written every {checkpoint_every} loop steps)" if checkpoint_every else ""
+    return f"stopped by {name} before the first checkpoint{every}; nothing to resume: run the command again"
+
+
 def main(argv: list[str] | None = None) -> int:
+    """The sweep command: 0 done, 2 bad input, 130 / 143 stopped by SIGINT / SIGTERM (one line, no traceback;
+    a sweep stopped after its first checkpoint continues with --resume)."""
+    import signal
+
+    where: dict = {}
+    handlers = {}
+    if threading_main():
+        handlers = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return _main(argv, where)
+    except (Interrupted, KeyboardInterrupt) as err:
+        signum = err.signum if isinstance(err, Interrupted) else signal.SIGINT
+        if where.get("bar") is not None:
+            where["bar"].close()
+        print(interrupted_line(where.get("out"), signum, where.get("checkpoint_every")), file=sys.stderr)
+        return 128 + int(signum)
+    finally:
+        for s, h in handlers.items():
+            signal.signal(s, h)
+
+
+def threading_main() -> bool:
+    import threading
+    return threading.current_thread() is threading.main_thread()
+
+
+def _main(argv: list[str] | None, where: dict) -> int:
     try:
         args, resume = resolve_args(argv)
         strategies = validate(args)
@@ -541,6 +594,7 @@ def main(argv: list[str] | None = None) -> int:
             check_out(out)
         world, device, backend = make_world(args, cfg)
         os.makedirs(out, exist_ok=True)   # the first thing written, after every check
+        where.update(out=out, checkpoint_every=cfg.checkpoint_every)
     except (ValueError, RuntimeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -575,6 +629,7 @@ def main(argv: list[str] | None = None) -> int:
     n_steps = cfg.n_interactions - cfg.n_bootstrap
     bar = tqdm(total=cfg.n_runs * n_steps, desc=f"{cfg.n_runs} runs", unit=" interactions", unit_scale=True,
                dynamic_ncols=True)
+    where["bar"] = bar
     done = [None]
 
     def progress(steps):
@@ -621,4 +676,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    code = main()
+    if code in (130, 143):       # stopped: leave without the interpreter's teardown of JAX's and XLA's threads
+        sys.stdout.flush(), sys.stderr.flush()
+        os._exit(code)
+    sys.exit(code)

@@ -1,0 +1,50 @@
+"""Ctrl-C and SIGTERM stop a sweep with one line, exit status 130 / 143, no traceback, and a resumable state."""
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from tests.conftest import SMALL, steps
+
+
+def _start(out):
+    env = dict(os.environ, PYTHONPATH=os.getcwd())
+    return subprocess.Popen([sys.executable, "-m", "experiments.sweep", *SMALL, "--no-figures", "--out", out],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+
+
+def _wait_for(cond, proc, timeout=600):
+    start = time.time()
+    while not cond():
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() - start < timeout
+        time.sleep(0.05)
+
+
+@pytest.mark.parametrize("sig,code,when", [(signal.SIGINT, 130, "after a checkpoint"),
+                                           (signal.SIGTERM, 143, "before any checkpoint")])
+def test_a_stopped_sweep_says_one_line_and_resumes(sig, code, when, tmp_path):
+    out = str(tmp_path / "run")
+    proc = _start(out)
+    if when == "after a checkpoint":
+        _wait_for(lambda: steps(out), proc)
+    else:
+        _wait_for(lambda: os.path.isfile(os.path.join(out, "config.json")), proc)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == code, err
+    assert "Traceback" not in err and "Segmentation" not in err, err
+    last = err.strip().splitlines()[-1]
+    name = signal.Signals(sig).name
+    assert last.startswith(f"stopped by {name}"), last
+    assert not os.path.exists(os.path.join(out, "summary.json"))
+    if steps(out):
+        assert f"--resume {out}" in last and f"t = {steps(out)[-1]}" in last
+        from experiments import sweep
+        assert sweep.main(["--resume", out, "--no-figures"]) == 0
+        assert os.path.isfile(os.path.join(out, "runs.npz"))
+    else:
+        assert "before the first checkpoint" in last and "run the command again" in last
