@@ -359,7 +359,8 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
             raise UsageError(f"--resume {resume}: no config.json there (not a sweep output directory)")
         try:
             with open(path) as f:
-                stored = json.load(f)["args"]
+                whole = json.load(f)
+            stored = whole["args"]
         except (OSError, ValueError, KeyError, TypeError):
             raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry") from None
         for key, value in stored.items():
@@ -372,7 +373,10 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
             want = os.path.abspath(resume) if key == "out" else values[key]
             have = os.path.abspath(value) if key == "out" else value
             if have != want:
-                raise UsageError(f"{_flag(key)} {value} disagrees with {path} ({values[key]}); a resumed sweep "
+                shown = values[key]
+                if shown is None and key in PARAM_OPTIONS and isinstance(whole.get("params"), dict):
+                    shown = whole["params"].get(key)     # a learner parameter left at its default: the value used
+                raise UsageError(f"{_flag(key)} {value} disagrees with {path} ({key} = {shown}); a resumed sweep "
                                  f"keeps its configuration")
         values["out"] = resume
     else:

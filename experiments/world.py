@@ -83,9 +83,29 @@ def parse_args(argv):
     if unknown:
         p.error(f"--solvers: unknown {', '.join(unknown)}; choose from {', '.join(SOLVERS)}")
     for path in (args.json, args.plot):
-        if path is not None and not path.resolve().parent.is_dir():
-            p.error(f"directory for {path} does not exist")
+        if path is not None:
+            problem = unwritable(path)
+            if problem:
+                p.error(problem)
     return args
+
+
+def unwritable(path: Path) -> str | None:
+    """Why ``path`` cannot be written (checked before any work by creating and removing a probe file beside
+    it), or None."""
+    import tempfile
+
+    parent = path.resolve().parent
+    if not parent.is_dir():
+        return f"directory for {path} does not exist"
+    if path.is_dir():
+        return f"{path} is a directory"
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".probe-"):
+            pass
+    except OSError as err:
+        return f"cannot write {path}: {err.strerror or err}"
+    return None
 
 
 def effect_statistics(outcome, plans) -> dict:

@@ -29,10 +29,11 @@ def _write(root: Path, name: str, text: str) -> str:
 
 
 def _sweep_dir(root: Path, name: str, args: dict, digest: str | None = None) -> str:
-    """A sweep directory: config.json with ``args``, and one checkpoint whose config digest is ``digest``."""
+    """A sweep directory: config.json with ``args`` (and the resolved ε a sweep writes beside them), and one
+    checkpoint whose config digest is ``digest``."""
     d = root / name
     d.mkdir()
-    (d / "config.json").write_text(json.dumps({"args": args}))
+    (d / "config.json").write_text(json.dumps({"args": args, "params": {"epsilon": 0.1}}))
     if digest is not None:
         from lppa_jax.checkpoint import CheckpointStore
 
@@ -137,6 +138,7 @@ TABLE = [
     ("resume-no-checkpoint", ["--resume", "<no-checkpoint>"], "no checkpoint"),
     ("resume-another-config", ["--resume", "<another-config>"], "written by another configuration"),
     ("resume-flag-disagrees", ["--resume", "<another-config>", "--seeds", "3"], "--seeds 3 disagrees"),
+    ("resume-default-param-disagrees", ["--resume", "<another-config>", "--epsilon", "0.3"], "(epsilon = 0.1)"),
     ("resume-with-config", ["--resume", "<no-checkpoint>", "--config", "<ok.json>"], "cannot be combined"),
     # output paths
     ("out-uncreatable", ["--out", "/proc/x"], "cannot create or write"),

@@ -73,3 +73,12 @@ def test_bench_hand_reports_training_beside_its_products(tmp_path, capsys):
         assert result[key] > 0
     assert "of the batched product" in capsys.readouterr().out
     assert bench.main(["hand", "--models", "0"]) == 2
+
+
+def test_world_refuses_an_output_it_cannot_write_before_simulating(tmp_path):
+    from experiments import world
+
+    for path in ("/proc/x.json", str(tmp_path)):
+        assert world.unwritable(world.Path(path)) is not None
+    assert world.unwritable(tmp_path / "ok.json") is None and not list(tmp_path.iterdir())   # the probe is gone
+    assert_one_line_refusal(as_typed("experiments.world", ["--n", "200", "--json", "/proc/x.json"]), "/proc")
