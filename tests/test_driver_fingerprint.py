@@ -28,6 +28,11 @@ HAND = HandModelConfig(hidden_size=8, steps=10, batch_size=8, retrain_interval=4
 CFG = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=200, n_bootstrap=120,
                           n_test=100, chunk=40, learner=CONFIG, params=PARAMS, hand=HAND)
 RECORD = os.environ.get("LPPA_RECORD_FINGERPRINT") == "1"
+# Arrays added after the recording: the open readings' switches (docs/design/learner.md, "Open readings") and the
+# chosen region's LP.  Every recorded array must still match bit for bit, which is how the readings' defaults
+# are shown to leave a sweep as it was.
+ADDED_SINCE_RECORDING = {"states.params.boot_weight", "states.params.gamma_clock", "states.params.lp_partial",
+                         "states.params.sampling", "run_arrays/step_lp_chosen"}
 
 
 def _digest(x) -> dict:
@@ -95,6 +100,6 @@ def test_record_or_compare(recorded, tmp_path_factory):
     if recorded["environment"] != _environment():
         pytest.skip(f"fingerprints recorded under {recorded['environment']}, not this environment")
     for name, want in recorded["cases"].items():
-        assert set(got[name]) == set(want), name
+        assert set(got[name]) - set(want) <= ADDED_SINCE_RECORDING and set(want) <= set(got[name]), name
         for key, d in want.items():
             assert got[name][key] == d, f"{name}: {key}"
