@@ -137,9 +137,13 @@ def markdown(sweeps: list[dict]) -> str:
              "PREREGISTRATION.md). **R** reproduced, NR not reproduced, inc inconclusive; the 95 % interval of "
              "the rule's main number in brackets. The default reading is the headline; a verdict under another "
              "reading is \"reproduced under reading X\".", ""]
-    for sw in sweeps:
-        pts = sw["points"]
-        lines += [f"## World `{sw['world']}` ({sw['dir']}, strategies {', '.join(sw['strategies'])})", ""]
+    worlds: dict[str, list[dict]] = {}
+    for sw in sweeps:                       # one section per world: the points of all its sweeps, in order
+        worlds.setdefault(sw["world"], []).append(sw)
+    for world, group in worlds.items():
+        pts = [p for sw in group for p in sw["points"]]
+        dirs = "; ".join(f"{sw['dir']} (strategies {', '.join(sw['strategies'])})" for sw in group)
+        lines += [f"## World `{world}`", "", f"Sweeps: {dirs}.", ""]
         lines.append("| reading | " + " | ".join(CLAIM_ROWS) + " | control a: LP | control b: share | chosen LP +/0/− "
                      "| grasp share early: regions / physical | late |")
         lines.append("|" + " --- |" * (len(CLAIM_ROWS) + 6))
