@@ -536,8 +536,18 @@ class Interrupted(Exception):
         self.signum = signum
 
 
+_STOPPED: list[int] = []   # signals received: an exception raised inside a callback (a GC hook) is swallowed,
+                           # so the sweep also checks this at every chunk boundary
+
+
 def _interrupt(signum, frame):
+    _STOPPED.append(signum)
     raise Interrupted(signum)
+
+
+def _check_stopped() -> None:
+    if _STOPPED:
+        raise Interrupted(_STOPPED[0])
 
 
 def interrupted_line(out: str | None, signum: int, checkpoint_every: int | None) -> str:
@@ -561,6 +571,7 @@ def main(argv: list[str] | None = None) -> int:
 
     where: dict = {}
     handlers = {}
+    _STOPPED.clear()
     if threading_main():
         handlers = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
@@ -637,6 +648,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
     done = [None]
 
     def progress(steps):
+        _check_stopped()
         if done[0] is None:           # first call: where we start (0, or the resumed step)
             bar.n = bar.initial = cfg.n_runs * steps
             bar.refresh()
