@@ -31,8 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from lppa_jax.driver.worlds import HostWorld
-from lppa_jax.outcome import N_WAYPOINTS, Outcome
-from lppa_jax.toy_world import hand_path
+from lppa_jax.outcome import Outcome
+from lppa_jax.toy_world import analytic_outcome, hand_path
 from lppa_jax.world.action import APERTURE_MAX
 from lppa_jax.world.config import LITERAL, WorldConfig
 
@@ -83,17 +83,8 @@ def _execute_one(key: jax.Array, action: jax.Array, config: ControlConfig) -> Ou
     effect = jnp.where(is_grasp, jnp.concatenate([g_pos, g_rot]), jnp.concatenate([p_pos, p_rot]))
     deflection = jnp.where(is_grasp, 0.0, 0.01) * jnp.sin(rel) * n3
     hand = hand_path(action, config.home, wcfg, deflection)
-    contact_at = N_WAYPOINTS // 3 + int(round((N_WAYPOINTS // 3) * (1 - (wcfg.object_radius + 0.01) / wcfg.approach_radius)))
     valid = jax.random.uniform(k_invalid) >= config.invalid_rate
-    nan = jnp.float32(jnp.nan)
-    return Outcome(
-        effect=jnp.where(valid, effect, nan).astype(jnp.float32),
-        hand=jnp.where(valid, hand, nan).astype(jnp.float32),
-        contact=valid,
-        contact_time=jnp.where(valid, contact_at, -1).astype(jnp.int32),
-        valid=valid,
-        lifted=jnp.where(valid, effect[2], nan).astype(jnp.float32),
-    )
+    return analytic_outcome(effect, hand, jnp.ones((), bool), valid, wcfg)
 
 
 def execute(key: jax.Array, actions: jax.Array, config: ControlConfig = CONTROL_DEFAULT) -> Outcome:

@@ -69,6 +69,22 @@ def hand_path(action: jax.Array, home, world: WorldConfig, deflection: jax.Array
     return path.at[2 * n_seg:].add(bump[:, None] * deflection[None])
 
 
+def analytic_outcome(effect: jax.Array, hand: jax.Array, touched: jax.Array, valid: jax.Array,
+                     world: WorldConfig) -> Outcome:
+    """One interaction's Outcome of an analytic world: NaN where invalid, contact at the waypoint where the
+    tool point reaches the object's surface (+1 cm) on its way to the centre, ``lifted`` = Δz."""
+    contact_at = N_WAYPOINTS // 3 + int(round((N_WAYPOINTS // 3) * (1 - (world.object_radius + 0.01) / world.approach_radius)))
+    nan = jnp.float32(jnp.nan)
+    return Outcome(
+        effect=jnp.where(valid, effect, nan).astype(jnp.float32),
+        hand=jnp.where(valid, hand, nan).astype(jnp.float32),
+        contact=valid & touched,
+        contact_time=jnp.where(valid & touched, contact_at, -1).astype(jnp.int32),
+        valid=valid,
+        lifted=jnp.where(valid, effect[2], nan).astype(jnp.float32),
+    )
+
+
 def _execute_one(key: jax.Array, action: jax.Array, config: ToyConfig) -> Outcome:
     k_noise_p, k_noise_r, k_topple, k_roll, k_invalid = jax.random.split(key, 5)
     vec = action[:3]
@@ -110,17 +126,8 @@ def _execute_one(key: jax.Array, action: jax.Array, config: ToyConfig) -> Outcom
     effect = jnp.where(is_miss, 0.0, effect)
     deflection = jnp.where(is_grasp | is_miss, 0.0, 0.01) * jnp.sin(rel) * n3
     hand = hand_path(action, config.home, config.world, deflection)
-    contact_at = N_WAYPOINTS // 3 + int(round((N_WAYPOINTS // 3) * (1 - (wcfg.object_radius + 0.01) / wcfg.approach_radius)))
     valid = jax.random.uniform(k_invalid) >= config.invalid_rate
-    nan = jnp.float32(jnp.nan)
-    return Outcome(
-        effect=jnp.where(valid, effect, nan).astype(jnp.float32),
-        hand=jnp.where(valid, hand, nan).astype(jnp.float32),
-        contact=valid & ~is_miss,
-        contact_time=jnp.where(valid & ~is_miss, contact_at, -1).astype(jnp.int32),
-        valid=valid,
-        lifted=jnp.where(valid, effect[2], nan).astype(jnp.float32),
-    )
+    return analytic_outcome(effect, hand, ~is_miss, valid, wcfg)
 
 
 def execute(key: jax.Array, actions: jax.Array, config: ToyConfig = TOY_DEFAULT) -> Outcome:
