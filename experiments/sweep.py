@@ -564,6 +564,39 @@ def interrupted_line(out: str | None, signum: int, checkpoint_every: int | None)
     return f"stopped by {name} before the first checkpoint{every}; nothing to resume: run the command again"
 
 
+def runs_label(cfg) -> str:
+    """What the runs of a sweep are, in the user's words: "9 runs (3 strategies × 3 seeds)"."""
+    parts = [f"{len(cfg.strategies)} strateg{'y' if len(cfg.strategies) == 1 else 'ies'}",
+             f"{cfg.n_seeds} seed{'s' * (cfg.n_seeds != 1)}"]
+    if len(cfg.points) > 1:
+        parts.append(f"{len(cfg.points)} grid points")
+    return f"{cfg.n_runs} run{'s' * (cfg.n_runs != 1)} ({' × '.join(parts)})"
+
+
+class ProgressBar:
+    """The sweep's ``progress(steps)`` callback on a tqdm bar that counts each run's interactions t (all runs
+    advance in lockstep), from the bootstrap's end to ``--interactions``; its note says what is happening
+    while nothing moves ("compiling the loop …" until the first chunk is done) and then the rate over all
+    runs."""
+
+    def __init__(self, bar, cfg):
+        self.bar, self.cfg, self.done, self.since = bar, cfg, None, None
+
+    def __call__(self, steps: int) -> None:
+        _check_stopped()
+        t = self.cfg.n_bootstrap + steps
+        now = time.perf_counter()
+        if self.done is None:           # first call: where the loop starts (the bootstrap's end, or the resumed t)
+            self.bar.n = self.bar.initial = t
+            self.bar.set_postfix_str("compiling the loop …" if t < self.cfg.n_interactions else "done")
+        else:
+            self.bar.update(t - self.bar.n)
+            rate = self.cfg.n_runs * (steps - self.done[0]) / max(now - self.done[1], 1e-9)
+            self.bar.set_postfix_str(f"{rate:,.0f} interactions/s over all runs", refresh=False)
+        self.bar.refresh()
+        self.done = (steps, now)
+
+
 def main(argv: list[str] | None = None) -> int:
     """The sweep command: 0 done, 2 bad input, 130 / 143 stopped by SIGINT / SIGTERM (one line, no traceback;
     a sweep stopped after its first checkpoint continues with --resume)."""
@@ -642,19 +675,12 @@ def _main(argv: list[str] | None, where: dict) -> int:
             json.dump(resolved, f, indent=2)
 
     n_steps = cfg.n_interactions - cfg.n_bootstrap
-    bar = tqdm(total=cfg.n_runs * n_steps, desc=f"{cfg.n_runs} runs", unit=" interactions", unit_scale=True,
-               dynamic_ncols=True)
+    bar = tqdm(total=cfg.n_interactions, desc=runs_label(cfg), unit=" interactions", dynamic_ncols=True,
+               bar_format="{desc}: t = {n_fmt}/{total_fmt} {bar} [{elapsed}<{remaining}{postfix}]")
+    bar.set_postfix_str(f"setting up: {cfg.n_bootstrap} bootstrap and {cfg.n_test} test interactions "
+                        f"per seed, compiling …" if resume is None else "restoring the checkpoint, compiling …")
     where["bar"] = bar
-    done = [None]
-
-    def progress(steps):
-        _check_stopped()
-        if done[0] is None:           # first call: where we start (0, or the resumed step)
-            bar.n = bar.initial = cfg.n_runs * steps
-            bar.refresh()
-        else:
-            bar.update(cfg.n_runs * (steps - done[0]))
-        done[0] = steps
+    progress = ProgressBar(bar, cfg)
 
     def report(line):
         bar.write(line, file=sys.stderr)

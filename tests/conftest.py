@@ -83,7 +83,7 @@ def sweeps(tmp_path_factory):
 @pytest.fixture(scope="session")
 def mjx_runs(tmp_path_factory):
     """tests/mjx_runs.py, once, for the engine parity (test_world_engines.py) and the fused world
-    (test_world_fused.py): six MJX compiles in all, ≈ 4–5 min on the 2-core CPU, most of it compiling."""
+    (test_world_fused.py): four MJX compiles in all, minutes on the 2-core CPU, most of it compiling."""
     out = tmp_path_factory.mktemp("mjx")
     env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_MJX, PYTHONPATH=os.getcwd())
     p = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_runs.py"), str(out)],

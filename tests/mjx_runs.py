@@ -5,12 +5,13 @@ fused robot world (lppa_jax/world/fused.py) of tests/test_world_fused.py.
 
 Run in its own process so that XLA compiles MJX at optimisation level 2 (the suite compiles at level 0,
 tests/conftest.py, under which one MJX interaction runs for minutes on a CPU; at XLA's default, level 3, it
-runs ≈ 7× slower than at level 2 on the 2-core CPU).  Everything but the K = 2 sweeps runs at one width,
-the tiny sweep's 2 runs × 1 interaction per step, so that MJX compiles three times for it: the host path's
-``batched_simulate`` (shared by the engine parity, the host side of the fused parity and the host sweep),
-the fused world's standalone function (shared by the fused parity calls and the fused sweep's set-up calls)
-and the fused sweep's scan chunk.  The same sweeps with ``--batch 2`` (K = 2 interactions per run per step,
-world calls of R·K = 4 rows) compile all three again at width 4.  Writes
+runs ≈ 7× slower than at level 2 on the 2-core CPU).  Everything but the K = 2 sweeps runs at one width, two
+rows per world call, so that MJX compiles four times in all: the host path's ``batched_simulate`` (shared by
+the engine parity, the host side of the fused parity and both host sweeps), the fused world's standalone
+function (shared by the fused parity calls and both fused sweeps' set-up calls) and the fused sweep's scan
+chunk, once for the tiny sweep's 2 runs × 1 interaction per step and once for its ``--batch 2`` form, 1 run ×
+K = 2 interactions per step (the loop's other program: K proposals from one learning-progress snapshot, told
+in order).  Writes
 
 - OUT_DIR/engines.npz: ten actions through the C engine and through MJX (the plan, each engine's raw
   output, then ``finalize``, so that their reflex flags can be compared too);
@@ -49,10 +50,12 @@ WIDTH = 2    # interactions per world call everywhere below but the K = 2 sweeps
 
 
 def tiny_sweep(k):
-    """The tiny sweep's arguments: 2 runs (seed 0; lppa and random), 1 test + 10 bootstrap interactions, then 2
-    loop steps of k interactions per run (proposed from one learning-progress snapshot), one step per chunk and
-    a checkpoint after each."""
-    return ["--world", "robot", "--seeds", "1", "--strategies", "lppa,random", "--interactions", str(10 + 2 * k),
+    """The tiny sweep's arguments: WIDTH // k runs (seed 0; lppa and random at K = 1, lppa alone at K = 2), so
+    that every world call is WIDTH rows wide; 1 test + 10 bootstrap interactions, then 2 loop steps of k
+    interactions per run (proposed from one learning-progress snapshot), one step per chunk and a checkpoint
+    after each."""
+    strategies = {1: "lppa,random", 2: "lppa"}[k]
+    return ["--world", "robot", "--seeds", "1", "--strategies", strategies, "--interactions", str(10 + 2 * k),
             "--bootstrap", "10", "--test", "1", "--batch", str(k), "--chunk", str(k), "--hand-interval", "0",
             "--checkpoint-every", "1", "--no-figures"]
 
@@ -160,9 +163,9 @@ def host_sweep(name, k):
     np.savez(os.path.join(out_dir, f"{name}.npz"), **experiment.run_arrays(result))
 
 
-# K = 1 (the thesis's loop) at WIDTH, whose three MJX programs are compiled above; then K = 2: the loop asks
-# 2 interactions per run from one learning-progress snapshot and tells them in order, in one world call of
-# R·K = 4 rows, which compiles the fused world, its scan chunk and the host path's MJX again at width 4.
+# K = 1 (the thesis's loop), then K = 2: the loop asks 2 interactions of its one run from one learning-progress
+# snapshot and tells them in order.  Both call the world with R·K = WIDTH rows, so only the scan chunk compiles
+# anew for K = 2; the world's programs are those compiled above.
 for k, suffix in ((1, ""), (2, "_k2")):
     fused_sweep_and_resume("fused" + suffix, k)
     host_sweep("host_runs" + suffix, k)

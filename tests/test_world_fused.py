@@ -59,9 +59,11 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, suffix, k):
     assert args["backend"] == "mjx-fused" and args["batch"] == k
     runs = np.load(out / "runs.npz")
     assert runs["eval_t"].tolist() == [10, 10 + k, 10 + 2 * k]      # two loop steps of K, one per chunk
-    assert runs["test_error"].shape == (2, 3) and np.all(np.isfinite(runs["test_error"]))
+    n_runs = 2 // k                                                 # R·K = 2 rows per world call
+    assert runs["test_error"].shape == (n_runs, 3) and np.all(np.isfinite(runs["test_error"]))
     assert runs["step_t"].tolist() == list(range(10, 10 + 2 * k))   # a record per interaction
-    assert runs["memory_actions"].shape == (2, 10 + 2 * k, 5) and runs["step_region"].shape == (2, 2 * k)
+    assert runs["memory_actions"].shape == (n_runs, 10 + 2 * k, 5)
+    assert runs["step_region"].shape == (n_runs, 2 * k)
 
 
 @pytest.mark.slow
