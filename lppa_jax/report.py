@@ -9,7 +9,7 @@ from lppa_jax import verdicts as V
 
 # which of our figures each claim is judged beside (ids of lppa_jax.plots.FIGURES)
 CLAIM_FIGURES = {"7.2": ("7.2", "8.1"), "8.2": ("8.2", "8.3"), "8.7a": ("8.4", "8.7"), "8.7b": ("8.7", "8.7c"),
-                 "8.8": ("8.8",), "8.8-falls": ("8.8",), "9.1": ("9.1",), "9.1-lppa": ("9.1",), "9.4": ("8.5",)}
+                 "8.8": ("8.8",), "8.8-falls": ("8.8",), "9.1": ("9.1",), "9.1-lppa": ("9.1",), "9.4": ("9.4",)}
 # what the reader of Fig. 8.7b needs to read its sign (eq. 6.1, lppa_jax/progress.py)
 LP_SIGN = ("**Reading the sign of LP.** A region's LP = γ̄ now − γ̄ τ of its own scored interactions ago (eq. 6.1; "
            "γ̄ = the share of correct predictions among its last ω + 1 = 26, τ = 5): LP < 0 means its predictions "

@@ -78,8 +78,12 @@ def t_quantile(df: int) -> float:
         return _T975[keys[-1]] if keys else 1.96
 
 
-def t_interval(values) -> tuple[float, tuple[float, float] | None, int]:
-    """(mean, 95 % Student-t interval, n) of the finite per-seed values; interval None when n < 2."""
+def t_interval(values, bounds: tuple[float, float] | None = None) -> tuple[float, tuple[float, float] | None, int]:
+    """(mean, 95 % Student-t interval, n) of the finite per-seed values; interval None when n < 2.
+
+    ``bounds``: the range the quantity cannot leave (a share: (0, 1)); the interval is the t-interval
+    intersected with it, so it never reads e.g. [-0.14, 1.03].  No verdict changes by it: every rule's
+    threshold lies inside its quantity's range, and ``decide`` compares the interval with the threshold."""
     v = np.asarray(values, dtype=np.float64).ravel()
     v = v[np.isfinite(v)]
     n = v.size
@@ -89,7 +93,11 @@ def t_interval(values) -> tuple[float, tuple[float, float] | None, int]:
     if n < 2:
         return m, None, n
     half = t_quantile(n - 1) * float(v.std(ddof=1)) / math.sqrt(n)
-    return m, (m - half, m + half), n
+    lo, hi = bounds if bounds is not None else (-math.inf, math.inf)
+    return m, (max(m - half, lo), min(m + half, hi)), n
+
+
+SHARE = (0.0, 1.0)   # the range of a share (``t_interval``'s bounds)
 
 
 def clopper_pearson(k: int, n: int) -> tuple[float, float] | None:
@@ -265,15 +273,20 @@ def grasp_splits_first(summary: dict, arrays: dict) -> Verdict:
         tp = t[f == Family.PUSH].min() if (f == Family.PUSH).any() else end
         if n > 0:
             first.append((int(tg), int(tp)))
-    nums = {"first_split_t_grasp_push": first, "runs_without_family": int((~fam_ok).sum())}
+    never = lambda t: "never" if t == end else t   # noqa: E731 - a family that never split, as the reader says it
+    nums = {"first_split_t_grasp_push": [(never(tg), never(tp)) for tg, tp in first],
+            "runs_without_family": int((~fam_ok).sum())}
+    n_both = int(fam_ok.sum())
     if len(first) < 2:
-        return _inconclusive("8.2", f"only {len(first)} LPPA run(s) split at all", RULE_SPLITS, nums)
+        return _inconclusive("8.2", f"only {len(first)} of the {n_both} LPPA runs with both families split at all",
+                             RULE_SPLITS, nums)
     k = sum(tg < tp for tg, tp in first)
     ci = clopper_pearson(k, len(first))
     nums["share_grasp_first"] = _r(k / len(first), 3)
     nums["mean_lead_interactions"] = _r(float(np.mean([tp - tg for tg, tp in first])), 1)
     return Verdict("8.2", decide(ci, 0.5), nums, _r(ci, 3),
-                   f"grasp split first in {k} of {len(first)} LPPA runs", RULE_SPLITS)
+                   f"grasp split first in {k} of the {len(first)} LPPA runs that split"
+                   + ("" if len(first) == n_both else f" (of {n_both} LPPA runs with both families)"), RULE_SPLITS)
 
 
 RULE_EXPLORATION = ("LPPA: mean over seeds of the share of steps drawn from grasp-family regions in EARLY "
@@ -298,8 +311,8 @@ def exploration_order(summary: dict, arrays: dict) -> Verdict:
     w = windows(arrays)
     g_early = _share(arrays, rows, Family.GRASP, *w["early"])
     p_late = _share(arrays, rows, Family.PUSH, w["late"][0], w["late"][1] + 1)
-    mg, cg, _ = t_interval(g_early)
-    mp, cp, n = t_interval(p_late)
+    mg, cg, _ = t_interval(g_early, SHARE)
+    mp, cp, n = t_interval(p_late, SHARE)
     v = combine([decide(cg, 0.5), decide(cp, 0.5)])
     nums = {"grasp_share_early": _r(mg, 3), "grasp_share_early_ci": _r(cg, 3),
             "push_share_late": _r(mp, 3), "push_share_late_ci": _r(cp, 3), "seeds": n,
@@ -522,7 +535,7 @@ def far_side_die_out(summary: dict, arrays: dict, object_xy=DEFAULT_OBJECT_XY) -
     late = far[:, late_sel].mean(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         ratio = late / boot
-    m, ci, n = t_interval(ratio)
+    m, ci, n = t_interval(ratio, (0.0, math.inf))
     nums = {"far_share_bootstrap": _r(float(boot.mean()), 3), "far_share_late": _r(float(late.mean()), 3),
             "late_over_bootstrap": _r(m, 3), "seeds": n}
     return Verdict("9.4", decide(ci, FAR_SIDE_RATIO, above=False), nums, _r(ci, 3),
@@ -627,8 +640,7 @@ def judgement_label(v: Verdict, summary: dict, arrays: dict) -> Verdict:
         return v
     reason = "; ".join(why)
     return dataclasses.replace(v, verdict=f"{label} ({reason})", numbers={**v.numbers, "rule_verdict": v.verdict},
-                               explanation=f"{label[0].upper()}{label[1:]}: {reason}. On these data the rule gives "
-                                           f"{v.verdict}: {v.explanation}")
+                               explanation=f"On these data the rule gives {v.verdict}: {v.explanation}")
 
 
 def judged(v: Verdict) -> bool:

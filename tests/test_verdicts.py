@@ -214,3 +214,35 @@ def test_report_says_which_claims_this_run_cannot_judge_and_reads_the_lp_sign():
     assert "LP < 0 means its predictions are becoming *less* accurate" in text
     full = report.render(*synth(), [], {"world": "toy"})
     assert "cannot be judged" not in full and "too short" not in full
+
+
+def test_a_short_runs_report_says_each_thing_once_keeps_shares_in_range_and_says_never():
+    """The quick run's report: the "too short" reason once per row (in the verdict, not again in the
+    numbers); share intervals inside [0, 1]; a family that never split reads "never"; the 8.2 count names
+    its denominator; every claim is shown beside its own figure (§9.4 beside Fig. 9.4)."""
+    import re
+
+    from lppa_jax import report
+
+    s, a = synth(seeds=3, L=500, grasp_early=0.5, push_late=0.5)
+    a["split_n"][a["run_strategy"] == 0] = 0            # LPPA seed 0 never splits, seed 1 splits grasp only
+    lppa = np.flatnonzero(a["run_strategy"] == 0)
+    a["split_n"][lppa[0]] = 0
+    a["split_family"][lppa[1], :2] = 1
+    a["split_n"][lppa[1:]] = 2
+    text = report.render(s, a, [], {"world": "toy", "seeds": 3, "interactions": 1000, "bootstrap": 500})
+    for line in text.splitlines():
+        if line.startswith("| Fig") or line.startswith("**Verdict:**"):
+            assert line.lower().count("too short to judge") <= 1, line
+            assert line.count("needs ≥ 6 seeds") <= 1, line
+    got = {cid: v for cid, _, v in V.all_verdicts(s, a)}
+    for key in ("grasp_share_early_ci", "push_share_late_ci"):
+        lo, hi = got["8.7a"].numbers[key]
+        assert 0.0 <= lo <= hi <= 1.0, (key, lo, hi)
+    assert 0.0 <= got["9.4"].interval[0]
+    first = got["8.2"].numbers["first_split_t_grasp_push"]
+    assert ("never" in {tg for tg, _ in first} | {tp for _, tp in first}) and "1001" not in text
+    assert re.search(r"grasp split first in \d of the 2 LPPA runs that split \(of 3 LPPA runs with both", text)
+    assert report.CLAIM_FIGURES["9.4"] == ("9.4",)
+    assert all(set(ids) & {"9.4"} == ({"9.4"} if cid == "9.4" else set())
+               for cid, ids in report.CLAIM_FIGURES.items())

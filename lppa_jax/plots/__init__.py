@@ -21,6 +21,7 @@ FIGURES = (  # (id, file name, module, function, thesis caption)
     ("8.7c", "fig8_7c_gamma.png", "exploration", "fig_gamma", "γ per family over time, mean ± std (ours, beside 8.7)"),
     ("8.8", "fig8_8_test_error.png", "errors", "fig_8_8", "test error of the strategies, mean ± std"),
     ("9.1", "fig9_1_hand_error.png", "errors", "fig_9_1", "hand-trajectory error, grasp vs push"),
+    ("9.4", "fig9_4_far_side.png", "exploration", "fig_9_4", "far-side approaches over time, per strategy"),
 )
 
 

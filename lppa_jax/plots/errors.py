@@ -17,7 +17,9 @@ def fig_8_8(run: Run, path) -> str:
     ax.set_title("generalisation error, mean ± std (Fig. 8.8)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    save(fig, path)
+    save(fig, path, caption="error: distance between predicted and observed effect, each component in its unit: "
+         "position in object radii,\ntilt in the tilt that moves the object's rim by one radius "
+         "(reference world: 3.5 cm and 0.51 rad; lppa_jax/effects.py)")
     return ", ".join(have)
 
 

@@ -114,3 +114,39 @@ def fig_gamma(run: Run, path) -> str:
         ax.text(0.01, 0.99, note, transform=ax.transAxes, fontsize=6.5, va="top")
     save(fig, path)
     return "from summary.json gamma (windows of one chunk): " + (note or "no tolerance recorded")
+
+
+def fig_9_4(run: Run, path) -> str:
+    """§9.4: the share of approaches from the far side of the object, over the whole memory (the bootstrap's
+    uniform actions, then the loop), per strategy, beside the rule's line (half the bootstrap's share)."""
+    from lppa_jax.plots.common import STRATEGY_COLOURS
+    from lppa_jax.verdicts import FAR_SIDE_RATIO, far_side_share, strategy_rows
+
+    run.need("memory_actions", "run_strategy", "step_t")
+    actions = np.asarray(run.arrays["memory_actions"])
+    b, M = run.n_bootstrap, actions.shape[1]
+    edges = np.unique(np.concatenate([np.arange(0, b, WINDOW), [b], np.arange(b, M, WINDOW), [M]]))
+    fig, ax = plt.subplots(figsize=(6.0, 3.6))
+    boot_share = None
+    for name in run.summary.get("strategies", {}):
+        rows = strategy_rows(run.arrays, name)
+        if rows.size == 0:
+            continue
+        far = far_side_share(actions[rows]).astype(float)                         # (seeds, M)
+        per = np.stack([far[:, lo:hi].mean(axis=1) for lo, hi in zip(edges[:-1], edges[1:])], axis=1)
+        band(ax, (edges[:-1] + edges[1:]) / 2, per.mean(axis=0), per.std(axis=0), STRATEGY_COLOURS.get(name),
+             f"{name} ({rows.size} seeds)")
+        if name == "lppa":
+            boot_share = float(far[:, :b].mean())
+    ax.axvline(b, color="k", lw=0.5)
+    if boot_share is not None:
+        ax.axhline(FAR_SIDE_RATIO * boot_share, color=STRATEGY_COLOURS["lppa"], lw=0.8, ls=":",
+                   label=f"rule: {FAR_SIDE_RATIO:g} × LPPA's bootstrap share")
+    ax.set_ylim(0, 1)
+    ax.set_xlabel("interactions"), ax.set_ylabel(f"far-side share per {WINDOW} interactions")
+    ax.set_title("approaches from the far side of the object (§9.4), mean ± std", fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    save(fig, path, caption="far side: the approach position lies beyond the object as seen from the robot's base;\n"
+         "left of the vertical line: the bootstrap's uniform actions")
+    return f"windows of {WINDOW} interactions of each run's memory"
