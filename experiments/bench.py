@@ -9,8 +9,8 @@ import importlib
 import sys
 
 SUBCOMMANDS = {
-    "world": "physics throughput of each engine at several batch widths (SPEC §11)",
-    "split": "jitted 60-candidate split scoring vs a numpy/sklearn loop (SPEC §5.5)",
+    "world": "physics throughput of each engine at several batch widths",
+    "split": "jitted 60-candidate split scoring vs a numpy/sklearn loop (thesis §6.4)",
     "hand": "hand-model LSTM training against the matrix products it is made of",
     "sweep": "targets T1–T4 of the speed-and-scale work",
 }

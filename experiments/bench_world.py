@@ -1,4 +1,4 @@
-"""Physics throughput of both engines at several batch widths (SPEC §11).
+"""Physics throughput of both engines at several batch widths.
 
     python -m experiments.bench world [--sizes 1,30,1024,4096] [--c-sizes 1,30,256] [--c-lanes 1,2]
                                       [--plan-sizes 32,256] [--json FILE] [--calibrate] [--mjx-cpu]

@@ -1,4 +1,5 @@
-"""Identify the robot world's free parameters against the thesis's observed world statistics (SPEC §13).
+"""Identify the robot world's free parameters against the thesis's observed world statistics
+(docs/DESIGN.md, "The reference world: calibration against the thesis's world").
 
     python -m experiments.calibrate [--n 500] [--seed 0] [--verify-n 1000] [--verify-seed 1] [--out DIR]
 
@@ -47,13 +48,13 @@ PARAMETERS = (
     ("contact_timeconst", (0.01, 0.02),
      "contact softness: solref time constant from 2·dt (stiff) to MuJoCo's default 20 ms (soft pads)"),
     ("object_radius", (0.03, 0.04),
-     "a household cylinder the gripper encloses (can, bottle): 3–4 cm (SPEC §1)"),
-    ("object_height", (0.10, 0.14), "10–14 cm (SPEC §1)"),
-    ("object_mass", (0.1, 0.5), "a few hundred grams: 0.1–0.5 kg (SPEC §1)"),
+     "a household cylinder the gripper encloses (can, bottle): 3–4 cm (the thesis gives no size)"),
+    ("object_height", (0.10, 0.14), "10–14 cm, as for object_radius"),
+    ("object_mass", (0.1, 0.5), "a few hundred grams: 0.1–0.5 kg, as for object_radius"),
     ("reflex_trigger", ("inner",),
      "which gripper geoms fire the reflex: all (datasheet) or palm + proximal and middle phalanges"),
     ("reflex_pause_periods", (0, 10),
-     "the arm's pause while the fingers close after the reflex: 0–0.6 s (SPEC §2 allows a short pause)"),
+     "the arm's pause while the fingers close after the reflex: 0–0.6 s (docs/DESIGN.md, "World layout", reflex)"),
 )
 FIXED = ("object_xy (layout)", "finger geometry (MJCF, Robotiq-sized)", "arm gains", "timestep and timing",
          "torsional / rolling friction", "solimp")

@@ -13,11 +13,32 @@ class OneLineParser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def unwritable(path) -> str | None:
+    """Why ``path`` cannot be written, or None: checked before any work by creating and removing a probe file
+    beside it, so that a read-only or virtual file system (``/proc``) is caught too."""
+    import tempfile
+    from pathlib import Path
+
+    path = Path(path)
+    parent = path.resolve().parent
+    if path.is_dir():
+        return "is a directory"
+    if not parent.is_dir():
+        return f"no such directory {path.parent}"
+    try:
+        with tempfile.NamedTemporaryFile(dir=parent, prefix=".probe-"):
+            pass
+    except OSError as err:
+        return f"cannot write there ({err.strerror or err})"
+    return None
+
+
 def check_out_file(path, flag: str = "--out") -> None:
     """Refuse an ``--out FILE`` (or another ``flag``'s file) that cannot be written, before any work
     (ValueError, one line)."""
-    if path is not None and (path.is_dir() or not path.parent.is_dir()):
-        raise ValueError(f"{flag} {path}: " + ("is a directory" if path.is_dir() else f"no such directory {path.parent}"))
+    why = None if path is None else unwritable(path)
+    if why:
+        raise ValueError(f"{flag} {path}: {why}")
 
 
 def write_out_file(path, text: str) -> None:
@@ -26,3 +47,22 @@ def write_out_file(path, text: str) -> None:
         path.write_text(text + "\n")
     except OSError as err:
         raise ValueError(f"--out {path}: cannot write it ({err.strerror})") from None
+
+
+def check_out_stem(stem: str) -> None:
+    """Refuse an ``--out STEM`` whose STEM.md or STEM.json cannot be written (ValueError, one line)."""
+    from pathlib import Path
+
+    for ext in (".md", ".json"):
+        check_out_file(Path(stem + ext))
+
+
+def write_md_and_json(stem: str, markdown: str, numbers) -> None:
+    """STEM.md (``markdown``, also printed) and STEM.json (``numbers``, every number the table shows)."""
+    import json
+    from pathlib import Path
+
+    write_out_file(Path(stem + ".json"), json.dumps(numbers, indent=1))
+    write_out_file(Path(stem + ".md"), markdown.rstrip("\n"))
+    print(markdown)
+    print(f"wrote {stem}.md, {stem}.json")

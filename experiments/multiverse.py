@@ -1,4 +1,4 @@
-"""The multiverse table (issue 30): every thesis claim's verdict under every reading, on every world.
+"""The multiverse table: every thesis claim's verdict under every reading, on every world.
 
     python -m experiments.multiverse DIR [DIR ...] [--out docs/results/multiverse/table]
 
@@ -17,12 +17,13 @@ Writes OUT.md (the table, one section per world) and OUT.json (every number).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
 
 import numpy as np
+
+from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
 
 CONTROL_STEPS = 500        # "the first 500 loop steps" of the pre-registered control check
 
@@ -164,9 +165,9 @@ def markdown(sweeps: list[dict]) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m experiments.multiverse",
-        description="Every thesis claim's verdict under every reading of a --grid sweep, per world (issue 30): "
+        description="Every thesis claim's verdict under every reading of a --grid sweep, per world: "
                     "a markdown table and a JSON file of every number.")
     parser.add_argument("dirs", nargs="+", metavar="DIR", help="sweep directories (config.json, summary.json, runs.npz)")
     parser.add_argument("--out", default="docs/results/multiverse/table",
@@ -177,18 +178,13 @@ def main(argv=None) -> int:
         if missing:
             print(f"error: {d} is not a finished sweep directory (missing {', '.join(missing)})", file=sys.stderr)
             return 2
-    out_dir = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(out_dir) or not os.access(out_dir, os.W_OK):
-        print(f"error: --out {args.out}: directory {out_dir} does not exist or is not writable", file=sys.stderr)
+    try:
+        check_out_stem(args.out)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
         return 2
     sweeps = [judge_sweep(d) for d in args.dirs]
-    with open(args.out + ".json", "w") as f:
-        json.dump(sweeps, f, indent=1)
-    text = markdown(sweeps)
-    with open(args.out + ".md", "w") as f:
-        f.write(text)
-    print(text)
-    print(f"wrote {args.out}.md, {args.out}.json")
+    write_md_and_json(args.out, markdown(sweeps), sweeps)
     return 0
 
 

@@ -17,12 +17,13 @@ Writes OUT.md and OUT.json.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
 
 import numpy as np
+
+from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
 
 DIMS = ("x", "y", "z", "θ", "ϑ")
 
@@ -97,10 +98,10 @@ def markdown(result: dict) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="python -m experiments.separability",
         description="What each world's initial regions separate: LDA weights per action dimension, box overlap and "
-                    "in-box purity of uniform actions, from the bootstraps of committed sweeps (issue 30, §4).")
+                    "in-box purity of uniform actions, from the bootstraps of committed sweeps.")
     parser.add_argument("worlds", nargs="+", metavar="NAME=DIR", help="a world's name and a sweep directory of it")
     parser.add_argument("--out", default="docs/results/world/separability",
                         help="output path without extension: OUT.md and OUT.json (default %(default)s)")
@@ -112,21 +113,16 @@ def main(argv=None) -> int:
             print(f"error: {item!r} is not NAME=DIR with DIR/runs.npz", file=sys.stderr)
             return 2
         pairs.append((name, path))
-    out_dir = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(out_dir) or not os.access(out_dir, os.W_OK):
-        print(f"error: --out {args.out}: directory {out_dir} does not exist or is not writable", file=sys.stderr)
+    try:
+        check_out_stem(args.out)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
         return 2
     result = {}
     for name, path in pairs:
         with np.load(os.path.join(path, "runs.npz")) as z:
             result[name] = (path, world_separability({k: z[k] for k in z.files}))
-    with open(args.out + ".json", "w") as f:
-        json.dump({name: {"dir": path, **r} for name, (path, r) in result.items()}, f, indent=1)
-    text = markdown(result)
-    with open(args.out + ".md", "w") as f:
-        f.write(text)
-    print(text)
-    print(f"wrote {args.out}.md, {args.out}.json")
+    write_md_and_json(args.out, markdown(result), {name: {"dir": path, **r} for name, (path, r) in result.items()})
     return 0
 
 

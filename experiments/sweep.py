@@ -1,4 +1,4 @@
-"""The whole thesis experiment (§8.2, SPEC §10): bootstrap + developmental loop, seeds × strategies.
+"""The whole thesis experiment (thesis §8.2): bootstrap + developmental loop, seeds × strategies.
 
     python -m experiments.sweep --seeds 10 [--interactions 3000] [--bootstrap 500]
         [--strategies lppa,random,variance[,riac,alpgmm]] [--world robot|robot-literal|robot-datasheet|robot-between|toy] [--backend auto|mjx|mjx-fused|mujoco] [--out DIR]
@@ -7,7 +7,7 @@
     python -m experiments.sweep --resume DIR
 
 Writes DIR/config.json (resolved configuration; its ``args`` entry is what ``--resume`` and ``--config``
-read), DIR/summary.json (SPEC §10 keys), DIR/runs.npz (per-run arrays; see docs/design/learner.md) and
+read), DIR/summary.json (per-strategy curves and statistics), DIR/runs.npz (per-run arrays; see docs/design/learner.md) and
 DIR/checkpoints/ (orbax, the last 2).  Every value is validated before anything is compiled or written
 (``ExperimentConfig.validate`` holds the rules about the configuration, its field names rewritten to this
 command's flags; the rules about the command line itself — world and backend, --out, --resume — are here);
@@ -54,7 +54,7 @@ OPTIONS: dict[str, tuple] = {
                             "literal and robot), toy (analytic stand-in, pure JAX), or control (the positive "
                             "control: an analytic world with the effect structure the thesis reports, built so that "
                             "LPPA's narrative is the expected behaviour; pure JAX, a test world)"),
-    "backend": ("auto", str, "physics engine of the robot world (SPEC §10): mujoco (the C engine on host threads), "
+    "backend": ("auto", str, "physics engine of the robot world: mujoco (the C engine on host threads), "
                              "mjx (MJX, called from the host every loop step), mjx-fused (MJX inside the jitted loop: "
                              "plan, rollout and outcome in one program, no host round trip; docs/DESIGN.md), or auto "
                              "(per world call, the engine measured faster at its width: on a CPU-only machine the C "
@@ -80,7 +80,7 @@ OPTIONS: dict[str, tuple] = {
                       "simulated together (wider physics); 1 is the thesis's exact one-at-a-time loop; must divide "
                       "--chunk and --hand-interval"),
     "checkpoint_every": (250, int, "write an orbax checkpoint every N loop steps into OUT/checkpoints (keeps the "
-                                   "last 2); 0: none (SPEC §9)"),
+                                   "last 2); 0: none"),
 }
 # One flag per traced learner parameter, generated from LearnerParams' fields (so they cannot drift apart);
 # None = the learner's default.  The help texts; a field without one still gets its flag.

@@ -4,7 +4,7 @@
     python -m experiments.world --basin [--world robot] [--json FILE]
     python -m experiments.world --sensitivity [--n 1000] [--eps 1e-5,1e-7,1e-9,1e-12] [--solvers pyramidal,…]
 
-Samples actions from the world's action distribution (SPEC §2), executes them, and prints the fractions of
+Samples actions from the world's action distribution (thesis §7.2), executes them, and prints the fractions of
 grasp (object lifted and held at the end), push (moved on the table, toppled or rolled), miss (no contact)
 and invalid (IK failure or unstable physics), the grasp share of contacts grasp / (grasp + push) (thesis
 ≈ 1/3), IK residuals, and with --plot saves a Fig. 7.2-style plot of object displacement.  Nothing is
