@@ -54,7 +54,7 @@ PARAMETERS = (
     ("reflex_trigger", ("inner",),
      "which gripper geoms fire the reflex: all (datasheet) or palm + proximal and middle phalanges"),
     ("reflex_pause_periods", (0, 10),
-     "the arm's pause while the fingers close after the reflex: 0–0.6 s (docs/DESIGN.md, "World layout", reflex)"),
+     "the arm's pause while the fingers close after the reflex: 0–0.6 s (docs/DESIGN.md, \"World layout\", reflex)"),
 )
 FIXED = ("object_xy (layout)", "finger geometry (MJCF, Robotiq-sized)", "arm gains", "timestep and timing",
          "torsional / rolling friction", "solimp")

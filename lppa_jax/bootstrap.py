@@ -1,4 +1,4 @@
-"""Bootstrapping (thesis §6.1, §8.1.1–§8.1.2; SPEC §4): effect clustering, latent space, initial regions.
+"""Bootstrapping (thesis §6.1, §8.1.1–§8.1.2): effect clustering, latent space, initial regions.
 
 Runs once per run, on the host, with scikit-learn and numpy (off the hot path).  Its result is a plain
 ``BootstrapResult`` of numpy arrays that ``learner.init`` turns into the learner's pytree; the latent

@@ -1,4 +1,4 @@
-"""The learner's view of an effect (thesis §6.2.1, §7.2; SPEC §3, §5.2): what is predicted, compared and scored.
+"""The learner's view of an effect (thesis §6.2.1, §7.2): what is predicted, compared and scored.
 
 A world reports an effect as (Δposition (3, m), rotation vector r (3, rad) of q_final ⊗ q_initial⁻¹)
 (``lppa_jax.outcome``).  The learner keeps Δposition and replaces the rotation by the object's **tilt**:
@@ -104,7 +104,8 @@ def is_correct(
     predicted: jax.Array, effect: jax.Array,
     pos_tol: jax.Array | float = UNITS.position, tilt_tol: jax.Array | float = UNITS.tilt,
 ) -> jax.Array:
-    """(...,) bool: position error < ``pos_tol`` (m) and tilt error < ``tilt_tol`` (rad) (SPEC §5.2)."""
+    """(...,) bool: position error < ``pos_tol`` (m) and tilt error < ``tilt_tol`` (rad)
+    (docs/design/learner.md, "Prediction tolerance")."""
     return within_tolerance(*prediction_errors(predicted, effect), pos_tol, tilt_tol)
 
 

@@ -1,4 +1,4 @@
-"""Generalisation error (Fig. 8.8, SPEC §7): one fixed held-out set, shared by all runs and strategies.
+"""Generalisation error (thesis §8.2.2, Fig. 8.8): one fixed held-out set, shared by all runs and strategies.
 
 Each test interaction is predicted by the leaf whose box contains its latent image (the nearest leaf box
 where none does, ``regions.assign``), with that leaf's ridge model.  The error of one test point is the

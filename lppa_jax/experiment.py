@@ -1,4 +1,4 @@
-"""The developmental loop driver (thesis §8.2, SPEC §5, §7, §9): the public names of ``lppa_jax.driver``.
+"""The developmental loop driver (thesis §6.2–§6.4, §8.2): the public names of ``lppa_jax.driver``.
 
     result = run_experiment(ExperimentConfig(...), world)
     summary, arrays = summarize(result), run_arrays(result)

@@ -1,4 +1,4 @@
-"""Object forward model: a local linear (ridge) predictor per region (thesis §6.2.1, SPEC §5.2/§5.4).
+"""Object forward model: a local linear (ridge) predictor per region (thesis §6.2.1).
 
 Inputs are the action features of ``lppa_jax.world.action.action_features`` (x, y, z, cos θ, sin θ, ϑ),
 standardised with the run's bootstrap mean/std, plus a bias: 7 parameters per output, 6 outputs

@@ -1,4 +1,4 @@
-"""Hand forward model (thesis §6.2.2, §8.3, Fig. 9.1; SPEC §6): an LSTM per region that sees the first
+"""Hand forward model (thesis §6.2.2, §8.3, Fig. 9.1): an LSTM per region that sees the first
 20 of the 60 measured hand (tool-point) positions of a reach and predicts the remaining 40.
 
 Design (docs/design/hand_model.md has the reasoning):
@@ -422,7 +422,7 @@ def _to_list(x) -> list:
 
 
 def hand_error_summary(t, grasp, push) -> dict:
-    """The ``hand_error`` entry of summary.json (SPEC §10) for one strategy.
+    """The ``hand_error`` entry of summary.json for one strategy.
 
     t: (P,) retraining points; grasp, push: (S, P) held-out error (m) per seed and point (e.g.
     ``errors[..., Family.GRASP]`` and ``errors[..., Family.PUSH]`` of ``retrain_and_evaluate``, stacked over points).

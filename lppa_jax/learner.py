@@ -1,11 +1,11 @@
-"""The LPPA learner in ask/tell form (thesis §6.2–§6.4, SPEC §5, §10).
+"""The LPPA learner in ask/tell form (thesis §6.2–§6.4).
 
     state = init(config, bootstrap_result, params, key)
     action, region = ask(key, state)               # ε-greedy region by LP, an action sampled in its box
     outcome = world(action)                        # any world: toy, MJX, C engine, a real robot
     state = tell(state, action, region, outcome)   # predict-before-execute γ, learn, maybe split
 
-Key first, as evosax and optax order them (SPEC §10 named these ``propose(state, key)`` / ``observe``).
+Key first, as evosax and optax order them (issue 19 renamed them from ``propose(state, key)`` / ``observe``).
 ``ask`` / ``tell`` are written for one run; ``ask_runs`` / ``tell_runs`` are the same over a leading run
 axis (``vmap``), ``tell_runs`` with one batch-level ``lax.cond``: the split is computed only when some run
 needs one.  The state is one pytree of fixed shapes.  Structural sizes are static (``LearnerConfig``,

@@ -1,4 +1,4 @@
-"""What one reach interaction returns (SPEC §3), shared by every world (robot, toy, real).
+"""What one reach interaction returns, shared by every world (robot, toy, real).
 
 All fields carry the batch axes of the actions in front.  The orientation part of the effect is
 the *rotation vector* (axis × angle, radians, world frame) of the object's relative rotation

@@ -1,4 +1,4 @@
-"""Learning progress, eq. 6.1 of the thesis (§6.3, SPEC §5.3).
+"""Learning progress, eq. 6.1 of the thesis (§6.3).
 
     γ̄_i(t+1)  = (1 / (ω+1)) Σ_{j=0..ω} γ_i(t+1−j)
     LP_i(t+1) = γ̄_i(t+1) − γ̄_i(t+1−τ)

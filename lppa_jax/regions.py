@@ -1,4 +1,4 @@
-"""Regions of the latent action space (thesis §6.1.2, §6.4; SPEC §4, §5.6).
+"""Regions of the latent action space (thesis §6.1.2, §6.4).
 
 A region is an axis-aligned box in the 2-D latent space made by bootstrapping.  All regions of a run live
 in one fixed-shape pytree with a static number of slots R: a split turns its parent slot into an inner
@@ -163,7 +163,7 @@ def sample_in_box(
     latent_uniform: jax.Array | bool = False,
 ) -> tuple[jax.Array, jax.Array]:
     """One action (5,) drawn for the box [lo, hi] (§6.1.2 "direct parameter sampling from the desired
-    region"; SPEC §4), from ``attempts`` candidates of the uniform action distribution drawn at once.
+    region"), from ``attempts`` candidates of the uniform action distribution drawn at once.
 
     ``latent_uniform`` False (the default reading): the uniform action distribution conditioned on its
     latent image lying in the box — the first candidate inside is returned (rejection sampling).

@@ -1,4 +1,4 @@
-"""report.md of a sweep directory: each thesis claim (SPEC §8) beside our figure, with the verdict and the
+"""report.md of a sweep directory: each thesis claim beside our figure, with the verdict and the
 numbers computed by lppa_jax.verdicts — no text about results is written by hand here."""
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ LP_SIGN = ("**Reading the sign of LP.** A region's LP = γ̄ now − γ̄ τ of 
            "higher), and its LP stays frozen below zero while the leaves that are chosen sit near zero "
            "(docs/design/learner.md, \"LP dynamics seen on the toy world\"). The claim is about which family's "
            "LP is higher, not about its sign.")
-# claims of SPEC §8 that are shown as figures but have no numeric decision rule
+# the thesis's claims that are shown as figures but have no numeric decision rule
 SHOWN_ONLY = [("8.5", "Fig. 8.5 / 8.6: leaf regions are lateralised primitives (grasp-from-left / -right, "
                "push-from-left, …)", ("8.5", "8.6"))]
 

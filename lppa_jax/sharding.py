@@ -1,5 +1,6 @@
-"""The run axis over devices (SPEC §9): one ``Mesh`` axis ``"runs"``, ``NamedSharding`` on every array
-whose leading axis is the run axis, everything else replicated.
+"""The run axis over devices (docs/DESIGN.md, "Scale: sharding and hyper-parameter grids"): one ``Mesh``
+axis ``"runs"``, ``NamedSharding`` on every array whose leading axis is the run axis, everything else
+replicated.
 
 The learner, the hand models and a pure-JAX world are written for one run and ``vmap``ped over runs, and
 runs never exchange data, so sharding the leading axis is all it takes: ``jit`` partitions the same

@@ -1,4 +1,4 @@
-"""Region partitioning (thesis §6.4, SPEC §5.5): 60 candidate cuts scored in one batched computation.
+"""Region partitioning (thesis §6.4): 60 candidate cuts scored in one batched computation.
 
 When more interactions were sampled from a region than the split threshold (``Regions.n_sampled``), 30
 cut values are drawn uniformly inside its box in each of the 2 latent dimensions.  For each candidate the

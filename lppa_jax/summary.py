@@ -1,4 +1,4 @@
-"""What a sweep writes (SPEC §10): summary.json's numbers (``summarize``) and runs.npz's arrays
+"""What a sweep writes: summary.json's numbers (``summarize``) and runs.npz's arrays
 (``run_arrays``), both from an ``experiment.ExperimentResult``; keys are documented in
 docs/design/learner.md ("runs.npz") and read by ``lppa_jax.plots`` and ``lppa_jax.verdicts``."""
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""An analytic stand-in for the robot world, over the same reach-action space (SPEC §2), pure JAX.
+"""An analytic stand-in for the robot world, over the same reach-action space (thesis §7.2), pure JAX.
 
 It exists so that the learner can be developed and tested in seconds.  It is not a physics model; it has
 the structure the thesis describes (§8.2.1):

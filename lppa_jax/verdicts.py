@@ -1,4 +1,4 @@
-"""Decision rules for the thesis's claims (SPEC §8): one pure function per claim.
+"""Decision rules for the thesis's claims: one pure function per claim.
 
 Written and committed before the 10-seed robot run was looked at; the rules are not to be changed after
 seeing results (docs/design/report.md, "Verdict rules", gives the reasoning).  Every function takes the
@@ -212,7 +212,7 @@ def _inconclusive(claim, why, rule, numbers=None) -> Verdict:
 
 
 # ---------------------------------------------------------------------------------------------------
-# the claims (SPEC §8)
+# the thesis's claims
 
 RULE_CLUSTERS = ("every seed's bootstrap forms a grasp and a push cluster (≥ 2 each), and the 95 % t-interval "
                  "of the geometric-mean push/grasp cluster-size ratio lies inside [1.33, 3] (2 within a factor 1.5)")
@@ -563,8 +563,8 @@ CLAIMS: list[tuple[str, str, Callable]] = [
 ]
 
 
-# Claims that a named world was calibrated against (SPEC §13): on that world they are the calibration's
-# target, not a finding, so their verdict reads "calibrated" (never "reproduced").
+# Claims that a named world was calibrated against (docs/DESIGN.md, "The reference world"): on that world
+# they are the calibration's target, not a finding, so their verdict reads "calibrated" (never "reproduced").
 CALIBRATED = "calibrated"
 CALIBRATED_CLAIMS = {"robot": ("7.2",)}
 

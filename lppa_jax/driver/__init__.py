@@ -1,4 +1,4 @@
-"""The sweep driver (thesis §8.2, SPEC §5, §7, §9): seeds × grid points × strategies advance together.
+"""The sweep driver (thesis §6.2–§6.4, §8.2): seeds × grid points × strategies advance together.
 
 One module per responsibility (``lppa_jax.experiment`` re-exports the public names):
 

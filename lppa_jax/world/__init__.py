@@ -1,6 +1,6 @@
-"""The simulated world: a UR10 with a 3-finger gripper reaching a cylinder (thesis §7, SPEC §1–§3).
+"""The simulated world: a UR10 with a 3-finger gripper reaching a cylinder (thesis §7).
 
-Public API (SPEC §10): ``sample_actions(key, n)`` and ``execute(actions, backend="auto")``.
+Public API: ``sample_actions(key, n)`` and ``execute(actions, backend="auto")``.
 """
 from lppa_jax.world.action import sample_actions  # noqa: F401
 from lppa_jax.world.config import BETWEEN, DATASHEET, DEFAULT, LITERAL, WORLDS, WorldConfig  # noqa: F401

@@ -1,4 +1,4 @@
-"""The parameterised reach action a = (x, y, z, θ, ϑ) (thesis §7.1–§7.2, SPEC §2).
+"""The parameterised reach action a = (x, y, z, θ, ϑ) (thesis §7.1–§7.2).
 
 (x, y, z) is the approach vector: the approach position is P = object_centre − (x, y, z).
 θ ∈ [−π, π] is the wrist rotation about the table normal, ϑ ∈ [0, 5] the aperture (0 open, 5 closed).
@@ -70,7 +70,7 @@ def task_waypoints(action: jax.Array, config: WorldConfig = DEFAULT) -> jax.Arra
 
 
 def action_features(action: jax.Array) -> jax.Array:
-    """(..., 6) linear-model features: θ enters as (cos θ, sin θ) because it is circular (SPEC §2)."""
+    """(..., 6) linear-model features: θ enters as (cos θ, sin θ) because it is circular."""
     theta = action[..., 3:4]
     return jnp.concatenate([action[..., :3], jnp.cos(theta), jnp.sin(theta), action[..., 4:5]], axis=-1)
 

@@ -41,12 +41,12 @@ class WorldConfig:
     approach_band_height: float = 0.05    # m
     final_rise: float = 0.15              # m: final position = approach mirrored through the centre, raised
 
-    # --- timing (SPEC §1 physics budget: ≤ ~1000 steps per interaction) ------------------------------
+    # --- timing (physics budget: ≤ ~1000 steps per interaction; docs/DESIGN.md, "World layout") ----
     timestep: float = 0.0025              # s
     substeps: int = 12                    # physics steps per control period (control + reflex update rate)
     segment_waypoints: tuple[int, int, int] = (20, 20, 20)  # home→approach, approach→centre, centre→final
     reflex_pause_periods: int = 20        # the arm holds still this long after the reflex fires so the
-                                          # fingers can close (SPEC §2 allows a short pause): 0.6 s
+                                          # fingers can close (docs/DESIGN.md, "World layout"): 0.6 s
     settle_periods: int = 8               # control periods after the last waypoint, holding the final
                                           # target, before the object pose is read
 

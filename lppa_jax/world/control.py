@@ -1,4 +1,4 @@
-"""The control law and the outcome read-out, written once for both engines (SPEC §2–§3).
+"""The control law and the outcome read-out, written once for both engines (thesis §7.1–§7.2).
 
 Functions take an array namespace ``xp`` (numpy for the C engine, jax.numpy for MJX) so that the two
 engines run literally the same arithmetic.  Control is updated once per waypoint period (``substeps``
@@ -72,7 +72,7 @@ def initial_period_state(xp, dtype=np.float64) -> PeriodState:
 
 
 def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_touch, params: ControlParams):
-    """One control update at the start of period ``i`` (SPEC §2), for one interaction (MJX, vmapped) or a
+    """One control update at the start of period ``i`` (thesis §7.1), for one interaction (MJX, vmapped) or a
     batch (the C engine: state fields, touches and ``record`` with a leading batch axis, arm (B, 60, 6);
     ``params`` scalars, or per-row arrays with ``max_delta`` of shape (B, 1)).
 

@@ -8,7 +8,8 @@ law, the other's physics keeps the cores busy.  The reflex reads contact sensors
 against the object, "found") at *every* physics step of the period — rollout returns the sensors of each
 step — so a touch that comes and goes between two control instants still fires it at the next one, as in
 the MJX engine.  The hand position is a ``framepos`` sensor of the tool site at the period's last step.
-The sensors are added to a copy of the model; they do not change the dynamics.  This is the CPU path and, on a GPU host, the engine of narrow batches (SPEC §11).
+The sensors are added to a copy of the model; they do not change the dynamics.  This is the CPU path and,
+on a GPU host, the engine of narrow batches (docs/PERFORMANCE.md, "The GPU host (H100 + 16 cores), measured").
 
 What the C engine cannot carry between rollout calls is the constraint solver's warm start (the
 rollout state is ``mjSTATE_FULLPHYSICS``); each period's first step starts the Newton solver from the

@@ -1,4 +1,4 @@
-"""``execute(actions, backend=...)``: one interface over the two physics engines (SPEC §10)."""
+"""``execute(actions, backend=...)``: one interface over the two physics engines."""
 from __future__ import annotations
 
 import dataclasses
@@ -23,8 +23,9 @@ BACKENDS = ("auto", "mjx", "mujoco")
 # Where `python -m experiments.bench world --calibrate` stores the measured MJX/C-engine crossover.
 CALIBRATION_FILE = Path(os.environ.get("LPPA_CACHE", Path.home() / ".cache" / "lppa_jax")) / "engine_crossover.json"
 # Used when no calibration exists for this machine: the batch width from which MJX beats the host's C
-# engine.  Warp: ≈ 1024 (SPEC §11).  JAX backend: never up to 4096 on an H100 with 16 host cores
-# (0.65 M against 0.94 M env-steps/s at 4096 with this scene's solver settings; docs/results/gpu/).
+# engine.  Warp: ≈ 1024 (a pre-project measurement on an H100 host).  JAX backend: never up to 4096 on an
+# H100 with 16 host cores (0.65 M against 0.94 M env-steps/s at 4096 with this scene's solver settings;
+# docs/results/gpu/).
 DEFAULT_CROSSOVER = {"warp": 1024, "jax": 1 << 30}
 
 

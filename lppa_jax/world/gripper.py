@@ -1,4 +1,4 @@
-"""The 3-finger gripper's pre-shape: aperture ϑ as a fingertip opening (§7.1–7.2, SPEC §1).
+"""The 3-finger gripper's pre-shape: aperture ϑ as a fingertip opening (§7.1–7.2).
 
 The thesis calls ϑ "the gripper aperture width", over a range that "fully opens and closes the fingers"
 in basic mode.  So ϑ is mapped linearly to the *fingertip opening* — the gap between the inner surfaces of

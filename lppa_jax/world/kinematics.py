@@ -1,4 +1,4 @@
-"""UR10 forward and inverse kinematics as pure JAX functions (SPEC §2).
+"""UR10 forward and inverse kinematics as pure JAX functions.
 
 The thesis used KDL; ours is damped least squares on the DH chain, written for one target and vmapped
 at the call site.  Every solve reports its residual, and a target whose residual stays above the

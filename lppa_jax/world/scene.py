@@ -47,7 +47,8 @@ def _edit_spec(spec: mujoco.MjSpec, config: WorldConfig) -> None:
     geom.size = [config.object_radius, config.object_height / 2, 0.0]
     geom.mass = config.object_mass
     geom.friction = [config.object_friction, config.torsional_friction, config.rolling_friction]
-    # Explicit pairs take nothing from the geoms or the default classes: set every one (SPEC §13).
+    # Explicit pairs take nothing from the geoms or the default classes: set every one
+    # (docs/DESIGN.md, "World layout", contacts).
     for pair in spec.pairs:
         sliding = config.table_friction if "table" in (pair.geomname1, pair.geomname2) else config.object_friction
         pair.friction = [sliding, sliding, config.torsional_friction, config.rolling_friction,

@@ -1,4 +1,4 @@
-"""From an action to the joint-space plan the controller follows (§7.1–§7.2, SPEC §2).
+"""From an action to the joint-space plan the controller follows (§7.1–§7.2).
 
 home → approach position → object centre → final position: IK for the three task-space waypoints, then a
 C¹ piecewise cubic Bezier spline in joint space that passes through all four configurations, sampled at
