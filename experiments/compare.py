@@ -8,7 +8,8 @@ generalisation error, the number of leaves and the final grasp share of every st
 seeds, from ``summary.json``), the held-out hand-model error at every retraining point where both sweeps
 trained hand models (B's mean against A's mean ± A's seed spread), and the configurations' differing options
 (``config.json`` ``args``).
-Reads the files only; run ``python -m experiments.plot DIR`` first for a directory without verdicts.json.
+Reads the files only (every sweep writes verdicts.json; for a directory from before 2026-12-21 written with
+``--no-figures``, run ``python -m experiments.plot DIR`` first).
 """
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Is γ informative?  The forward models' in-sample accuracy per family on the bootstrap's own data (issue 18).
+"""Is γ informative?  The forward models' in-sample accuracy per family on the bootstrap's own data.
 
     python -m experiments.gamma_check [--world robot|toy|…] [--seeds 3] [--bootstrap 500] [--backend auto]
         [--seed 0] [--pos-tol M] [--rot-tol RAD] [--json FILE]
@@ -7,10 +7,10 @@ For every seed, the bootstrap is made exactly as a sweep makes it (``experiment.
 sweep's world, its learner configuration and action space, the same keys), the learner is initialised
 from it, and each initial region's ridge model is scored on the interactions it was fitted to under γ's
 tolerance rule (``lppa_jax.effects``; default: the object-size rule).  The rule is informative on a
-world when at least one family's accuracy lies in [0.1, 0.9] (issue 18): at 0, LP ≡ 0 and LPPA is a
-random tie-break; at 1, nothing is left to learn.  The same numbers are also given per physical category
-of the world (``outcome.categorize``), which tells a rule that does not fit the world from clusters that
-do not match the physics.
+world when at least one family's accuracy lies in [0.1, 0.9] (the project's rule, docs/design/learner.md):
+at 0, LP ≡ 0 and LPPA is a random tie-break; at 1, nothing is left to learn.  The same numbers are also
+given per physical category of the world (``outcome.categorize``), which tells a rule that does not fit
+the world from clusters that do not match the physics.
 """
 from __future__ import annotations
 

@@ -133,7 +133,7 @@ def _cell(verdict: str, interval) -> str:
 
 
 def markdown(sweeps: list[dict]) -> str:
-    lines = ["# The multiverse: every claim under every reading (issue 30)", "",
+    lines = ["# The multiverse: every claim under every reading", "",
              "Made by `python -m experiments.multiverse` from the sweeps below (docs/results/multiverse/"
              "PREREGISTRATION.md). **R** reproduced, NR not reproduced, inc inconclusive; the 95 % interval of "
              "the rule's main number in brackets. The default reading is the headline; a verdict under another "

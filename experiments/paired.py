@@ -1,4 +1,4 @@
-"""Every strategy of one sweep against a reference strategy, seed by seed (issue 20: the peers vs LPPA).
+"""Every strategy of one sweep against a reference strategy, seed by seed (the peers vs LPPA; docs/design/peers.md).
 
     python -m experiments.paired DIR [--against lppa] [--out FILE.md]
 

@@ -41,12 +41,13 @@ def main(argv=None) -> int:
         print(f"Fig. {f.fig:4s} {'skipped' if f.skipped else f.file}" + (f"  ({f.note[9:]})" if f.skipped else ""))
     if not args.no_report:
         from lppa_jax.plots import FigureResult
-        from lppa_jax.report import write_report
+        from lppa_jax.report import write_report, write_verdicts
+        results = write_verdicts(args.dir)
         if only:   # the report still shows the figures drawn earlier that this call did not redraw
             figures += [FigureResult(fid, f"figures/{name}", "drawn earlier", caption)
                         for fid, name, _, _, caption in FIGURES
                         if fid not in only and (Path(args.dir) / "figures" / name).is_file()]
-        print(f"wrote {write_report(args.dir, figures)}")
+        print(f"wrote {write_report(args.dir, figures, results)} and verdicts.json")
     return 0
 
 

@@ -1,4 +1,4 @@
-"""What the initial regions separate, per world (issue 30, §4; thesis §8.1.2).
+"""What the initial regions separate, per world (thesis §8.1.2).
 
     python -m experiments.separability NAME=DIR [NAME=DIR ...] [--out docs/results/world/separability]
 
@@ -80,7 +80,7 @@ def world_separability(arrays) -> dict:
 
 def markdown(result: dict) -> str:
     f = lambda s: "–" if s is None else f"{s['mean']:.2f} ± {s['std']:.2f}"  # noqa: E731
-    lines = ["# What the initial regions separate (issue 30, §4)", "",
+    lines = ["# What the initial regions separate", "",
              "Made by `python -m experiments.separability` from each world's committed sweep (every seed's "
              "bootstrap of uniform actions). LDA weight: share of the discriminant's absolute weight on "
              "standardised features (z raw: z's share of the weights as they act on metres and radians, which "

@@ -111,7 +111,7 @@ def _param_options() -> dict[str, tuple]:
 PARAM_OPTIONS = _param_options()
 OPTIONS.update(PARAM_OPTIONS)
 
-# One flag per parameter of each peer strategy (issue 20), generated from RiacParams' and AlpGmmParams'
+# One flag per parameter of each peer strategy, generated from RiacParams' and AlpGmmParams'
 # fields: --riac-window, --alpgmm-fit-window, …  option name → (peer, field).  The papers' values are the
 # defaults (docs/design/peers.md, "Parameters").
 PEER_HELP = {
@@ -706,13 +706,16 @@ def _main(argv: list[str] | None, where: dict) -> int:
     print(headline_table(summary))
     print(f"wrote {out}/config.json, summary.json, runs.npz  ({result.wall_s:.1f} s"
           f"{'' if result.resumed_from is None else f', resumed from t = {result.resumed_from}'})")
+    from lppa_jax.report import write_report, write_verdicts
+
+    results = write_verdicts(out)    # summary → verdicts → figures and report, each from what the one before wrote
+    print(f"wrote {out}/verdicts.json")
     if not getattr(args, "no_figures", False):
         from lppa_jax.plots import draw_all
-        from lppa_jax.report import write_report
 
         figures = draw_all(out)
         drawn = sum(not f.skipped for f in figures)
-        print(f"wrote {drawn} figures to {out}/figures/ and {write_report(out, figures)} "
+        print(f"wrote {drawn} figures to {out}/figures/ and {write_report(out, figures, results)} "
               f"(redraw with: python -m experiments.plot {out})")
     return 0
 

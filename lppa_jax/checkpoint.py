@@ -1,4 +1,4 @@
-"""Checkpoints of the experiment state (issue 5): orbax, atomic, keep the last few, verified.
+"""Checkpoints of the experiment state: orbax, atomic, keep the last few, verified.
 
     store = CheckpointStore(directory, keep=2)
     store.save(step, arrays, meta)           # arrays: nested {name: np.ndarray | dict}; meta: JSON-able dict

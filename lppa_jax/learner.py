@@ -5,7 +5,7 @@
     outcome = world(action)                        # any world: toy, MJX, C engine, a real robot
     state = tell(state, action, region, outcome)   # predict-before-execute γ, learn, maybe split
 
-Key first, as evosax and optax order them (issue 19 renamed them from ``propose(state, key)`` / ``observe``).
+Key first, as evosax and optax order them (formerly named ``propose(state, key)`` / ``observe``).
 ``ask`` / ``tell`` are written for one run; ``ask_runs`` / ``tell_runs`` are the same over a leading run
 axis (``vmap``), ``tell_runs`` with one batch-level ``lax.cond``: the split is computed only when some run
 needs one.  The state is one pytree of fixed shapes.  Structural sizes are static (``LearnerConfig``,
@@ -60,7 +60,7 @@ class LearnerConfig:
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
     world: WorldConfig = DEFAULT  # the action space
-    # Peer strategies whose state every run carries (strategies.PEER_STRATEGIES; issue 20): () for a sweep of
+    # Peer strategies whose state every run carries (strategies.PEER_STRATEGIES): () for a sweep of
     # the thesis's three, which then traces none of the peers' work.  ExperimentConfig sets it from its
     # strategies.
     peers: tuple[str, ...] = ()

@@ -36,7 +36,7 @@ ROTATE_EPS_RAD = 0.05
 def __getattr__(name: str):
     if name in ("MISS", "PUSH", "GRASP", "INVALID", "CATEGORY_NAMES"):
         where = "CATEGORY_NAMES" if name == "CATEGORY_NAMES" else f"Category.{name}"
-        raise AttributeError(f"lppa_jax.outcome.{name} moved to lppa_jax.labels.{where} (issue 19: one labels module)")
+        raise AttributeError(f"lppa_jax.outcome.{name} moved to lppa_jax.labels.{where} (one labels module)")
     raise AttributeError(f"module 'lppa_jax.outcome' has no attribute {name!r}")
 
 

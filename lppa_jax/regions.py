@@ -27,7 +27,7 @@ from lppa_jax.world.config import WorldConfig
 def __getattr__(name: str):
     if name in ("PUSH", "GRASP", "FAMILY_NAMES"):
         where = "FAMILY_NAMES" if name == "FAMILY_NAMES" else f"Family.{name}"
-        raise AttributeError(f"lppa_jax.regions.{name} moved to lppa_jax.labels.{where} (issue 19: one labels module)")
+        raise AttributeError(f"lppa_jax.regions.{name} moved to lppa_jax.labels.{where} (one labels module)")
     raise AttributeError(f"module 'lppa_jax.regions' has no attribute {name!r}")
 
 

@@ -33,7 +33,8 @@ def _fmt(x) -> str:
     return "—" if x is None else str(x)
 
 
-def render(summary: dict, arrays: dict, figures: list, config: dict | None = None) -> str:
+def render(summary: dict, arrays: dict, figures: list, config: dict | None = None, results: list | None = None) -> str:
+    """report.md's text; ``results``: ``verdicts.all_verdicts``'s list, computed here when not given."""
     figs = {f.fig: f for f in figures}
 
     def fig_cell(ids):
@@ -56,7 +57,7 @@ def render(summary: dict, arrays: dict, figures: list, config: dict | None = Non
              "Verdicts and numbers are computed by `lppa_jax/verdicts.py` from summary.json and runs.npz; the "
              "rules are in docs/design/report.md (\"Verdict rules\"), fixed before the 10-seed robot run.", "",
              "| claim | verdict | numbers | 95 % interval |", "| --- | --- | --- | --- |"]
-    results = V.all_verdicts(summary, arrays, cfg.get("world"))
+    results = V.all_verdicts(summary, arrays, cfg.get("world")) if results is None else results
     unjudged = [cid for cid, _, v in results if not V.judged(v)]
     if unjudged:
         lines[-2:-2] = [
@@ -90,11 +91,21 @@ def render(summary: dict, arrays: dict, figures: list, config: dict | None = Non
     return "\n".join(lines)
 
 
-def write_report(run_dir, figures: list) -> Path:
+def write_verdicts(run_dir) -> list:
+    """Every claim's verdict from the sweep's summary.json and runs.npz, written to verdicts.json (the step
+    after the summary, before and without figures); returns ``verdicts.all_verdicts``'s list."""
+    from lppa_jax.plots.common import load_run
+    run = load_run(run_dir)
+    results = V.all_verdicts(run.summary, run.arrays, run.config.get("world"))
+    (Path(run_dir) / "verdicts.json").write_text(json.dumps({cid: v.as_dict() for cid, _, v in results}, indent=1,
+                                                            default=str))
+    return results
+
+
+def write_report(run_dir, figures: list, results: list | None = None) -> Path:
+    """report.md beside the figures; ``results``: the verdicts ``write_verdicts`` returned (else computed)."""
     from lppa_jax.plots.common import load_run
     run = load_run(run_dir)
     path = Path(run_dir) / "report.md"
-    path.write_text(render(run.summary, run.arrays, figures, run.config))
-    (Path(run_dir) / "verdicts.json").write_text(json.dumps(
-        {cid: v.as_dict() for cid, _, v in V.all_verdicts(run.summary, run.arrays, run.config.get("world"))}, indent=1, default=str))
+    path.write_text(render(run.summary, run.arrays, figures, run.config, results))
     return path

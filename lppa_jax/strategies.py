@@ -1,5 +1,5 @@
 """The exploration strategies, as configurations of one loop: the three compared in §8.2.2 and two
-peers from the learning-progress literature (issue 20; docs/design/peers.md).
+peers from the learning-progress literature (docs/design/peers.md).
 
 A strategy is an int32 *traced* value in the learner's parameters, so runs of different strategies are
 rows of one vmapped batch:

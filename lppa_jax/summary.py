@@ -35,7 +35,7 @@ def _none_for_nan(values) -> list:
 
 
 def gamma_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
-    """γ along the loop (issue 18): per window of ``chunk`` steps and family, the share of the loop's
+    """γ along the loop: per window of ``chunk`` steps and family, the share of the loop's
     predictions (valid interactions, scored before execution) that were correct; mean and std over the
     runs ``rows`` (null where no run drew that family in a window).  Also the share correct over the whole
     loop per family (pooled and per run), the share of selection steps at which some leaf's LP was
@@ -139,7 +139,7 @@ def summarize(result: ExperimentResult) -> dict:
 
 
 def peer_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
-    """In a sweep with peer strategies (issue 20), for the runs ``rows``: the competence both peers read
+    """In a sweep with peer strategies (docs/design/peers.md), for the runs ``rows``: the competence both peers read
     (the loop's scaled prediction error, ``memory.error`` over scored rows; mean per run) and, where the
     sweep has ALP-GMM, its refits (count, last memory time) and the active components of the last fit."""
     t0 = result.config.n_bootstrap

@@ -158,7 +158,7 @@ NOT_PER_RUN = ("strategy_names", "eval_t", "step_t", "hand_t", "hand_models", "b
 
 def point_arrays(arrays, point: int) -> dict:
     """The runs.npz contents of one grid point's runs alone, as a sweep of that point would write them
-    (``run_point`` all 0), so that every rule judges that point (the multiverse table, issue 30)."""
+    (``run_point`` all 0), so that every rule judges that point (the multiverse table)."""
     point_of_run = np.asarray(arrays["run_point"]) if "run_point" in arrays else np.zeros(
         np.asarray(arrays["run_strategy"]).shape, int)
     rows = np.flatnonzero(point_of_run == point)

@@ -92,7 +92,7 @@ TABLE = [
     ("split-threshold-small", ["--split-threshold", "1"], "--split-threshold 1 out of range"),
     ("split-threshold-beyond-capacity", ["--split-threshold", "100000"], "capacity"),
     ("min-child-zero", ["--min-child", "0"], "--min-child 0"),
-    # peer strategies' parameters (one flag each, issue 20)
+    # peer strategies' parameters (one flag each)
     ("riac-window-small", ["--strategies", "lppa,riac", "--riac-window", "1"], "--riac-window 1 out of range"),
     ("riac-shares-above-one", ["--strategies", "riac", "--riac-p-random", "0.9", "--riac-p-near-error", "0.2"],
      "--riac-p-near-error 0.2 out of range"),

@@ -3,7 +3,7 @@ loop), K = 1 and K = 4, and runs killed after their first checkpoint and resumed
 array (SHA-256 of the bytes of every ``run_arrays`` entry, the test and hand errors, the final learner
 states and LSTM parameters) against ``tests/data/driver_fingerprint.json``.
 
-The fingerprints were recorded before issue 19's split of ``experiment.py`` (one step function, driver
+The fingerprints were recorded before the split of ``experiment.py`` (one step function, driver
 modules, the learner's ask / tell), under this suite's XLA flags (``tests/conftest.py``).  Bit-identity
 holds for one jax / jaxlib version on one platform with the same XLA flags; elsewhere the test skips.  ``LPPA_RECORD_FINGERPRINT=1`` rewrites the file (only for a change that is
 meant to change the numbers, with the reason in the commit).

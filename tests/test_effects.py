@@ -1,4 +1,4 @@
-"""The learner's effect representation (issue 18): tilt, not full rotation, in γ, splitting and error alike."""
+"""The learner's effect representation: tilt, not full rotation, in γ, splitting and error alike."""
 import math
 
 import jax

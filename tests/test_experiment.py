@@ -163,7 +163,7 @@ def test_batch_must_divide_every_stretch_between_boundaries():
 
 
 def test_gamma_summary_is_the_loop_predictions_correctness(scan_result):
-    """summary.json's γ per family (issue 18) recomputed from the memory; LP-non-zero share from records."""
+    """summary.json's γ per family recomputed from the memory; LP-non-zero share from records."""
     from lppa_jax import effects
     from lppa_jax.labels import Family
 

@@ -1,4 +1,4 @@
-"""γ's informativeness check (issue 18): in-sample accuracy per family on the bootstrap's own data."""
+"""γ's informativeness check: in-sample accuracy per family on the bootstrap's own data."""
 import json
 
 import jax

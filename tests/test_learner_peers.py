@@ -1,5 +1,5 @@
-"""R-IAC and ALP-GMM inside the learner and the sweep (issue 20): the thesis's strategies compute the same
-numbers beside them, each peer chooses by its own rule, and a five-strategy toy sweep runs under both
+"""R-IAC and ALP-GMM inside the learner and the sweep (docs/design/peers.md): the thesis's strategies
+compute the same numbers beside them, each peer chooses by its own rule, and a five-strategy toy sweep runs under both
 drivers and resumes bit-identically.  The peers' core rules on hand-made data: tests/test_strategies_peers.py."""
 import dataclasses
 
@@ -262,13 +262,13 @@ def test_five_strategy_sweep_resumes_bit_identically(sweep_scan, tmp_path):
 def test_config_digest_without_peers_is_the_one_before_them():
     """A sweep of the thesis's strategies does not digest the peers' parameters (adding the peers changed no
     checkpoint of such a sweep); one with a peer digests its parameters too.  The digest of the default sweep
-    is pinned: it changed once on purpose, when the open readings (issue 30) added four traced learner
+    is pinned: it changed once on purpose, when the open readings (docs/design/learner.md) added four traced learner
     parameters and a step record to the state, so that a checkpoint of the older state is refused in one line
     ("written by another configuration") instead of failing to restore."""
     from lppa_jax.driver.codec import config_digest
     assert config_digest(ex.ExperimentConfig()) == "c58bb27b80392b9a"   # e9b0cc3: 70019f776f277a2f
     assert config_digest(SWEEP) != config_digest(dataclasses.replace(SWEEP, riac=RiacParams(window=30)))
-    # the hand models' warm start (issue 19) digests only when set, for the same reason
+    # the hand models' warm start digests only when set, for the same reason
     from lppa_jax.hand_model import HandModelConfig
     warm = dataclasses.replace(ex.ExperimentConfig(), hand=HandModelConfig(warm_start=True, warm_steps=150))
     assert config_digest(warm) != config_digest(ex.ExperimentConfig())

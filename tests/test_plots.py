@@ -1,4 +1,4 @@
-"""Figures and report from the small --world toy sweep's directory (issue 5): every figure file is produced
+"""Figures and report from the small --world toy sweep's directory: every figure file is produced
 (8.6 skipped with its note), report.md gives every claim a
 verdict, and the CLI fails in one line on a missing directory."""
 import os
@@ -66,7 +66,7 @@ def test_bad_input_is_a_one_line_error(args):
 
 
 def test_gamma_figure_is_drawn_from_summary_json(tmp_path):
-    """The γ figure (issue 18) needs summary.json's strategies.lppa.gamma and nothing from runs.npz."""
+    """The γ figure needs summary.json's strategies.lppa.gamma and nothing from runs.npz."""
     import json
 
     import numpy as np

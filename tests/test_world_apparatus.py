@@ -1,5 +1,5 @@
 """The instrument checked: what the config names is what the compiled model holds, ϑ is an opening, and
-the reflex sees every physics step (docs/DESIGN.md, "World layout", reflex; issue "the reference world")."""
+the reflex sees every physics step (docs/DESIGN.md, "World layout", reflex)."""
 import dataclasses
 
 import jax

@@ -138,7 +138,7 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     cat_c, cat_m = r["c_category"], r["m_category"]
     assert np.mean(cat_c == cat_m) >= 0.9
     both = (cat_c == Category.GRASP) & (cat_m == Category.GRASP)
-    assert both.sum() >= 3                     # on the reference world (issue: ≥ 3 grasps among the actions)
+    assert both.sum() >= 3                     # on the reference world (the target: ≥ 3 grasps among the actions)
     diff = np.linalg.norm(r["c_effect"][:, :3] - r["m_effect"][:, :3], axis=-1)
     # Most grasped objects end within 1 cm.  With the exact capsule–cylinder collider in MJX (world/collide.py)
     # the paths agree to 0.01 mm until the fingers touch.  Where they end after a grasp is not a stable
@@ -146,8 +146,8 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     # width 10 five ended within 2 mm of the C engine's and two at 2.0 and 3.6 cm; with MJX at width 2 (the
     # suite) four within 2 mm and three at 1.3, 3.6 and 7.3 cm, the last on action 2, whose C-engine end moves
     # by 2.5 cm when its plan moves by 1e-5 rad (docs/DESIGN.md, "MJX capsule–cylinder contacts"); at width 4
-    # (measured once, session 14) four within 2 mm and three at 2.9, 3.6 and 6.8 cm (these three at XLA's default
-    # level 3); at width 2 and level 2, the suite's since session 15, four within 2 mm and three at 1.0, 1.9 and
+    # (measured once, 2026-12-17) four within 2 mm and three at 2.9, 3.6 and 6.8 cm (these three at XLA's default
+    # level 3); at width 2 and level 2, the suite's setting, four within 2 mm and three at 1.0, 1.9 and
     # 3.7 cm: another compile rounds differently, as another width does.  The bound on the worst
     # grasp was 5 cm, an observation at width 10; at width 2 it would fail, so it was loosened
     # to the measured worst of the 1000-reach comparison (12.4 cm, docs/results/world/

@@ -57,6 +57,9 @@ def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, suffix, k):
     assert (out / "stderr.txt").read_text().count("note: MJX on a CPU runs ≈ 25× slower than the C engine") == 1
     args = json.loads((out / "config.json").read_text())["args"]
     assert args["backend"] == "mjx-fused" and args["batch"] == k
+    # --no-figures skips the figures and the report, never the verdicts (compare and robustness read them)
+    assert (out / "verdicts.json").is_file() and not (out / "report.md").exists()
+    assert "8.7a" in json.loads((out / "verdicts.json").read_text())
     runs = np.load(out / "runs.npz")
     assert runs["eval_t"].tolist() == [10, 10 + k, 10 + 2 * k]      # two loop steps of K, one per chunk
     n_runs = 2 // k                                                 # R·K = 2 rows per world call

@@ -40,7 +40,7 @@ def from_saveable(state: ExperimentState) -> ExperimentState:
                          hand_error=None if state.hand_error is None else np.asarray(state.hand_error))
 
 
-PEER_FIELDS = {"riac", "alpgmm", "peers", "riac_history"}   # ExperimentConfig / LearnerConfig fields of issue 20
+PEER_FIELDS = {"riac", "alpgmm", "peers", "riac_history"}   # the peers' ExperimentConfig / LearnerConfig fields
 
 
 def _repr_without(obj, skip: set[str]) -> str:

@@ -28,7 +28,7 @@ class ExperimentConfig:
     """One sweep: runs = seeds × grid points × strategies (static; the defaults are the thesis's)."""
 
     n_seeds: int = 10
-    strategies: tuple[str, ...] = THESIS_STRATEGIES   # any of STRATEGY_NAMES (riac, alpgmm: issue 20)
+    strategies: tuple[str, ...] = THESIS_STRATEGIES   # any of STRATEGY_NAMES (riac, alpgmm: docs/design/peers.md)
     n_interactions: int = 3000   # total, bootstrap included (thesis: t = 1 … 3000)
     n_bootstrap: int = 500       # §8.1.1
     n_test: int = 1000           # held-out interactions, shared by all runs

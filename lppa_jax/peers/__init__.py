@@ -1,4 +1,4 @@
-"""The learning-progress family beside LPPA (issue 20): R-IAC (Baranes & Oudeyer 2009) and ALP-GMM
+"""The learning-progress family beside LPPA (docs/design/peers.md): R-IAC (Baranes & Oudeyer 2009) and ALP-GMM
 (Portelas, Colas, Hofmann & Oudeyer 2019), as pure, fixed-shape JAX functions.
 
 * ``riac``   — interest = |Δ competence| over a window, splits by the largest interest gap between the

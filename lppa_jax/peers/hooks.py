@@ -1,4 +1,4 @@
-"""The peers inside the learner (issue 20): their part of ``learner.LearnerState`` and what ``ask`` /
+"""The peers inside the learner: their part of ``learner.LearnerState`` and what ``ask`` /
 ``tell`` do with it (docs/design/peers.md, "Integration").
 
 ``learner`` calls these only when its static ``LearnerConfig.peers`` names the strategy, so a sweep of the

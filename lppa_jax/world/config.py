@@ -141,7 +141,7 @@ DATASHEET = WorldConfig(
 # - "robot-datasheet": datasheet values alone, θ uniform.
 # - "robot-between": the reference physics with ρ = 0.6, the ρ of the calibration grid whose grasp share of
 #   contacts (0.187) lies nearest the midpoint of robot-literal's and robot's (0.046 and 0.309 on the
-#   calibration actions): the world between, for how the findings depend on the world (issue 18; rule in
+#   calibration actions): the world between, for how the findings depend on the world (rule in
 #   docs/design/learner.md, "Robustness runs", written before its runs).
 DEFAULT = WorldConfig()
 LITERAL = dataclasses.replace(DEFAULT, theta_concentration=0.0)
