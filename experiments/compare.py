@@ -161,7 +161,7 @@ def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path) -> None:
 
 
 def same_configuration(sa: dict, sb: dict, changed: int) -> str:
-    """Two runs of one configuration, judged by what is promised (README, "Reproducibility"): bit-identical
+    """Two runs of one configuration, judged by what is promised (docs/FINDINGS.md, "Reproducibility, as it is"): bit-identical
     on the same machine and thread count; elsewhere agreement in distribution — every strategy's final
     test-error means within two standard errors of their difference (seed spread), and the same verdicts."""
     import numpy as np

@@ -40,7 +40,7 @@ def parse_args(argv):
     p.add_argument("--n", type=int, default=500, help="number of uniform interactions (default 500, §8.1.1)")
     p.add_argument("--seed", type=int, default=0, help="PRNG seed for the actions (default 0)")
     p.add_argument("--world", default="robot", choices=ROBOT_WORLDS,
-                   help="named world (default robot, the reference world; README 'The world')")
+                   help="named world (default robot, the reference world; docs/WORLD.md)")
     p.add_argument("--backend", default="auto", choices=("auto", "mjx", "mujoco"),
                    help="physics engine (default auto: the faster one for this batch on this machine)")
     p.add_argument("--json", type=Path, default=None, help="also write the statistics to this JSON file")

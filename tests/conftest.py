@@ -1,6 +1,6 @@
 import os
 
-# vmapped mjx.step deadlocks XLA's CPU thread pool on small machines without the first flag (see README).
+# vmapped mjx.step deadlocks XLA's CPU thread pool on small machines without the first flag (docs/PERFORMANCE.md, "MJX on a CPU").
 # The second compiles at XLA's optimisation level 0: most of the suite's time is compiling small programs
 # that then run for milliseconds, and level 0 compiles them in about half the time (docs/DESIGN.md, "test
 # compile level").  The MJX programs, which run for minutes at level 0, compile at level 2 in a process of

@@ -131,7 +131,7 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     1 cm at the median and no farther apart than the worst of 302 grasps on 1000 held-out reaches, and the
     brief-contact reach fires the reflex in both engines (both engines run in tests/mjx_runs.py, the process
     of the session fixture ``mjx_runs``, which compiles at XLA's optimisation level 2).  Every grasp
-    within 1 cm is not asked: the C engine does not hold it against itself (README, "Engine parity": of 1000
+    within 1 cm is not asked: the C engine does not hold it against itself (docs/WORLD.md, "Engine parity": of 1000
     reaches, 7 of 332 grasps end > 1 cm apart when the plan moves by 1e-7 rad), nor does MJX against itself
     at another batch width (below)."""
     r = np.load(mjx_runs / "engines.npz")
