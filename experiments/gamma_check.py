@@ -117,6 +117,7 @@ def _mean_std(seeds: list, key: str, report, label: str) -> dict:
 def run(args, sweep_args, report=print) -> dict:
     import dataclasses
 
+    import jax
     import numpy as np
 
     from experiments import sweep
@@ -135,7 +136,7 @@ def run(args, sweep_args, report=print) -> dict:
     seeds = []
     for s in range(cfg.n_seeds):
         boot, _ = experiment.bootstrap_seed(cfg, world, s)
-        state = learner.init(lcfg, boot, params)
+        state = learner.init(jax.random.key(0), lcfg, boot, params)   # the key is never drawn from here
         seeds.append({"seed": s, "families": family_accuracy(state), "categories": category_accuracy(state, boot),
                       "note": boot.note, "fractions": boot.fractions})
         report(f"seed {s} clusters:   {_line(seeds[-1]['families'])}" + (f"  [{boot.note}]" if boot.note else ""))

@@ -1,6 +1,6 @@
 """The LPPA learner in ask/tell form (thesis §6.2–§6.4).
 
-    state = init(config, bootstrap_result, params, key)
+    state = init(key, config, bootstrap_result, params)
     action, region = ask(key, state)               # ε-greedy region by LP, an action sampled in its box
     outcome = world(action)                        # any world: toy, MJX, C engine, a real robot
     state = tell(state, action, region, outcome)   # predict-before-execute γ, learn, maybe split
@@ -191,10 +191,12 @@ class LearnerState:
 # ---------------------------------------------------------------------------------------------------
 # init (host)
 
-def init(config: LearnerConfig, boot, params: LearnerParams = LearnerParams(), key: jax.Array | None = None,
+def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = LearnerParams(),
          riac: RiacParams = RiacParams(), alpgmm: AlpGmmParams = AlpGmmParams()) -> LearnerState:
-    """Learner state from a ``bootstrap.BootstrapResult`` (host-side; values validated here).  ``riac`` /
-    ``alpgmm``: the peers' parameters, used only where ``config.peers`` names them."""
+    """Learner state from a ``bootstrap.BootstrapResult`` (host-side; values validated here).  ``key``: the
+    run's own PRNG key (its splits' candidates, its peers' refits), first as everywhere; no default, so that
+    two runs never share a stream by accident.  ``riac`` / ``alpgmm``: the peers' parameters, used only where
+    ``config.peers`` names them."""
     config.validate()
     params.validate(config)
     n = len(boot.actions)
@@ -208,7 +210,6 @@ def init(config: LearnerConfig, boot, params: LearnerParams = LearnerParams(), k
         alpgmm_state = peers.init_alpgmm(alpgmm.validate(m - n), m - n, n)
     if len(boot.region_family) > config.max_regions:
         raise ValueError(f"learner config: max_regions={config.max_regions} < {len(boot.region_family)} initial regions")
-    key = jax.random.key(0) if key is None else key
     latent_map = LatentMap(matrix=jnp.asarray(boot.matrix), offset=jnp.asarray(boot.offset))
     pad = lambda x, fill, dtype: np.concatenate([np.asarray(x, dtype), np.full((m - n,) + np.shape(x)[1:], fill, dtype)])
     actions = pad(boot.actions, 0.0, np.float32)

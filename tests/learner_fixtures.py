@@ -25,7 +25,7 @@ def boot(seed: int = 0):
 def state(seed: int = 0, strategy: int = 0):
     """The learner's state after the bootstrap (≈ 20 s un-jitted on the CPU; cached: a state is immutable)."""
     import dataclasses
-    return learner.init(CONFIG, boot(seed), dataclasses.replace(PARAMS, strategy=strategy), jax.random.key(seed))
+    return learner.init(jax.random.key(seed), CONFIG, boot(seed), dataclasses.replace(PARAMS, strategy=strategy))
 
 
 ask = jax.jit(learner.ask)

@@ -25,7 +25,7 @@ STEPS = 80                                            # 120 bootstrap rows + 80 
 
 
 def _batch(config, ids):
-    states = [learner.init(config, boot(0), dataclasses.replace(PARAMS, strategy=s), jax.random.key(0), RIAC, ALPGMM)
+    states = [learner.init(jax.random.key(0), config, boot(0), dataclasses.replace(PARAMS, strategy=s), RIAC, ALPGMM)
               for s in ids]
     return jax.tree.map(lambda *xs: jnp.stack(xs), *states)
 
@@ -142,7 +142,7 @@ def test_riac_cuts_by_the_interest_gap(runs):
     best, want_ok = riac.choose_split(scores, PARAMS.min_child)
     assert bool(ok) == bool(want_ok) and int(dim) == int(dims[best]) and float(value) == float(values[best])
     lppa = s.replace(params=s.params.replace(strategy=jnp.int32(strategies.LPPA)))
-    plain = learner.init(CONFIG, boot(0), PARAMS, jax.random.key(0)).replace(
+    plain = learner.init(jax.random.key(0), CONFIG, boot(0), PARAMS).replace(
         memory=lppa.memory.replace(error=None), regions=lppa.regions, t=lppa.t, key=lppa.key)
     assert [float(x) for x in best_split(lppa, region)] == [float(x) for x in best_split(plain, region)]
 
@@ -188,7 +188,7 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
 
 def test_peer_strategy_needs_its_state():
     with pytest.raises(ValueError, match="strategy=.*LearnerConfig.peers"):
-        learner.init(CONFIG, boot(0), dataclasses.replace(PARAMS, strategy=strategies.RIAC))
+        learner.init(jax.random.key(0), CONFIG, boot(0), dataclasses.replace(PARAMS, strategy=strategies.RIAC))
     cfg = ex.ExperimentConfig(strategies=("lppa", "alpgmm"), n_interactions=200, n_bootstrap=120,
                               alpgmm=AlpGmmParams(fit_window=500))
     with pytest.raises(ValueError, match="strategies=lppa,alpgmm: alpgmm params: fit_window=500"):

@@ -76,7 +76,7 @@ def state_template(cfg: ExperimentConfig) -> ExperimentState:
         matrix=np.zeros((6, 2), np.float32), offset=np.zeros(2, np.float32), labels=np.full(n, -1, np.int32),
         region_family=np.asarray([Family.GRASP, Family.PUSH], np.int32), lo=np.zeros((2, 2), np.float32),
         hi=np.ones((2, 2), np.float32), categories=np.zeros(n, np.int32), cluster_sizes={})
-    one = jax.eval_shape(lambda key: learner.init(lcfg, dummy, cfg.params, key, cfg.riac, cfg.alpgmm),
+    one = jax.eval_shape(lambda key: learner.init(key, lcfg, dummy, cfg.params, cfg.riac, cfg.alpgmm),
                          jax.random.key(0))
     runs = lambda tree: jax.tree.map(lambda x: jax.ShapeDtypeStruct((R,) + x.shape, x.dtype), tree)
     sds = jax.ShapeDtypeStruct
