@@ -1,9 +1,11 @@
 """The thesis's qualitative claims on the toy world, set up honestly (defaults, no tuning)."""
+import dataclasses
+
 import numpy as np
 import pytest
 
 from lppa_jax import experiment as ex, toy_world
-from lppa_jax.learner import LearnerConfig
+from lppa_jax.learner import LATENT_UNIFORM, LearnerConfig
 
 # Hand models off: they never feed back into the learner (own key, own state), and the claims here are the
 # learner's; the default hand models would only add training time.
@@ -31,10 +33,32 @@ def test_lppa_test_error_falls(summary):
     assert lppa[-1] < lppa[0]
 
 
-@pytest.mark.xfail(strict=True, reason="finding: with eq. 6.1 + argmax, the grasp region, predicted well from the "
-                   "start (γ ≈ 0.85 under the object-size rule), has LP that is noise, freezes negative between "
-                   "ε-visits, and push regions (γ ≈ 0.1) win")
-def test_lppa_concentrates_on_learnable_family_first(summary):
+def _grasp_first(summary) -> bool:
+    """LPPA draws more of its first 300 loop steps from grasp regions than random region choice does."""
     share = np.asarray(summary["strategies"]["lppa"]["family_share"]["grasp"])
     rand = np.asarray(summary["strategies"]["random"]["family_share"]["grasp"])
-    assert share[:3].mean() > rand[:3].mean()
+    return share[:3].mean() > rand[:3].mean()
+
+
+@pytest.mark.xfail(strict=True, reason="finding, under the default reading (actions drawn uniformly and kept where "
+                   "their latent image falls in the box): the grasp region, predicted well from the start, has LP "
+                   "that is noise and freezes negative between ε-visits, and push regions win; the 10-seed toy "
+                   "multiverse gives grasp share early 0.52 (docs/results/multiverse/table.md). Under latent-uniform "
+                   "sampling it comes out: next test")
+def test_lppa_concentrates_on_learnable_family_first(summary):
+    assert _grasp_first(summary)
+
+
+@pytest.fixture(scope="module")
+def latent_uniform():
+    """The same runs under the reading ``sampling=1`` (an action drawn for a uniform point of the box's latent
+    square; docs/design/learner.md, "Open readings"): the same program, another traced value."""
+    cfg = dataclasses.replace(CFG, params=dataclasses.replace(CFG.params, sampling=LATENT_UNIFORM))
+    return ex.summarize(ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute)))
+
+
+def test_lppa_concentrates_on_learnable_family_first_under_latent_uniform_sampling(latent_uniform):
+    """Under this reading LPPA draws 0.80 of its early loop steps from grasp regions on the toy world, against
+    random region choice's ≈ 0.5 (10-seed toy multiverse, control check b reproduced there; why:
+    docs/results/multiverse/README.md)."""
+    assert _grasp_first(latent_uniform)
