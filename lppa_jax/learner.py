@@ -42,6 +42,7 @@ from lppa_jax.world.config import DEFAULT, WorldConfig
 # docs/design/learner.md, "Open readings".
 VISIT_CLOCK, INTERACTION_CLOCK = 0, 1
 ACTION_UNIFORM, LATENT_UNIFORM = 0, 1
+TRACED_READINGS = {"gamma_clock": VISIT_CLOCK, "sampling": ACTION_UNIFORM}   # field: its default
 
 # Samples a child must own for its 7-parameter local linear fit to count (10 per parameter; see design).
 MIN_CHILD = 10 * fm.N_PARAMS
@@ -65,6 +66,10 @@ class LearnerConfig:
     # strategies.
     peers: tuple[str, ...] = ()
     riac_history: int = 256      # R-IAC: scored interactions kept per node (≥ its window ζ)
+    # The costly open readings (LearnerParams fields in TRACED_READINGS) whose other value some run takes:
+    # only those trace their alternative, so a sweep of the default reading runs the default program.
+    # ExperimentConfig sets it from its params and grid.
+    readings: tuple[str, ...] = ()
 
     @property
     def max_splits(self) -> int:
@@ -81,6 +86,9 @@ class LearnerConfig:
                              f"{', '.join(strategies.PEER_STRATEGIES)}")
         if self.riac_history < 2:
             raise ValueError(f"learner config: riac_history={self.riac_history} must be ≥ 2")
+        if not isinstance(self.readings, tuple) or any(r not in TRACED_READINGS for r in self.readings):
+            raise ValueError(f"learner config: readings={self.readings!r} must be a tuple of "
+                             f"{', '.join(TRACED_READINGS)}")
         return self
 
 
@@ -150,6 +158,10 @@ class LearnerParams:
         for name, ok, allowed in checks:
             if not ok:
                 raise ValueError(f"learner params: {name}={v[name].tolist()!r} out of range; must be {allowed}")
+        for name in TRACED_READINGS:
+            if name not in config.readings and np.any(v[name] != TRACED_READINGS[name]):
+                raise ValueError(f"learner params: {name}={v[name].tolist()!r} needs {name!r} in "
+                                 f"LearnerConfig.readings (the learner traces that reading only where asked)")
         return self
 
 
@@ -283,6 +295,8 @@ def gamma_histories(state: LearnerState) -> tuple[jax.Array, jax.Array]:
     idx = state.regions.gamma                                                   # (R, G) memory rows, −1 empty
     correct = jnp.where(idx >= 0, state.memory.correct[jnp.maximum(idx, 0)], False)
     visit_values, visit_count = correct.astype(jnp.float32), jnp.sum(idx >= 0, axis=-1)
+    if "gamma_clock" not in state.config.readings:     # static: no run of this sweep uses the other clock
+        return visit_values, visit_count
     g = idx.shape[-1]
     rows = state.t - g + jnp.arange(g, dtype=jnp.int32)                          # (G,) oldest … newest row
     latest = jax.vmap(lambda buf: jnp.searchsorted(buf, rows, side="right") - 1)(idx)   # (R, G)
@@ -339,7 +353,8 @@ def ask(key: jax.Array, state: LearnerState) -> tuple[jax.Array, jax.Array]:
     region = choose_region(state, key_region)
     action, _ = sample_in_box(key_action, state.regions.lo[region], state.regions.hi[region], state.latent_map,
                               state.config.world, state.config.sample_attempts,
-                              latent_uniform=state.params.sampling == LATENT_UNIFORM)
+                              latent_uniform=("sampling" in state.config.readings
+                                              and state.params.sampling == LATENT_UNIFORM))
     for peer, ask_peer, strategy in ((state.riac, peers.ask_riac, strategies.RIAC),
                                      (state.alpgmm, peers.ask_alpgmm, strategies.ALPGMM)):
         if peer is not None:            # static: only in sweeps that include this peer

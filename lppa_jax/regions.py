@@ -178,9 +178,11 @@ def sample_in_box(
     z = to_latent(latent_map, candidates)
     dist = box_distance(z, lo[None], hi[None])
     inside = dist <= 0.0
-    target = lo + jax.random.uniform(jax.random.fold_in(key, 1), lo.shape) * (hi - lo)
-    closest = jnp.argmin(jnp.where(inside, jnp.sum((z - target[None]) ** 2, axis=-1), jnp.inf))
-    first = jnp.where(jnp.asarray(latent_uniform, bool), closest, jnp.argmax(inside))
+    first = jnp.argmax(inside)
+    if latent_uniform is not False:      # a Python False (the default reading, static) traces no alternative
+        target = lo + jax.random.uniform(jax.random.fold_in(key, 1), lo.shape) * (hi - lo)
+        closest = jnp.argmin(jnp.where(inside, jnp.sum((z - target[None]) ** 2, axis=-1), jnp.inf))
+        first = jnp.where(jnp.asarray(latent_uniform, bool), closest, first)
     nearest = jnp.argmin(dist)
     found = jnp.any(inside)
     return candidates[jnp.where(found, first, nearest)], found

@@ -19,9 +19,11 @@ READINGS = {"default": {}, "loop only": {"boot_weight": 0.0}, "weak prior": {"bo
 
 
 def with_params(state, **changes):
+    """``state`` under other reading values, built to trace every reading (``LearnerConfig.readings``)."""
     params = state.params
     new = {k: jnp.asarray(v, getattr(params, k).dtype) for k, v in changes.items()}
-    return state.replace(params=params.replace(**new))
+    config = dataclasses.replace(state.config, readings=tuple(learner.TRACED_READINGS))
+    return state.replace(params=params.replace(**new), config=config)
 
 
 @pytest.fixture(scope="module")
@@ -157,6 +159,23 @@ def test_latent_uniform_sampling_takes_the_inside_candidate_nearest_a_uniform_po
     target = lo + jax.random.uniform(jax.random.fold_in(key, 1), lo.shape) * (hi - lo)
     d = np.where(inside, np.sum((np.asarray(z) - np.asarray(target)) ** 2, -1), np.inf)
     np.testing.assert_array_equal(np.asarray(a_uni), np.asarray(cands[np.argmin(d)]))
+
+
+def test_a_learner_built_without_the_readings_computes_the_default_bit_for_bit(looped):
+    """``LearnerConfig.readings`` empty (a sweep of the default reading) traces no alternative and gives
+    exactly what the learner built for every reading gives at the default values; a run asking for a reading
+    its learner was not built for is refused, and the sweep builds it for the readings its grid sweeps."""
+    from lppa_jax import experiment as ex
+
+    key = jax.random.key(11)
+    plain = jax.jit(summary_of)(looped, key)
+    traced = jax.jit(summary_of)(with_params(looped), key)
+    jax.tree.map(lambda a, b: np.testing.assert_array_equal(np.asarray(a), np.asarray(b)), plain, traced)
+    with pytest.raises(ValueError, match="gamma_clock=1 needs 'gamma_clock' in LearnerConfig.readings"):
+        dataclasses.replace(lf.PARAMS, gamma_clock=INTERACTION_CLOCK).validate(lf.CONFIG)
+    cfg = ex.ExperimentConfig(n_seeds=1, learner=lf.CONFIG, params=lf.PARAMS, grid=((), (("sampling", 1),)))
+    assert cfg.resolved_learner().readings == ("sampling",)
+    assert ex.ExperimentConfig(learner=lf.CONFIG, params=lf.PARAMS).resolved_learner().readings == ()
 
 
 def test_reading_values_are_validated():

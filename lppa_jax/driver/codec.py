@@ -60,9 +60,12 @@ def _repr_without(obj, skip: set[str]) -> str:
 def config_digest(cfg: ExperimentConfig) -> str:
     """What a checkpoint must have been written by (the configuration, whatever its checkpoint interval).
     A sweep without peer strategies digests as it did before they were added (its state is the same), so
-    its older checkpoints still resume."""
+    its older checkpoints still resume; likewise a sweep that traces no alternative reading
+    (``LearnerConfig.readings`` empty) digests without that field."""
     cfg = dataclasses.replace(cfg, checkpoint_every=0)
-    text = _repr_without(cfg, set() if cfg.resolved_learner().peers else PEER_FIELDS)
+    resolved = cfg.resolved_learner()
+    skip = (set() if resolved.peers else PEER_FIELDS) | (set() if resolved.readings else {"readings"})
+    text = _repr_without(cfg, skip)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from lppa_jax import hand_model
 from lppa_jax.hand_model import HandModelConfig
-from lppa_jax.learner import LearnerConfig, LearnerParams
+from lppa_jax.learner import TRACED_READINGS, LearnerConfig, LearnerParams
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
 from lppa_jax.strategies import PEER_STRATEGIES, STRATEGY_NAMES, THESIS_STRATEGIES, strategy_id
@@ -213,7 +213,10 @@ class ExperimentConfig:
     def resolved_learner(self) -> LearnerConfig:
         """The learner's structure: memory for every interaction, state for the peer strategies swept."""
         peers = tuple(s for s in PEER_STRATEGIES if s in self.strategies)
-        return dataclasses.replace(self.learner, memory_size=self.n_interactions, peers=peers)
+        readings = tuple(name for name, default in TRACED_READINGS.items()
+                         if any(np.any(np.asarray(getattr(self.point_params(p), name)) != default) for p in self.points))
+        return dataclasses.replace(self.learner, memory_size=self.n_interactions, peers=peers,
+                                   readings=tuple(dict.fromkeys(self.learner.readings + readings)))
 
     @property
     def n_runs(self) -> int:
