@@ -5,13 +5,13 @@ fused robot world (lppa_jax/world/fused.py) of tests/test_world_fused.py.
 
 Run in its own process so that XLA compiles MJX at optimisation level 2 (the suite compiles at level 0,
 tests/conftest.py, under which one MJX interaction runs for minutes on a CPU; at XLA's default, level 3, it
-runs ≈ 7× slower than at level 2 on the 2-core CPU).  Everything but the K = 2 sweeps runs at one width, two
-rows per world call, so that MJX compiles four times in all: the host path's ``batched_simulate`` (shared by
-the engine parity, the host side of the fused parity and both host sweeps), the fused world's standalone
-function (shared by the fused parity calls and both fused sweeps' set-up calls) and the fused sweep's scan
-chunk, once for the tiny sweep's 2 runs × 1 interaction per step and once for its ``--batch 2`` form, 1 run ×
-K = 2 interactions per step (the loop's other program: K proposals from one learning-progress snapshot, told
-in order).  Writes
+runs ≈ 7× slower than at level 2 on the 2-core CPU).  Everything runs at one width, the tiny sweep's 2 runs ×
+1 interaction per step, so that MJX compiles three times: the host path's ``batched_simulate`` (shared by the
+engine parity, the host side of the fused parity and the host sweep), the fused world's standalone function
+(shared by the fused parity calls and the fused sweep's set-up calls) and the fused sweep's scan chunk.  The
+loop with K > 1 interactions per run per step is the same driver code at another width: it is tested on the
+toy world's scan path (tests/test_experiment.py), and the fused world's width R·K without MJX
+(tests/test_world_fused.py).  Writes
 
 - OUT_DIR/engines.npz: ten actions through the C engine and through MJX (the plan, each engine's raw
   output, then ``finalize``, so that their reflex flags can be compared too);
@@ -20,7 +20,6 @@ in order).  Writes
 - OUT_DIR/fused/: a tiny sweep, ``--backend mjx-fused``, through the command line;
 - OUT_DIR/fused_resumed/: that sweep resumed from its first checkpoint;
 - OUT_DIR/host_runs.npz: the same sweep on the host driver with the host MJX path;
-- OUT_DIR/fused_k2/, OUT_DIR/fused_k2_resumed/, OUT_DIR/host_runs_k2.npz: the same three at ``--batch 2``;
 - OUT_DIR/timing.json.
 """
 import contextlib
@@ -46,16 +45,14 @@ from lppa_jax.world.fused import robot_world  # noqa: E402
 from test_world_apparatus import BRIEF_CONTACT_ACTION  # noqa: E402
 from test_world_engines import aligned_actions  # noqa: E402
 
-WIDTH = 2    # interactions per world call everywhere below but the K = 2 sweeps: the tiny sweep's R·K (2 runs, K = 1)
+WIDTH = 2    # interactions per world call everywhere below: the tiny sweep's R·K (2 runs, K = 1)
 
 
 def tiny_sweep(k):
-    """The tiny sweep's arguments: WIDTH // k runs (seed 0; lppa and random at K = 1, lppa alone at K = 2), so
-    that every world call is WIDTH rows wide; 1 test + 10 bootstrap interactions, then 2 loop steps of k
-    interactions per run (proposed from one learning-progress snapshot), one step per chunk and a checkpoint
-    after each."""
-    strategies = {1: "lppa,random", 2: "lppa"}[k]
-    return ["--world", "robot", "--seeds", "1", "--strategies", strategies, "--interactions", str(10 + 2 * k),
+    """The tiny sweep's arguments: 2 runs (seed 0; lppa and random), so that every world call is WIDTH rows
+    wide at k = 1; 1 test + 10 bootstrap interactions, then 2 loop steps of k interactions per run, one step
+    per chunk and a checkpoint after each."""
+    return ["--world", "robot", "--seeds", "1", "--strategies", "lppa,random", "--interactions", str(10 + 2 * k),
             "--bootstrap", "10", "--test", "1", "--batch", str(k), "--chunk", str(k), "--hand-interval", "0",
             "--checkpoint-every", "1", "--no-figures"]
 
@@ -163,12 +160,8 @@ def host_sweep(name, k):
     np.savez(os.path.join(out_dir, f"{name}.npz"), **experiment.run_arrays(result))
 
 
-# K = 1 (the thesis's loop), then K = 2: the loop asks 2 interactions of its one run from one learning-progress
-# snapshot and tells them in order.  Both call the world with R·K = WIDTH rows, so only the scan chunk compiles
-# anew for K = 2; the world's programs are those compiled above.
-for k, suffix in ((1, ""), (2, "_k2")):
-    fused_sweep_and_resume("fused" + suffix, k)
-    host_sweep("host_runs" + suffix, k)
+fused_sweep_and_resume("fused", 1)       # K = 1, the thesis's loop
+host_sweep("host_runs", 1)
 with open(os.path.join(out_dir, "timing.json"), "w") as f:
     json.dump(timing, f, indent=1)
 print(json.dumps(timing, indent=1))

@@ -41,13 +41,13 @@ def test_a_diverged_fused_interaction_is_flagged_never_averaged_in(mjx_runs):
     assert np.isfinite(r["fused_lifted"][3])
 
 
-SWEEPS = pytest.mark.parametrize("suffix, k", [("", 1), ("_k2", 2)])   # tests/mjx_runs.py's two: fused{suffix}/, …
+SWEEPS = pytest.mark.parametrize("suffix, k", [("", 1)])   # tests/mjx_runs.py's sweep: fused{suffix}/, …
 
 
 @pytest.mark.slow
 @SWEEPS
 def test_tiny_fused_sweep_runs_through_the_scan_driver(mjx_runs, suffix, k):
-    """``sweep --world robot --backend mjx-fused [--batch 2]`` end to end: the loop is one jitted scan chunk
+    """``sweep --world robot --backend mjx-fused`` end to end: the loop is one jitted scan chunk
     (no host world phase), every output written, K interactions per run per loop step."""
     out = mjx_runs / f"fused{suffix}"
     summary = json.loads((out / "summary.json").read_text())
