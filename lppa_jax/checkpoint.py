@@ -11,19 +11,22 @@
   when complete (finalisation), so a process killed mid-write leaves only a tmp directory that orbax
   ignores (and cleans up).  Saves are synchronous (``wait_until_finished``): when ``save`` returns the step
   is on disk.
-* Integrity: ``meta["sha256"]`` is a digest of every array's name, dtype, shape and bytes.  ``restore_latest``
-  tries the newest step first; an orbax error or a digest mismatch (truncated / corrupted files) is
-  reported in one line and the previous step is tried.  ``NoCheckpointError`` when none is usable.
+* Integrity: ``meta["sha256"]`` is a digest of every array's name, dtype, shape and bytes, and each step's
+  ``MANIFEST`` lists its files with their sizes.  ``restore_latest`` tries the newest step first; a file of
+  another size than written, an orbax error or a digest mismatch (truncated / corrupted files) is reported
+  in one line and the previous step is tried.  ``NoCheckpointError`` when none is usable.
 """
 from __future__ import annotations
 
 import hashlib
+import json
 import os
 from typing import Callable
 
 import numpy as np
 
 CHECKSUM_KEY = "sha256"
+MANIFEST = "lppa_files.json"   # in each step's directory: its files and their sizes at the end of the save
 
 
 class NoCheckpointError(RuntimeError):
@@ -104,10 +107,38 @@ class CheckpointStore:
         self.manager.save(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardSave(arrays),
                                                              meta=ocp.args.JsonSave(meta)), force=True)
         self.manager.wait_until_finished()
+        self._write_manifest(int(step))
+
+    def _files(self, step: int) -> dict[str, int]:
+        root = os.path.join(self.directory, str(step))
+        return {os.path.relpath(os.path.join(d, f), root): os.path.getsize(os.path.join(d, f))
+                for d, _, names in os.walk(root) for f in names if f != MANIFEST}
+
+    def _write_manifest(self, step: int) -> None:
+        """Every file of the finished step with its size, beside them (``MANIFEST``), so that a truncated or
+        missing file is found before orbax reads it (orbax's failed reads leave its I/O threads printing
+        tracebacks long after the error is caught)."""
+        root = os.path.join(self.directory, str(step))
+        if os.path.isdir(root):
+            with open(os.path.join(root, MANIFEST), "w") as f:
+                json.dump(self._files(step), f)
+
+    def _check_manifest(self, step: int) -> None:
+        path = os.path.join(self.directory, str(step), MANIFEST)
+        if not os.path.isfile(path):        # written before manifests existed: orbax and the digest decide
+            return
+        with open(path) as f:
+            written = json.load(f)
+        found = self._files(step)
+        for name, size in written.items():
+            if found.get(name) != size:
+                now = "missing" if name not in found else f"{found[name]} bytes"
+                raise ValueError(f"file {name} is {now}, written as {size} bytes (truncated or damaged files)")
 
     def restore(self, step: int) -> tuple[dict[str, np.ndarray], dict]:
         """One step, verified; raises on any problem."""
         ocp = self._ocp
+        self._check_manifest(int(step))
         got = self.manager.restore(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardRestore(),
                                                                       meta=ocp.args.JsonRestore()))
         arrays = _to_numpy(dict(got["arrays"]))

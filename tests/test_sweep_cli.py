@@ -48,7 +48,8 @@ def test_damaged_newest_checkpoint_falls_back(sweeps, capsys):
     assert sweep.main(["--resume", out_b]) == 0
     err = capsys.readouterr().err
     warnings = [line for line in err.splitlines() if "unusable" in line]
-    assert len(warnings) == 1 and f"checkpoint {newest}" in warnings[0]
+    assert len(warnings) == 1 and f"checkpoint {newest}" in warnings[0] and "truncated" in warnings[0]
+    assert "Traceback" not in err and "ERROR:absl" not in err and "Event loop is closed" not in err   # one line
     with open(os.path.join(out_b, "summary.json")) as f:
         assert json.load(f)["timing"]["resumed_from"] == previous
     _assert_identical(_load(out_a), _load(out_b))
