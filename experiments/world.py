@@ -37,10 +37,14 @@ FLOOR_EPS = 1e-7     # rad: float32's rounding of a 1 rad joint angle (MJX compu
 def parse_args(argv):
     p = OneLineParser(prog="python -m experiments.world", description=__doc__,
                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--n", type=int, default=500, help="number of uniform interactions (default 500, §8.1.1)")
+    p.add_argument("--n", type=int, default=500,
+                   help="number of interactions drawn from the world's action distribution (default 500, §8.1.1; "
+                        "on robot θ is drawn around facing the motion, on robot-literal uniformly)")
     p.add_argument("--seed", type=int, default=0, help="PRNG seed for the actions (default 0)")
     p.add_argument("--world", default="robot", choices=ROBOT_WORLDS,
-                   help="named world (default robot, the reference world; docs/WORLD.md)")
+                   help="named robot world (default robot, the reference world; docs/WORLD.md). The analytic toy "
+                        "and control worlds are not offered: they have no physics to measure, and their effect "
+                        "statistics are in any sweep's bootstrap (python -m experiments.sweep --world toy)")
     p.add_argument("--backend", default="auto", choices=("auto", "mjx", "mujoco"),
                    help="physics engine (default auto: the faster one for this batch on this machine)")
     p.add_argument("--json", type=Path, default=None, help="also write the statistics to this JSON file")
