@@ -17,14 +17,17 @@ def draws(fn, n=N_DRAWS, seed=0):
     return np.asarray(jax.jit(jax.vmap(fn))(jax.random.split(jax.random.key(seed), n)))
 
 
-def assert_jit_vmap(fn, *args):
+def assert_jit_vmap(fn, *args, eager: bool = True):
     """jit(fn) equals fn, and vmap over a batch of 3 copies (args perturbed where float) equals a loop of
     jit(fn), both jitted (vmap and fn run eagerly, op by op, are what made this helper slow; jit(fn) = fn is
-    checked on the unperturbed arguments)."""
-    plain = fn(*args)
+    checked on the unperturbed arguments).  ``eager=False``: no eager run (EM's iterations op by op cost
+    tens of seconds at level 0 and check only that XLA computes what it is given)."""
     jit_fn = jax.jit(fn)
     jitted = jit_fn(*args)
-    jax.tree.map(lambda a, b: np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-5, atol=1e-5), plain, jitted)
+    if eager:
+        plain = fn(*args)
+        jax.tree.map(lambda a, b: np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-5, atol=1e-5),
+                     plain, jitted)
 
     def variant(i):
         def bump(a):
@@ -92,13 +95,20 @@ def test_interest_on_hand_made_sequences():
 
 
 def test_interest_matches_direct_definition():
+    """100 random sequences (lengths 1–29, windows 2–39, 30 % masked out), each right-aligned in one buffer of
+    29 (the padding masked too, as in a node's history buffer): one vmapped call against the definition."""
     rng = np.random.default_rng(0)
+    width, cases = 29, []
     for _ in range(100):
         length, window = int(rng.integers(1, 30)), int(rng.integers(2, 40))
         vals = rng.normal(size=length).astype(np.float32)
         mask = rng.random(length) < 0.7
-        got = float(riac.interest(jnp.asarray(np.where(mask, vals, np.nan)), jnp.asarray(mask), window))
-        assert got == pytest.approx(direct_interest(vals[mask], window), abs=1e-5)
+        buf, keep = np.full(width, np.nan, np.float32), np.zeros(width, bool)
+        buf[width - length:], keep[width - length:] = np.where(mask, vals, np.nan), mask
+        cases.append((buf, keep, window, direct_interest(vals[mask], window)))
+    bufs, masks, windows, want = (np.stack(x) for x in zip(*cases))
+    got = jax.jit(jax.vmap(riac.interest))(jnp.asarray(bufs), jnp.asarray(masks), jnp.asarray(windows))
+    np.testing.assert_allclose(np.asarray(got), want, atol=1e-5)
 
 
 def test_interest_jit_vmap():
@@ -328,7 +338,7 @@ def test_em_recovers_two_blobs_and_bic_picks_two():
     data = two_blobs()
     mask = jnp.ones(len(data), bool)
     params = alpgmm.AlpGmmParams(k_max=5, criterion=alpgmm.BIC).as_arrays()
-    mix, scores = alpgmm.fit_best(jax.random.key(0), data, mask, params)
+    mix, scores = jax.jit(alpgmm.fit_best)(jax.random.key(0), data, mask, params)   # compiled: EM iterates
     assert int(jnp.sum(mix.active)) == 2 and int(np.argmin(scores)) == 0
     order = np.argsort(np.asarray(mix.means)[:2, 0])
     np.testing.assert_allclose(np.asarray(mix.means)[order], [[0, 0, 0.05], [3, 3, 0.6]], atol=0.1)
@@ -339,7 +349,8 @@ def test_em_recovers_two_blobs_and_bic_picks_two():
 def test_em_matches_sklearn_likelihood():
     from sklearn.mixture import GaussianMixture
     data = two_blobs(seed=1)
-    mix, loglik = alpgmm.fit_mixture(jax.random.key(0), data, jnp.ones(len(data), bool), jnp.asarray(2), 4, 100, 1e-6)
+    mix, loglik = jax.jit(alpgmm.fit_mixture, static_argnums=(4, 5))(jax.random.key(0), data, jnp.ones(len(data), bool),
+                                                                      jnp.asarray(2), 4, 100, 1e-6)
     sk = GaussianMixture(2, covariance_type="full", random_state=0).fit(np.asarray(data))
     assert float(loglik) / len(data) == pytest.approx(sk.score(np.asarray(data)), abs=1e-3)
     assert alpgmm.n_parameters(2, 3) == sk._n_parameters()
@@ -354,8 +365,9 @@ def test_em_ignores_masked_rows():
     junk = jnp.concatenate([data, jnp.full((20, 3), 1e6)])
     mask = jnp.arange(len(junk)) < len(data)
     key = jax.random.key(3)
-    a, la = alpgmm.fit_mixture(key, data, jnp.ones(len(data), bool), jnp.asarray(2), 3, 30, 1e-6)
-    b, lb = alpgmm.fit_mixture(key, junk.at[-1].set(jnp.nan), mask, jnp.asarray(2), 3, 30, 1e-6)
+    fit = jax.jit(alpgmm.fit_mixture, static_argnums=(4, 5))      # compiled, not op by op: EM iterates
+    a, la = fit(key, data, jnp.ones(len(data), bool), jnp.asarray(2), 3, 30, 1e-6)
+    b, lb = fit(key, junk.at[-1].set(jnp.nan), mask, jnp.asarray(2), 3, 30, 1e-6)
     assert float(la) == pytest.approx(float(lb), rel=1e-4)
     np.testing.assert_allclose(np.sort(np.asarray(a.means)[:2, 0]), np.sort(np.asarray(b.means)[:2, 0]), atol=1e-3)
 
@@ -364,8 +376,9 @@ def test_mixture_functions_jit_vmap():
     data = two_blobs(n=20)
     mask = jnp.ones(len(data), bool)
     params = alpgmm.AlpGmmParams(k_max=3, em_iters=5).as_arrays()
-    assert_jit_vmap(lambda k, d, m: alpgmm.fit_mixture(k, d, m, jnp.asarray(2), 3, 5, 1e-6), jax.random.key(0), data, mask)
-    assert_jit_vmap(lambda k, d, m: alpgmm.fit_best(k, d, m, params), jax.random.key(0), data, mask)
+    assert_jit_vmap(lambda k, d, m: alpgmm.fit_mixture(k, d, m, jnp.asarray(2), 3, 5, 1e-6), jax.random.key(0), data, mask,
+                    eager=False)
+    assert_jit_vmap(lambda k, d, m: alpgmm.fit_best(k, d, m, params), jax.random.key(0), data, mask, eager=False)
     mix, _ = alpgmm.fit_mixture(jax.random.key(0), data, mask, jnp.asarray(2), 3, 5, 1e-6)
     assert_jit_vmap(alpgmm.log_gaussian, data, mix.means, mix.covariances)
     assert_jit_vmap(lambda ll, k, n: alpgmm.information_criterion(ll, k, 3, n, alpgmm.AIC),
