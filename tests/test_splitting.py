@@ -82,6 +82,7 @@ def test_score_candidates_vmaps_over_parents():
     dims, values = splitting.split_candidates(jax.random.key(1), jnp.asarray([-2.0, -2.0]), jnp.asarray([2.0, 2.0]))
     f = jax.jit(jax.vmap(lambda l, x, y, m: splitting.score_candidates(dims, values, l, x, y, m, U.position, U.tilt, 1.0)))
     batched = f(*stacked)
+    one = jax.jit(lambda l, x, y, m: splitting.score_candidates(dims, values, l, x, y, m, U.position, U.tilt, 1.0))
     for i, p in enumerate(parts):
-        single = splitting.score_candidates(dims, values, *p, U.position, U.tilt, 1.0)
+        single = one(*p)                                  # compiled once, not op by op
         np.testing.assert_allclose(batched.accuracy[i], single.accuracy)
