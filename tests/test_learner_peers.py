@@ -118,8 +118,8 @@ def test_riac_asks_by_interest_over_the_whole_tree(runs):
     first = jax.vmap(lambda k: sample_actions(k, CONFIG.sample_attempts, CONFIG.world)[0])(action_keys)
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
     # and the learner's ask hands R-IAC rows to R-IAC, with LPPA's candidate key
-    a, r = learner.ask(keys[0], s)
-    want = hooks.ask_riac(jax.random.fold_in(keys[0], strategies.RIAC), jax.random.split(keys[0])[1], s)
+    a, r = jax.jit(learner.ask)(keys[0], s)                                # compiled, not op by op
+    want = jax.jit(hooks.ask_riac)(jax.random.fold_in(keys[0], strategies.RIAC), jax.random.split(keys[0])[1], s)
     np.testing.assert_array_equal(np.asarray(a), np.asarray(want[0]))
     assert int(r) == int(want[1])
 

@@ -53,7 +53,8 @@ def test_lppa_concentrates_on_learnable_family_first(summary):
 def latent_uniform():
     """The same runs under the reading ``sampling=1`` (an action drawn for a uniform point of the box's latent
     square; docs/design/learner.md, "Open readings"): the same program, another traced value."""
-    cfg = dataclasses.replace(CFG, params=dataclasses.replace(CFG.params, sampling=LATENT_UNIFORM))
+    cfg = dataclasses.replace(CFG, params=dataclasses.replace(CFG.params, sampling=LATENT_UNIFORM),
+                              n_interactions=800)        # the claim is about the first 300 loop steps
     return ex.summarize(ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute)))
 
 
