@@ -43,8 +43,12 @@ def test_a_stopped_sweep_says_one_line_and_resumes(sig, code, when, tmp_path):
     assert not os.path.exists(os.path.join(out, "summary.json"))
     if steps(out):
         assert f"--resume {out}" in last and f"t = {steps(out)[-1]}" in last
-        from experiments import sweep
-        assert sweep.main(["--resume", out, "--no-figures"]) == 0
-        assert os.path.isfile(os.path.join(out, "runs.npz"))
+        # the newest checkpoint is whole: it restores and verifies (that a resume from such a checkpoint ends
+        # where the uninterrupted sweep ends is tests/test_sweep_cli.py's kill-and-resume test)
+        from lppa_jax.checkpoint import CheckpointStore
+        store = CheckpointStore(os.path.join(out, "checkpoints"))
+        step, _, meta = store.restore_latest(report=lambda line: pytest.fail(line))
+        assert step == steps(out)[-1] and meta["step"] == step
+        store.close()
     else:
         assert "before the first checkpoint" in last and "run the command again" in last
