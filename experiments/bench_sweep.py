@@ -125,9 +125,12 @@ def thesis_sweep(args) -> dict:
         argv += ["--bootstrap", str(boot), "--interactions", str(boot + _scaled(2500, args.scale, 10)),
                  "--test", str(_scaled(1000, args.scale, 20))]
     t0 = time.perf_counter()
+    code = None
     try:
         code = sweep.main(argv)
         wall = time.perf_counter() - t0
+        if code in (130, 143):          # stopped: the sweep has said where it stopped and how to resume, in one line
+            raise SystemExit(code)
         if code != 0:
             raise RuntimeError(f"python -m experiments.sweep {' '.join(argv)} exited with {code}")
         with open(os.path.join(out, "summary.json")) as f:
@@ -135,7 +138,9 @@ def thesis_sweep(args) -> dict:
         with open(os.path.join(out, "config.json")) as f:
             config = json.load(f)
     finally:
-        if args.out is None:       # nothing is left outside --out unless asked (the sweep's files were a means)
+        # nothing is left outside --out unless asked (the sweep's files were a means), but a stopped sweep's
+        # directory stays: its one line names it for --resume
+        if args.out is None and code not in (130, 143):
             import shutil
 
             shutil.rmtree(out, ignore_errors=True)

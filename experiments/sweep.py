@@ -580,21 +580,26 @@ class ProgressBar:
     runs."""
 
     def __init__(self, bar, cfg):
-        self.bar, self.cfg, self.done, self.since = bar, cfg, None, None
+        self.bar, self.cfg, self.calls, self.since = bar, cfg, 0, None
 
     def __call__(self, steps: int) -> None:
         _check_stopped()
         t = self.cfg.n_bootstrap + steps
         now = time.perf_counter()
-        if self.done is None:           # first call: where the loop starts (the bootstrap's end, or the resumed t)
+        if self.calls == 0:             # where the loop starts (the bootstrap's end, or the resumed t)
             self.bar.n = self.bar.initial = t
             self.bar.set_postfix_str("compiling the loop …" if t < self.cfg.n_interactions else "done")
         else:
             self.bar.update(t - self.bar.n)
-            rate = self.cfg.n_runs * (steps - self.done[0]) / max(now - self.done[1], 1e-9)
-            self.bar.set_postfix_str(f"{rate:,.0f} interactions/s over all runs", refresh=False)
+            if self.since is None:      # the first chunk, compile included: the rate is measured from here
+                self.bar.set_postfix_str("compiled; measuring the rate …", refresh=False)
+            else:                       # mean since the first chunk, boundaries (test error, hand models) included
+                rate = self.cfg.n_runs * (steps - self.since[0]) / max(now - self.since[1], 1e-9)
+                self.bar.set_postfix_str(f"{rate:,.0f} interactions/s over all runs", refresh=False)
+            if self.since is None:
+                self.since = (steps, now)
         self.bar.refresh()
-        self.done = (steps, now)
+        self.calls += 1
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -163,5 +163,8 @@ def test_the_progress_bar_counts_each_runs_interactions_and_says_what_it_is_doin
     assert "9 runs (3 strategies × 3 seeds): t = 250/1000" in first and "compiling the loop" in first
     progress(100)
     line = out.getvalue().split("\r")[-1]
-    assert "t = 350/1000" in line and "interactions/s over all runs" in line and "compiling" not in line
+    assert "t = 350/1000" in line and "compiled; measuring the rate" in line
+    progress(200)
+    line = out.getvalue().split("\r")[-1]
+    assert "t = 450/1000" in line and "interactions/s over all runs" in line and "compiling" not in line
     bar.close()
