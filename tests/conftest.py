@@ -81,14 +81,27 @@ def sweeps(tmp_path_factory):
 
 # --- every MJX program of the suite, in one subprocess at optimisation level 2 ---------------------------------
 @pytest.fixture(scope="session")
-def mjx_runs(tmp_path_factory):
-    """tests/mjx_runs.py, once, for the engine parity (test_world_engines.py) and the fused world
-    (test_world_fused.py): four MJX compiles in all, minutes on the 2-core CPU, most of it compiling."""
+def mjx_started(tmp_path_factory):
+    """tests/mjx_runs.py started in the background (its output in files beside its results), so that the
+    C-engine tests of its group run while it compiles; ``mjx_runs`` waits for it."""
     out = tmp_path_factory.mktemp("mjx")
     env = dict(os.environ, XLA_FLAGS=XLA_FLAGS_MJX, PYTHONPATH=os.getcwd())
-    p = subprocess.run([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_runs.py"), str(out)],
-                       capture_output=True, text=True, env=env, timeout=1800)
-    assert p.returncode == 0, p.stderr[-3000:]
+    log = open(out / "mjx_runs.log", "w")
+    proc = subprocess.Popen([sys.executable, os.path.join(os.path.dirname(__file__), "mjx_runs.py"), str(out)],
+                            stdout=log, stderr=subprocess.STDOUT, text=True, env=env)
+    yield out, proc
+    if proc.poll() is None:
+        proc.kill()
+    log.close()
+
+
+@pytest.fixture(scope="session")
+def mjx_runs(mjx_started):
+    """tests/mjx_runs.py's results, once, for the engine parity (test_world_engines.py) and the fused world
+    (test_world_fused.py): three MJX compiles in all, minutes on the 2-core CPU, most of it compiling."""
+    out, proc = mjx_started
+    code = proc.wait(timeout=1800)
+    assert code == 0, (out / "mjx_runs.log").read_text()[-3000:]
     return out
 
 

@@ -21,6 +21,11 @@ def aligned_actions(azimuths, aperture=0.0, offset=0.0, height=0.075):
     return jnp.asarray(rows, jnp.float32)
 
 
+@pytest.fixture(autouse=True, scope="module")
+def _mjx_in_background(mjx_started):
+    """The MJX subprocess starts with this module, not at the parity test: the C-engine tests overlap it."""
+
+
 def test_outcome_contract():
     a = sample_actions(jax.random.key(0), 3)
     out = execute(a, backend="mujoco")
