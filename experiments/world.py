@@ -18,7 +18,7 @@ import sys
 import time
 from pathlib import Path
 
-from experiments.cli import OneLineParser
+from experiments.cli import OneLineParser, check_out_file
 from experiments.sweep import ROBOT_WORLDS
 
 # Contact-model variants for --sensitivity: mjOption overrides on the compiled model (the named worlds use
@@ -86,30 +86,12 @@ def parse_args(argv):
     unknown = [x for x in args.solvers if x not in SOLVERS]
     if unknown:
         p.error(f"--solvers: unknown {', '.join(unknown)}; choose from {', '.join(SOLVERS)}")
-    for path in (args.json, args.plot):
-        if path is not None:
-            problem = unwritable(path)
-            if problem:
-                p.error(problem)
+    for flag, path in (("--json", args.json), ("--plot", args.plot)):
+        try:
+            check_out_file(path, flag)             # probed before any simulation
+        except ValueError as err:
+            p.error(str(err))
     return args
-
-
-def unwritable(path: Path) -> str | None:
-    """Why ``path`` cannot be written (checked before any work by creating and removing a probe file beside
-    it), or None."""
-    import tempfile
-
-    parent = path.resolve().parent
-    if not parent.is_dir():
-        return f"directory for {path} does not exist"
-    if path.is_dir():
-        return f"{path} is a directory"
-    try:
-        with tempfile.NamedTemporaryFile(dir=parent, prefix=".probe-"):
-            pass
-    except OSError as err:
-        return f"cannot write {path}: {err.strerror or err}"
-    return None
 
 
 def effect_statistics(outcome, plans) -> dict:

@@ -77,8 +77,9 @@ def test_bench_hand_reports_training_beside_its_products(tmp_path, capsys):
 
 def test_world_refuses_an_output_it_cannot_write_before_simulating(tmp_path):
     from experiments import world
+    from experiments.cli import unwritable
 
     for path in ("/proc/x.json", str(tmp_path)):
-        assert world.unwritable(world.Path(path)) is not None
-    assert world.unwritable(tmp_path / "ok.json") is None and not list(tmp_path.iterdir())   # the probe is gone
+        assert unwritable(world.Path(path)) is not None
+    assert unwritable(tmp_path / "ok.json") is None and not list(tmp_path.iterdir())   # the probe is gone
     assert_one_line_refusal(as_typed("experiments.world", ["--n", "200", "--json", "/proc/x.json"]), "/proc")
