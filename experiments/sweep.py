@@ -593,11 +593,10 @@ class ProgressBar:
             self.bar.update(t - self.bar.n)
             if self.since is None:      # the first chunk, compile included: the rate is measured from here
                 self.bar.set_postfix_str("compiled; measuring the rate …", refresh=False)
+                self.since = (steps, now)
             else:                       # mean since the first chunk, boundaries (test error, hand models) included
                 rate = self.cfg.n_runs * (steps - self.since[0]) / max(now - self.since[1], 1e-9)
                 self.bar.set_postfix_str(f"{rate:,.0f} interactions/s over all runs", refresh=False)
-            if self.since is None:
-                self.since = (steps, now)
         self.bar.refresh()
         self.calls += 1
 
