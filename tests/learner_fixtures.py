@@ -35,3 +35,19 @@ execute = jax.jit(toy_world.execute)
 
 def one(out, i=0):
     return jax.tree.map(lambda x: x[i], out)
+
+
+def sharded_sweep_config():
+    """The tiny sweep of tests/test_sharding.py: 2 seeds × 2 grid points × 2 strategies = 8 runs, hand models
+    on.  One config for the 4-device run and the two-process run, so that one single-device reference serves
+    both.  Split threshold 20: the 60 loop steps over two regions must split some."""
+    import dataclasses
+
+    from lppa_jax import experiment as ex
+    from lppa_jax.hand_model import HandModelConfig
+
+    return ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=180, n_bootstrap=120,
+                               n_test=60, chunk=30, learner=CONFIG,
+                               params=dataclasses.replace(PARAMS, split_threshold=20),
+                               grid=((("epsilon", 0.1),), (("epsilon", 0.5), ("tau", 8))),
+                               hand=HandModelConfig(hidden_size=8, steps=5, batch_size=8, retrain_interval=60))

@@ -1,4 +1,4 @@
-"""One tiny toy-world sweep, run by each process of a ``jax.distributed`` group (or alone), for
+"""The tiny toy-world sweep of tests/learner_fixtures.py's sharded_sweep_config, run by each process of a ``jax.distributed`` group (or alone), for
 tests/test_sharding.py.  Usage: python tests/multiprocess_sweep.py OUT.npz scan|host"""
 import os
 import sys
@@ -10,12 +10,10 @@ from lppa_jax.sharding import initialize_distributed  # noqa: E402
 
 initialize_distributed()
 import jax  # noqa: E402
-from learner_fixtures import CONFIG, PARAMS  # noqa: E402
+from learner_fixtures import sharded_sweep_config  # noqa: E402
 from lppa_jax import experiment as ex, toy_world  # noqa: E402
 
-# Hand models off here (their sharding is covered by the 4-device test): three processes share two cores.
-cfg = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=170, n_bootstrap=120,
-                          n_test=60, chunk=25, learner=CONFIG, params=PARAMS, hand=None)
+cfg = sharded_sweep_config()      # the 4-device test's config: its one-device run is this run's reference
 world = ex.JaxWorld(toy_world.execute) if sys.argv[2] == "scan" else toy_world.host_world(ex.world_key(cfg))
 result = ex.run_experiment(cfg, world)
 print("process", jax.process_index(), "of", jax.process_count(), "devices", result.n_devices, flush=True)

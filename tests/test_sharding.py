@@ -6,31 +6,28 @@ import textwrap
 
 import jax
 import numpy as np
+import pytest
 
 from lppa_jax.sharding import mesh_size, run_mesh, shard_runs, to_host
 
 SCRIPT = textwrap.dedent("""
-    import dataclasses, sys
+    import sys
     import jax, numpy as np
     sys.path.insert(0, "tests")
-    from learner_fixtures import CONFIG, PARAMS
+    from learner_fixtures import sharded_sweep_config
     from lppa_jax import experiment as ex, toy_world
-    from lppa_jax.hand_model import HandModelConfig
 
     assert len(jax.devices()) == 4, jax.devices()
     # A two-point hyper-parameter grid as the extra run axis: 2 seeds × 2 points × 2 strategies = 8 runs.
-    # split threshold 20: 60 loop steps over two regions must split some (children count their own samples)
-    cfg = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=180, n_bootstrap=120,
-                              n_test=60, chunk=30, learner=CONFIG,
-                              params=dataclasses.replace(PARAMS, split_threshold=20),
-                              grid=((("epsilon", 0.1),), (("epsilon", 0.5), ("tau", 8))),
-                              hand=HandModelConfig(hidden_size=8, steps=5, batch_size=8, retrain_interval=60))
+    cfg = sharded_sweep_config()
     # The fused-scan path on one device against the host-loop path sharded over four (the scan path sharded
-    # across processes is the next test; scan and host paths agree on one device in test_experiment.py).
+    # across processes is the next test, against this run's one-device arrays; scan and host paths agree on
+    # one device in test_experiment.py).
     runs = {"one_scan": ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute), devices=jax.devices()[:1]),
             "four_host": ex.run_experiment(cfg, toy_world.host_world(ex.world_key(cfg)), devices=jax.devices())}
     assert runs["one_scan"].n_devices == 1 and runs["four_host"].n_devices == 4
     ref = ex.run_arrays(runs["one_scan"])
+    np.savez(sys.argv[1], **{k: v for k, v in ref.items() if v.dtype.kind in "biuf"})
     for name in ("four_host",):
         got = ex.run_arrays(runs[name])
         for k in ref:
@@ -61,19 +58,31 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-def test_sharded_sweep_equals_unsharded():
+@pytest.fixture(scope="module")
+def four_devices(tmp_path_factory):
+    """SCRIPT in a process with 4 forced CPU host devices: (its completed process, the one-device run's arrays)."""
+    single = tmp_path_factory.mktemp("sharding") / "single.npz"
     env = dict(os.environ, XLA_FLAGS=os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=4",
                JAX_PLATFORMS="cpu")
-    p = subprocess.run([sys.executable, "-c", SCRIPT], capture_output=True, text=True, env=env, timeout=900)
+    p = subprocess.run([sys.executable, "-c", SCRIPT, str(single)], capture_output=True, text=True, env=env,
+                       timeout=900)
+    return p, single
+
+
+def test_sharded_sweep_equals_unsharded(four_devices):
+    p, _ = four_devices
     assert p.returncode == 0, p.stderr[-3000:]
     assert "SHARDED-EQUALS-UNSHARDED" in p.stdout
     assert int(p.stdout.split("SHARDED-EQUALS-UNSHARDED")[1].split()[0]) > 0   # the runs did split regions
 
 
-def test_two_processes_give_the_single_process_sweep(tmp_path):
-    """jax.distributed with two local CPU processes (gloo collectives): the run axis spans both."""
+def test_two_processes_give_the_single_process_sweep(four_devices, tmp_path):
+    """jax.distributed with two local CPU processes (gloo collectives): the run axis spans both, and the
+    arrays equal the one-device run of the same config (written by the 4-device process)."""
     import socket
 
+    p, single = four_devices
+    assert p.returncode == 0, p.stderr[-3000:]
     with socket.socket() as sock:
         sock.bind(("localhost", 0))
         port = sock.getsockname()[1]
@@ -84,12 +93,11 @@ def test_two_processes_give_the_single_process_sweep(tmp_path):
                               env=dict(base, JAX_COORDINATOR_ADDRESS=f"localhost:{port}", JAX_NUM_PROCESSES="2",
                                        JAX_PROCESS_ID=str(i)))
              for i in range(2)]
-    single = subprocess.run([sys.executable, script, str(tmp_path / "single.npz"), "scan"], capture_output=True,
-                            text=True, env=base, timeout=900)
     outs = [p.communicate(timeout=900)[0] for p in procs]
-    assert single.returncode == 0 and all(p.returncode == 0 for p in procs), (single.stderr[-2000:], outs)
-    assert all("of 2 devices 2" in o for o in outs) and "of 1 devices 1" in single.stdout
-    a, b = np.load(tmp_path / "single.npz"), np.load(tmp_path / "multi.npz")
+    assert all(p.returncode == 0 for p in procs), outs
+    assert all("of 2 devices 2" in o for o in outs)
+    a, b = np.load(single), np.load(tmp_path / "multi.npz")
+    assert set(a.files) == set(b.files)
     for k in a.files:
         if a[k].dtype.kind in "biu":
             np.testing.assert_array_equal(a[k], b[k], err_msg=k)
