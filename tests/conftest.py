@@ -50,7 +50,7 @@ def steps(out):
 @pytest.fixture(scope="session")
 def sweeps(tmp_path_factory):
     """A: uninterrupted (in-process, figures and report drawn); B: subprocess SIGKILLed once its first
-    checkpoint exists, then resumed.  Shared by the sweep-CLI and the plot tests (one toy sweep, not two)."""
+    checkpoint exists, then resumed without figures (its arrays are what the resume tests compare).  Shared by the sweep-CLI and the plot tests (one toy sweep, not two)."""
     root = tmp_path_factory.mktemp("sweeps")
     out_a, out_b = str(root / "a"), str(root / "b")
     env = dict(os.environ, PYTHONPATH=os.getcwd())
@@ -75,7 +75,7 @@ def sweeps(tmp_path_factory):
     proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL, "the sweep finished before it could be killed"
     assert not os.path.exists(os.path.join(out_b, "summary.json"))
-    assert sweep.main(["--resume", out_b]) == 0
+    assert sweep.main(["--resume", out_b, "--no-figures"]) == 0     # A draws the figures (tests/test_plots.py)
     return out_a, out_b, killed_at
 
 

@@ -45,7 +45,7 @@ def test_damaged_newest_checkpoint_falls_back(sweeps, capsys):
                 with open(path, "r+b") as fh:
                     fh.truncate(os.path.getsize(path) // 2)
     capsys.readouterr()
-    assert sweep.main(["--resume", out_b]) == 0
+    assert sweep.main(["--resume", out_b, "--no-figures"]) == 0
     err = capsys.readouterr().err
     warnings = [line for line in err.splitlines() if "unusable" in line]
     assert len(warnings) == 1 and f"checkpoint {newest}" in warnings[0] and "truncated" in warnings[0]
