@@ -31,7 +31,7 @@ from lppa_jax.labels import Family
 from lppa_jax.outcome import Outcome
 from lppa_jax.peers import hooks as peers
 from lppa_jax.peers.alpgmm import AlpGmmParams
-from lppa_jax.peers.common import prediction_error
+from lppa_jax.peers.common import competence_cap, prediction_error
 from lppa_jax.peers.riac import RiacParams
 from lppa_jax.regions import LatentMap, Regions, append_index, assign, make_regions, sample_in_box, subtree, to_latent
 from lppa_jax.splitting import (N_CUTS, SplitLog, apply_split, choose_cut, empty_log, score_candidates,
@@ -215,11 +215,10 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
     m = config.memory_size
     if n > m:
         raise ValueError(f"learner config: memory_size={m} smaller than the {n} bootstrap interactions")
-    riac_state = alpgmm_state = None
     if "riac" in config.peers:
-        riac_state = peers.init_riac(riac.validate(config.riac_history), config.max_regions, config.riac_history)
+        riac.validate(config.riac_history)
     if "alpgmm" in config.peers:
-        alpgmm_state = peers.init_alpgmm(alpgmm.validate(m - n), m - n, n)
+        alpgmm.validate(m - n)
     if len(boot.region_family) > config.max_regions:
         raise ValueError(f"learner config: max_regions={config.max_regions} < {len(boot.region_family)} initial regions")
     latent_map = LatentMap(matrix=jnp.asarray(boot.matrix), offset=jnp.asarray(boot.offset))
@@ -240,12 +239,31 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
     regions = make_regions(boot.lo, boot.hi, boot.region_family, [np.flatnonzero(labels == r) for r in range(k)],
                            config.max_regions, config.capacity, config.gamma_len, born=n)
     zero = jnp.zeros((), jnp.int32)
-    return LearnerState(
+    state = LearnerState(
         memory=memory, regions=regions, splits=empty_log(config.max_splits), latent_map=latent_map,
         scaler=fm.FeatureScaler(mean=jnp.asarray(boot.feature_mean), std=jnp.asarray(boot.feature_std)),
         params=params.resolve(config).as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
-        n_dropped=zero, riac=riac_state, alpgmm=alpgmm_state, config=config,
+        n_dropped=zero, riac=None, alpgmm=None, config=config,
     )
+    if not config.peers:
+        return state
+    cap = competence_cap(*_bootstrap_errors(state, jnp.arange(k)))
+    return state.replace(
+        riac=peers.init_riac(riac, config.max_regions, config.riac_history, cap) if "riac" in config.peers else None,
+        alpgmm=peers.init_alpgmm(alpgmm, m - n, n, cap) if "alpgmm" in config.peers else None)
+
+
+@jax.jit
+def _bootstrap_errors(state: LearnerState, initial: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """((k, C) in-sample prediction errors, (k, C) mask) of the initial regions ``initial`` (k,): each
+    region's ridge model fitted on all the bootstrap interactions it owns (weight 1, whatever
+    ``boot_weight``), scored on those same interactions.  Their percentile is the peers' competence cap."""
+    def one(region):
+        rows, mask, target = region_data(state, region)
+        design = fm.design_matrix(state.memory.actions[rows], state.scaler)
+        model = fm.fit(design, target, mask.astype(jnp.float32), state.params.ridge)
+        return prediction_error(fm.predict(model, design), target, units(state)), mask
+    return jax.vmap(one)(initial)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -73,7 +73,7 @@ def test_proportional_choice_frequencies_and_uniform_fallback():
 def direct_interest(seq, window):
     seq = list(seq)[-window:]
     n = len(seq)
-    if n < 2:
+    if n < 3:                         # the authors' code: no progress from fewer than 3 values
         return 0.0
     half = n // 2
     return abs(np.mean(seq[: n - half]) - np.mean(seq[n - half:]))
@@ -86,6 +86,7 @@ def test_interest_on_hand_made_sequences():
     assert float(riac.interest(falling, full, 4)) == 0.0                      # the last 4 are flat
     assert float(riac.interest(falling[::-1], full, 8)) == pytest.approx(2.5)  # absolute: rising counts too
     assert float(riac.interest(jnp.array([1.0, 2.0, 3.0]), jnp.ones(3, bool), 3)) == pytest.approx(1.5)  # older [1, 2]
+    assert float(riac.interest(jnp.array([1.0, 3.0]), jnp.ones(2, bool), 8)) == 0.0    # 2 values: none yet (≥ 3)
     one = jnp.array([np.nan, np.nan, 7.0])                                     # masked NaN is never read
     assert float(riac.interest(one, jnp.array([False, False, True]), 8)) == 0.0
     # a child's share (scattered entries) is the same sequence compacted
@@ -444,7 +445,10 @@ def test_empty_mixture_is_unfitted_and_alpgmm_defaults():
     mix = alpgmm.empty_mixture(10, 6)
     assert mix.means.shape == (10, 7) and not bool(mix.fitted) and not bool(mix.active.any())
     p = alpgmm.AlpGmmParams()
-    assert (p.random_share, p.fit_window, p.k_min, p.k_max, p.criterion) == (0.20, 250, 2, 10, alpgmm.AIC)
+    assert (p.random_share, p.fit_window, p.k_min, p.k_max, p.criterion) == (0.20, 250, 2, 3, alpgmm.AIC)
+    # k_max by its rule: ≤ N / 2 free parameters on the N = 250 points of 6 features + ALP (36 k − 1 of them)
+    assert alpgmm.sized_k_max(250, 7) == 3 and int(alpgmm.n_parameters(3, 7)) == 107 <= 125 < int(alpgmm.n_parameters(4, 7))
+    assert alpgmm.sized_k_max(50, 3) == 2 and alpgmm.sized_k_max(5, 3) == 1
     p.validate(3000)
     with pytest.raises(ValueError, match="fit_window"):
         p.validate(100)

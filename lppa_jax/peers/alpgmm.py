@@ -45,7 +45,7 @@ class AlpGmmParams:
     reg_covar: jax.Array = 1e-6                                         # added to covariance diagonals (sklearn's default)
     fit_window: int = struct.field(pytree_node=False, default=250)      # N: refit every N, on the last N
     k_min: int = struct.field(pytree_node=False, default=2)
-    k_max: int = struct.field(pytree_node=False, default=10)
+    k_max: int = struct.field(pytree_node=False, default=3)           # sized_k_max(250, 7): see there
     criterion: str = struct.field(pytree_node=False, default=AIC)
     em_iters: int = struct.field(pytree_node=False, default=100)        # sklearn's max_iter
 
@@ -233,6 +233,17 @@ def fit_mixture(key: jax.Array, data: jax.Array, mask: jax.Array, k: jax.Array, 
 def n_parameters(k: jax.Array, dims: int) -> jax.Array:
     """Free parameters of a k-component full-covariance mixture in ``dims`` dimensions."""
     return k * (dims + dims * (dims + 1) // 2) + k - 1
+
+
+def sized_k_max(fit_window: int, dims: int) -> int:
+    """The largest k whose mixture in ``dims`` dimensions has at most fit_window / 2 free parameters (at least
+    two fitted points per parameter; the rule of docs/design/peers.md, "Like for like", written before the
+    reruns).  The reference's k ≤ 10 was made for its own tasks; here (N = 250, 6 action features + ALP =
+    7 dimensions, 36 k − 1 parameters) it gives 3, ``AlpGmmParams``' default."""
+    k = 1
+    while n_parameters(k + 1, dims) <= fit_window / 2:
+        k += 1
+    return k
 
 
 def information_criterion(loglik: jax.Array, k: jax.Array, dims: int, n: jax.Array, criterion: str) -> jax.Array:

@@ -1,11 +1,15 @@
 """Pieces both peer strategies use: competence at an interaction, and drawing an index in proportion to
 non-negative weights.
 
-Competence is the object forward model's prediction error at the interaction, the same prediction that
-LPPA's γ scores (``learner.record``: made before execution, by the region the action was drawn for),
+Competence comes from the object forward model's prediction error e at the interaction, the same prediction
+that LPPA's γ scores (``learner.record``: made before execution, by the region the action was drawn for),
 measured in scaled effect units (``effects.scale``: one unit = one tolerance), so one number mixes metres
-and radians the way the generalisation error does.  R-IAC and ALP-GMM only ever use differences of it
-(their progress measures are absolute derivatives), so error and −error give the same strategy.
+and radians the way the generalisation error does.  Both peers' papers bound their signal (ALP-GMM's
+reference code interpolates an episode's reward into [0, 1] between stated bounds and clips outside), so the
+error is mapped into [0, 1] the same way (``competence``): c = 1 − min(e / e_cap, 1), with e_cap the 95th
+percentile of the run's in-sample bootstrap errors (``competence_cap``, once at ``learner.init``; the rule
+and its date: docs/design/peers.md, "Like for like").  An error above the cap (a push that misses by most of
+a metre) is then as incompetent as one at the cap, and the progress between two such neighbours is 0.
 """
 from __future__ import annotations
 
@@ -19,6 +23,23 @@ def prediction_error(predicted: jax.Array, observed: jax.Array,
                      units: effects.EffectUnits = effects.UNITS) -> jax.Array:
     """(...,) ‖scale(predicted − observed)‖ of learner effects (..., 6): the competence signal."""
     return jnp.linalg.norm(effects.scale(predicted - observed, units), axis=-1)
+
+
+CAP_PERCENTILE = 95.0     # e_cap: this percentile of the run's in-sample bootstrap prediction errors
+
+
+def competence(error: jax.Array, cap: jax.Array) -> jax.Array:
+    """(...,) competence in [0, 1] of prediction errors ``error`` (...,): 1 − min(error / cap, 1)."""
+    return 1.0 - jnp.minimum(jnp.asarray(error, jnp.float32) / cap, 1.0)
+
+
+def competence_cap(errors: jax.Array, valid: jax.Array) -> jax.Array:
+    """() float32 e_cap: the ``CAP_PERCENTILE``-th percentile (linear interpolation, numpy's default) of the
+    in-sample prediction errors ``errors`` (...) where ``valid``; 1 (one tolerance) if there are none or
+    they are all 0."""
+    e = jnp.where(jnp.asarray(valid, bool), jnp.asarray(errors, jnp.float32), jnp.nan).ravel()
+    cap = jnp.nanpercentile(e, CAP_PERCENTILE)
+    return jnp.where(jnp.isfinite(cap) & (cap > 0), cap, 1.0).astype(jnp.float32)
 
 
 def proportional_choice(key: jax.Array, weights: jax.Array, allowed: jax.Array) -> jax.Array:

@@ -15,8 +15,10 @@ with ``jnp.where`` whose choice is used.
   the mixture on the last N entries at loop steps start + N·j (``refit_due``: a function of memory time
   alone, so every run of a sweep refits at the same steps and a resumed sweep refits identically).
 
-Competence for both is the memory column ``Memory.error``: ``peers.prediction_error`` of the same
-prediction LPPA's γ scores, written by ``learner.record``.  The functions read the learner state by
+Competence for both is ``common.competence`` of the memory column ``Memory.error`` (``peers.prediction_error``
+of the same prediction LPPA's γ scores, written by ``learner.record``) under the run's cap, which each
+peer's state holds (``cap``: ``common.competence_cap`` of the bootstrap, set by ``learner.init``).  R-IAC's
+third mode ("near the worst prediction") reads the error itself, where clipping would make ties.  The functions read the learner state by
 attribute (memory, regions, latent_map, scaler, config) and do not import ``learner``.
 """
 from __future__ import annotations
@@ -27,6 +29,7 @@ from flax import struct
 
 from lppa_jax import forward_model as fm
 from lppa_jax.peers import alpgmm, riac
+from lppa_jax.peers.common import competence
 from lppa_jax.regions import assign, keep_indices, sample_in_box, subtree, to_latent
 from lppa_jax.world.action import sample_actions
 
@@ -38,6 +41,7 @@ ALPGMM_KEY = 0xA19      # folded into the learner's key for the refits (then wit
 class RiacState:
     params: riac.RiacParams   # traced
     history: jax.Array        # (R, H) int32 memory rows of each node's scored interactions, right-aligned, −1 empty
+    cap: jax.Array            # () float32 e_cap of the competence map (``common.competence``)
 
 
 @struct.dataclass
@@ -48,17 +52,19 @@ class AlpGmmState:
     start: jax.Array              # () int32 memory time at which the loop began (refits at start + N·j)
     fit_t: jax.Array              # () int32 memory time of the last refit, −1 none
     n_fits: jax.Array             # () int32 refits made
+    cap: jax.Array                # () float32 e_cap of the competence map (``common.competence``)
 
 
-def init_riac(params: riac.RiacParams, slots: int, length: int) -> RiacState:
-    return RiacState(params=params.as_arrays(), history=jnp.full((slots, length), -1, jnp.int32))
+def init_riac(params: riac.RiacParams, slots: int, length: int, cap: float = 1.0) -> RiacState:
+    return RiacState(params=params.as_arrays(), history=jnp.full((slots, length), -1, jnp.int32),
+                     cap=jnp.asarray(cap, jnp.float32))
 
 
-def init_alpgmm(params: alpgmm.AlpGmmParams, length: int, start: int) -> AlpGmmState:
+def init_alpgmm(params: alpgmm.AlpGmmParams, length: int, start: int, cap: float = 1.0) -> AlpGmmState:
     return AlpGmmState(params=params.as_arrays(), history=alpgmm.empty_history(length, N_FEATURES),
                        mixture=alpgmm.empty_mixture(params.k_max, N_FEATURES),
                        start=jnp.asarray(start, jnp.int32), fit_t=jnp.asarray(-1, jnp.int32),
-                       n_fits=jnp.zeros((), jnp.int32))
+                       n_fits=jnp.zeros((), jnp.int32), cap=jnp.asarray(cap, jnp.float32))
 
 
 def features(actions: jax.Array, scaler: fm.FeatureScaler) -> jax.Array:
@@ -84,7 +90,7 @@ def ask_riac(key: jax.Array, key_action: jax.Array, state) -> tuple[jax.Array, j
     mask = (hist >= 0) & reg.used[:, None]
     rows = jnp.maximum(hist, 0)
     error, latent = mem.error[rows], mem.latent[rows]                       # (R, H), (R, H, 2)
-    interests = jnp.where(reg.used, riac.interest(error, mask, p.window), 0.0)
+    interests = jnp.where(reg.used, riac.interest(competence(error, state.riac.cap), mask, p.window), 0.0)
     plan = riac.plan(key_plan, p, interests, reg.used, reg.lo, reg.hi, latent, error, mask)
     action, _ = sample_in_box(key_action, plan.lo, plan.hi, state.latent_map, state.config.world,
                               state.config.sample_attempts)
@@ -111,12 +117,14 @@ def ask_alpgmm(key: jax.Array, key_candidates: jax.Array, state) -> tuple[jax.Ar
 def record(state, action: jax.Array, region: jax.Array, row: jax.Array, error: jax.Array, valid: jax.Array):
     """(riac, alpgmm) states after the interaction at memory ``row`` (told to ``region``, a leaf, before
     any split): R-IAC appends the row to the leaf and all its ancestors, ALP-GMM appends (features,
-    error) with its ALP against the nearest earlier entry; both only when ``valid`` (scored)."""
+    competence of ``error``) with its ALP against the nearest earlier entry; both only when ``valid``
+    (scored)."""
     out_riac, out_alp = state.riac, state.alpgmm
     if out_riac is not None:
         out_riac = out_riac.replace(history=riac.record(out_riac.history, state.regions.parent, region, row, valid))
     if out_alp is not None:
-        out_alp = out_alp.replace(history=alpgmm.append(out_alp.history, features(action, state.scaler), error, valid))
+        out_alp = out_alp.replace(history=alpgmm.append(out_alp.history, features(action, state.scaler),
+                                                         competence(error, out_alp.cap), valid))
     return out_riac, out_alp
 
 
@@ -125,7 +133,8 @@ def riac_cut(state, region: jax.Array, dims: jax.Array, values: jax.Array) -> tu
     ``riac.split_scores`` on the region's R-IAC history, children of at least ``min_child`` entries."""
     hist = state.riac.history[region]
     rows = jnp.maximum(hist, 0)
-    scores = riac.split_scores(dims, values, state.memory.latent[rows], state.memory.error[rows], hist >= 0,
+    scores = riac.split_scores(dims, values, state.memory.latent[rows],
+                               competence(state.memory.error[rows], state.riac.cap), hist >= 0,
                                state.riac.params.window)
     return riac.choose_split(scores, state.params.min_child)
 

@@ -33,6 +33,7 @@ from lppa_jax.regions import append_index
 
 INTEREST, RANDOM, NEAR_ERROR = 0, 1, 2  # action-selection modes ("mode 1, 2, 3" of the paper)
 MODE_NAMES = ("interest", "random", "near_error")
+MIN_VALUES = 3          # fewest competence values with an interest (the reference code's compute_alp: 0 below 3)
 
 
 @struct.dataclass
@@ -60,7 +61,8 @@ class RiacParams:
         import numpy as np
         v = {k: np.asarray(getattr(self, k)) for k in ("window", "p_random", "p_near_error", "near_spread")}
         checks = [
-            ("window", np.all((v["window"] >= 2) & (v["window"] <= buffer_len)), f"in [2, buffer length={buffer_len}]"),
+            ("window", np.all((v["window"] >= MIN_VALUES) & (v["window"] <= buffer_len)),
+             f"in [{MIN_VALUES}, buffer length={buffer_len}]"),
             ("p_random", np.all((v["p_random"] >= 0) & (v["p_random"] <= 1)), "in [0, 1]"),
             ("p_near_error", np.all((v["p_near_error"] >= 0) & (v["p_random"] + v["p_near_error"] <= 1)),
              "≥ 0 with p_random + p_near_error ≤ 1"),
@@ -82,7 +84,8 @@ def interest(competence: jax.Array, mask: jax.Array, window: jax.Array | int) ->
     competence (..., L) in time order (newest last); mask (..., L) bool: the entries that belong to the
     sequence (a right-aligned buffer, or a child's share of its parent's buffer; the entries in between
     may hold anything, NaN included).  With n = min(count, window) values, the newer half is the newest
-    ⌊n/2⌋ and the older half the n − ⌊n/2⌋ before them.  Returns (...,) float32; 0 for fewer than 2.
+    ⌊n/2⌋ and the older half the n − ⌊n/2⌋ before them.  Returns (...,) float32; 0 for fewer than
+    ``MIN_VALUES`` (3, as the authors' code: two values would make the progress one difference of noise).
     """
     competence = jnp.asarray(competence, jnp.float32)
     mask = jnp.asarray(mask, bool)
@@ -95,7 +98,7 @@ def interest(competence: jax.Array, mask: jax.Array, window: jax.Array | int) ->
     older = mask & (age >= half) & (age < n)
     mean_new = jnp.sum(jnp.where(newer, competence, 0.0), -1) / jnp.maximum(half[..., 0], 1)
     mean_old = jnp.sum(jnp.where(older, competence, 0.0), -1) / jnp.maximum(n[..., 0] - half[..., 0], 1)
-    return jnp.where(n[..., 0] >= 2, jnp.abs(mean_old - mean_new), 0.0)
+    return jnp.where(n[..., 0] >= MIN_VALUES, jnp.abs(mean_old - mean_new), 0.0)
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -1,0 +1,163 @@
+"""Known-answer checks of the two peers (docs/design/peers.md, "Like for like"): on a 2-D task with a
+learnable half and a half where nothing can be learnt, each peer's sampling concentrates on the learnable
+half, as in its paper.  The task is ours, the functions are the peers' own (``lppa_jax.peers``), each whole
+loop one jitted ``lax.scan``.
+
+The task: parameters in [−1, 1]²; on the learnable half (x < 0) competence rises with the visits made there,
+c = 1 − exp(−v / 300) (plus a little noise), as a learner improving with practice; on the other half it does
+not.  What "cannot be learnt" means follows each paper's own test: ALP-GMM's unfeasible tasks give a constant
+(zero) reward, R-IAC's unlearnable regions give competence noise (R-IAC's interest averages over a window to
+be robust to it; ALP-GMM's nearest-neighbour progress is not built for that case and is not asked to be)."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from lppa_jax.peers import alpgmm, riac
+from lppa_jax.peers.common import competence, competence_cap
+
+STEPS = 600
+RATE = 300.0
+
+
+def task(key, x, visits, noisy, rate=RATE):
+    """(competence, visits after): the learnable half (x[0] < 0) improves with its visits; the other half
+    gives 0 (``noisy`` False, ALP-GMM's unfeasible tasks) or uniform noise in [0, 1] (True, R-IAC's)."""
+    learnable = x[0] < 0
+    visits = visits + learnable.astype(jnp.int32)
+    noise = jax.random.uniform(key)
+    c_learn = 1.0 - jnp.exp(-visits / rate) + 0.02 * (noise - 0.5)
+    return jnp.where(learnable, c_learn, jnp.where(noisy, noise, 0.0)), visits
+
+
+@jax.jit
+def alpgmm_loop(key):
+    """(STEPS, 2) parameters ALP-GMM drew, (STEPS,) whether its mixture was fitted when it drew them."""
+    params = alpgmm.AlpGmmParams(fit_window=50, k_max=alpgmm.sized_k_max(50, 3), em_iters=30).as_arrays()
+    history = alpgmm.empty_history(STEPS, 2)
+    mixture = alpgmm.empty_mixture(params.k_max, 2)
+
+    def step(carry, key):
+        history, mixture, visits = carry
+        k_cand, k_plan, k_task, k_fit = jax.random.split(key, 4)
+        candidates = jax.random.uniform(k_cand, (64, 2), minval=-1.0, maxval=1.0)
+        x = candidates[alpgmm.plan(k_plan, params, mixture, candidates).index]
+        c, visits = task(k_task, x, visits, False)
+        fitted = mixture.fitted
+        history = alpgmm.append(history, x, c)
+        data, mask = alpgmm.fit_data(history, params.fit_window)
+        refit, _ = alpgmm.fit_best(k_fit, data, mask, params)
+        mixture = jax.tree.map(lambda a, b: jnp.where(alpgmm.refit_due(history.n, params.fit_window), a, b),
+                               refit, mixture)
+        return (history, mixture, visits), (x, fitted)
+
+    _, (xs, fitted) = jax.lax.scan(step, (history, mixture, jnp.zeros((), jnp.int32)), jax.random.split(key, STEPS))
+    return xs, fitted
+
+
+@jax.jit
+def riac_loop(key):
+    """(STEPS, 2) parameters R-IAC drew on a fixed tree (the root, its learnable child x < 0 and its noisy
+    child x ≥ 0), every draw recorded in its leaf and the root, as ``riac.record`` does."""
+    params = riac.RiacParams().as_arrays()         # its defaults: ζ = 200, modes 70 / 20 / 10 %
+    parent = jnp.array([-1, 0, 0], jnp.int32)
+    used = jnp.ones(3, bool)
+    lo = jnp.array([[-1.0, -1.0], [-1.0, -1.0], [0.0, -1.0]])
+    hi = jnp.array([[1.0, 1.0], [0.0, 1.0], [1.0, 1.0]])
+    memory_c = jnp.zeros((STEPS,), jnp.float32)
+    memory_x = jnp.zeros((STEPS, 2), jnp.float32)
+    history = jnp.full((3, 256), -1, jnp.int32)
+
+    def step(carry, inp):
+        t, key = inp
+        history, memory_c, memory_x, visits = carry
+        k_plan, k_x, k_task = jax.random.split(key, 3)
+        mask = history >= 0
+        rows = jnp.maximum(history, 0)
+        interests = riac.interest(memory_c[rows], mask, params.window)
+        plan = riac.plan(k_plan, params, interests, used, lo, hi, memory_x[rows], -memory_c[rows], mask)
+        box_lo, box_hi = jnp.maximum(plan.lo, -1.0), jnp.minimum(plan.hi, 1.0)
+        x = jax.random.uniform(k_x, (2,), minval=box_lo, maxval=box_hi)
+        c, visits = task(k_task, x, visits, True)
+        history = riac.record(history, parent, jnp.where(x[0] < 0, 1, 2), t)
+        return (history, memory_c.at[t].set(c), memory_x.at[t].set(x), visits), x
+
+    carry = (history, memory_c, memory_x, jnp.zeros((), jnp.int32))
+    _, xs = jax.lax.scan(step, carry, (jnp.arange(STEPS), jax.random.split(key, STEPS)))
+    return xs
+
+
+def test_alpgmm_concentrates_on_the_learnable_half_after_its_first_fit():
+    """Five seeds: after the first fit, well over half of ALP-GMM's draws land on the learnable half (its 20 %
+    random share alone would put half of those there); before it, draws are uniform."""
+    shares = []
+    for seed in range(5):
+        xs, fitted = map(np.asarray, alpgmm_loop(jax.random.key(seed)))
+        assert fitted[:50].sum() == 0 and fitted[50:].all()        # the first fit after N = 50 draws
+        shares.append(np.mean(xs[fitted, 0] < 0))
+    assert min(shares) > 0.6 and np.mean(shares) > 0.7, shares
+
+
+def test_riac_concentrates_on_the_learnable_half_and_not_on_noise():
+    """Five seeds, R-IAC's default parameters: once its windows have filled (after 200 draws), most of its
+    draws land on the learnable half, although the noisy half's competence varies far more from one draw to
+    the next.  Its interest is |older − newer mean| over ζ = 200 values, so noise averages out (a window-mean
+    fluctuation of ≈ 0.29 · √(2/100) · 0.8 ≈ 0.03) while practice shows (≈ 100 visits / 300 ≈ 0.3 early).
+    Proportional choice among all three nodes (the root's draws are uniform) and the 20 % random mode keep
+    the share well below 1: 0.66–0.74 measured on 2026-12-21.  (With ζ = 40 the two interests are alike,
+    ≈ 0.07 each, and R-IAC prefers neither half: 0.44–0.49, measured the same day.)"""
+    shares = [np.mean(np.asarray(riac_loop(jax.random.key(seed)))[200:, 0] < 0) for seed in range(5)]
+    assert min(shares) > 0.6 and np.mean(shares) > 0.65, shares
+
+
+def test_riac_splits_between_the_learnable_and_the_noisy_half():
+    """A region whose history mixes the two halves is cut where the children's interests differ most: at the
+    boundary x = 0, not elsewhere (candidate cuts at x = −0.5, 0, 0.5 and y = 0)."""
+    rng = np.random.default_rng(0)
+    x = rng.uniform(-1, 1, (200, 2)).astype(np.float32)
+    learn = x[:, 0] < 0
+    c = np.where(learn, 1 - np.exp(-np.cumsum(learn) / 30.0), rng.uniform(size=200)).astype(np.float32)
+    dims, values = jnp.array([0, 0, 0, 1]), jnp.array([-0.5, 0.0, 0.5, 0.0])
+    scores = riac.split_scores(dims, values, jnp.asarray(x), jnp.asarray(c), jnp.ones(200, bool), 200)
+    best, ok = riac.choose_split(scores, 10)
+    assert bool(ok) and int(best) == 1, np.asarray(scores.gap)
+
+
+def test_competence_is_the_clipped_error_map():
+    e = jnp.array([0.0, 0.5, 1.0, 2.0, 50.0])
+    np.testing.assert_allclose(np.asarray(competence(e, 2.0)), [1.0, 0.75, 0.5, 0.0, 0.0])
+    np.testing.assert_allclose(np.asarray(jax.jit(jax.vmap(competence))(e[None].repeat(2, 0), jnp.array([1.0, 4.0]))),
+                               [[1.0, 0.5, 0.0, 0.0, 0.0], [1.0, 0.875, 0.75, 0.5, 0.0]])
+    errors = np.arange(101, dtype=np.float32)
+    cap = jax.jit(competence_cap)
+    assert float(cap(errors, np.ones(101, bool))) == 95.0
+    assert float(cap(errors, errors < 50)) == np.float32(np.percentile(np.arange(50), 95))
+    assert float(cap(np.zeros(3), np.ones(3, bool))) == 1.0 and float(cap(errors, np.zeros(101, bool))) == 1.0
+    np.testing.assert_allclose(np.asarray(jax.vmap(cap)(np.stack([errors, 2 * errors]), np.ones((2, 101), bool))),
+                               [95.0, 190.0])
+
+
+def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
+    """``learner.init`` gives both peers the run's e_cap: the 95th percentile of the in-sample prediction
+    errors of the two initial regions' models (fitted on the bootstrap, weight 1), in tolerance units."""
+    import dataclasses
+    import sys
+
+    sys.path.insert(0, "tests")
+    from learner_fixtures import CONFIG, PARAMS, boot
+    from lppa_jax import effects, learner
+    from lppa_jax import forward_model as fm
+    from lppa_jax.peers import prediction_error
+
+    cfg = dataclasses.replace(CONFIG, peers=("riac", "alpgmm"))
+    state = learner.init(jax.random.key(0), cfg, boot(0), dataclasses.replace(PARAMS, boot_weight=0.0),
+                         alpgmm=alpgmm.AlpGmmParams(fit_window=20))
+    errors = []
+    for r in range(2):
+        rows, mask, target = (np.asarray(a) for a in learner.region_data(state, r))
+        design = fm.design_matrix(state.memory.actions[rows], state.scaler)
+        model = fm.fit(design, target, mask.astype(np.float32), state.params.ridge)
+        e = prediction_error(fm.predict(model, design), target, effects.object_units(cfg.world))
+        errors.append(np.asarray(e)[mask])
+    want = np.percentile(np.concatenate(errors), 95)
+    assert float(state.riac.cap) == float(state.alpgmm.cap) and 0 < float(state.riac.cap) < np.inf
+    np.testing.assert_allclose(float(state.riac.cap), want, rtol=1e-5)
