@@ -118,14 +118,14 @@ def time_mjx(impl: str, plans, config=None) -> tuple[dict, "np.ndarray"]:
 
 def time_plans(widths, repeats: int = 20) -> list[dict]:
     """``plan_batch`` per width on JAX's default device and, where that is not the CPU, the host CPU:
-    first call (compile included) and the median of ``repeats`` timed calls, arm targets fetched; each row
-    also names the device ``execute.plan_device`` picks for that width at run time (its own timing)."""
+    first call (compile included) and the median of ``repeats`` timed calls, arm targets fetched (a sweep
+    plans on the default device, ``execute.plan_batch``)."""
     import jax
     import numpy as np
 
     from lppa_jax.world import DEFAULT
     from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.execute import plan_batch, plan_device, plan_width
+    from lppa_jax.world.execute import plan_batch
 
     devices = [("default", None)] + ([("host cpu", jax.devices("cpu")[0])] if jax.default_backend() != "cpu" else [])
     rows = []
@@ -143,13 +143,9 @@ def time_plans(widths, repeats: int = 20) -> list[dict]:
             where = jax.devices()[0].platform if device is None else "cpu"
             rows.append({"width": n, "device": f"{name} ({where})", "first_s": first,
                          "median_ms": 1e3 * float(np.median(times))})
-        # After the timings, so that each device's first call above still includes its compile.
-        choice = "host cpu" if plan_device(DEFAULT, plan_width(n)) is not None else "default"
-        for row, (name, _) in zip(rows[-len(devices):], devices):
-            row["runtime_choice"] = name == choice
+        for row in rows[-len(devices):]:
             print(f"  IK plans, width {n} on {row['device']}: first call {row['first_s']:.1f} s, "
-                  f"then {row['median_ms']:.1f} ms (median of {repeats})"
-                  + ("; the sweep plans here" if name == choice else ""), flush=True)
+                  f"then {row['median_ms']:.1f} ms (median of {repeats})", flush=True)
     return rows
 
 

@@ -128,7 +128,8 @@ def run(args, sweep_args, report=print) -> dict:
     params = dataclasses.replace(cfg.params, **{k: v for k, v in (("pos_tol", args.pos_tol),
                                                                      ("rot_tol", args.rot_tol)) if v is not None})
     cfg = dataclasses.replace(cfg, params=params)
-    world, device, backend = sweep.make_world(sweep_args)
+    world, device, engine = sweep.make_world(sweep_args)
+    backend = engine["backend"]
     lcfg = cfg.resolved_learner()
     resolved = params.resolve(lcfg)
     report(f"world {args.world} ({backend}, {device}); {cfg.n_seeds} bootstrap(s) of {cfg.n_bootstrap}; "

@@ -463,8 +463,14 @@ def make_config(args, strategies):
     )
 
 
-def make_world(args, cfg=None):
-    """(world for experiment.run_experiment, device description, backend name).
+def make_world(args, cfg=None, engine: dict | None = None):
+    """(world for experiment.run_experiment, device description, engine record).
+
+    The engine record says every engine choice the world makes, for config.json: ``backend`` (the flag's
+    value, or the world's own for toy / control), ``engine`` (what runs: for ``auto`` on the robot, MJX from
+    batch width ``mjx_from_width`` on, None for never, the C engine below) and ``plans_on`` (the platform of
+    the IK plans).  ``engine``: a resumed sweep's record, whose choices are kept instead of asking the
+    machine again (its calibration file may have changed since).
 
     ``--backend mjx-fused``: the robot world as a pure JAX world (``lppa_jax.world.fused``) built for the
     loop's width, R·K interactions per call (``cfg``; 1 without one), so the pure driver scans over it."""
@@ -473,22 +479,34 @@ def make_world(args, cfg=None):
     from lppa_jax import control_world, experiment, toy_world
 
     device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind}"
+    platform = jax.default_backend()
     if args.world == "toy":
-        return experiment.JaxWorld(toy_world.execute), device, "toy (pure JAX)"
+        return experiment.JaxWorld(toy_world.execute), device, {"backend": "toy (pure JAX)", "engine": "jax",
+                                                                "plans_on": None}
     if args.world == "control":
-        return experiment.JaxWorld(control_world.execute), device, "control (pure JAX)"
+        return experiment.JaxWorld(control_world.execute), device, {"backend": "control (pure JAX)",
+                                                                    "engine": "jax", "plans_on": None}
     try:
         from lppa_jax.world import WORLDS, execute  # the robot world (written separately)
     except ImportError as err:
         raise RuntimeError(f"--world {args.world} is not available ({err}); use --world toy") from None
+    from lppa_jax.world import auto_mjx_from
+
     backend, config = args.backend, WORLDS[args.world]
     if backend == "mjx-fused":
         from lppa_jax.world.fused import default_impl, robot_world
 
         impl = default_impl()
         world = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, impl)
-        return world, device, f"mjx-fused ({impl or 'jax'})"
-    return (lambda actions: execute(actions, backend=backend, config=config)), device, backend
+        return world, device, {"backend": f"mjx-fused ({impl or 'jax'})", "engine": f"mjx ({impl or 'jax'})",
+                               "plans_on": platform}
+    if backend == "auto":
+        mjx_from = engine["engine"]["mjx_from_width"] if engine and isinstance(engine.get("engine"), dict) \
+            else auto_mjx_from()
+        record = {"backend": "auto", "engine": {"mjx_from_width": mjx_from, "below": "mujoco"}, "plans_on": platform}
+    else:
+        mjx_from, record = None, {"backend": backend, "engine": backend, "plans_on": platform}
+    return (lambda actions: execute(actions, backend=backend, config=config, mjx_from=mjx_from)), device, record
 
 
 def mjx_on_cpu_note(backend: str, device: str) -> str | None:
@@ -644,7 +662,12 @@ def _main(argv: list[str] | None, where: dict) -> int:
                 raise UsageError(f"--out {out} already holds checkpoints; continue it with --resume {out} "
                                  f"or choose another --out")
             check_out(out)
-        world, device, backend = make_world(args, cfg)
+        stored = None
+        if resume is not None:
+            with open(os.path.join(resume, "config.json")) as f:
+                stored = json.load(f).get("engine")
+        world, device, engine = make_world(args, cfg, stored)
+        backend = engine["backend"]
         os.makedirs(out, exist_ok=True)   # the first thing written, after every check
         where.update(out=out, checkpoint_every=cfg.checkpoint_every)
     except (ValueError, RuntimeError) as err:
@@ -667,6 +690,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
     if resume is None:
         resolved = {
             "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
+            "engine": engine,
             "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
             "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,
             "batch": cfg.batch,

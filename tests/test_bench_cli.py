@@ -57,7 +57,7 @@ def test_bench_world_times_plans_and_the_c_engine_on_a_cpu(tmp_path):
                        "--json", str(out)]) == 0
     result = json.loads(out.read_text())
     assert [(r["width"], r["device"]) for r in result["plans"]] == [(16, "default (cpu)")]   # no second device here
-    assert result["plans"][0]["median_ms"] > 0 and result["plans"][0]["runtime_choice"]   # the CPU's only device
+    assert result["plans"][0]["median_ms"] > 0 and result["plans"][0]["device"] == "default (cpu)"
     assert [r["engine"].split(", ")[-1] for r in result["rows"]] == ["1 lane)", "2 lanes)"]
     for row in result["rows"]:
         assert row["batch"] == 2 and abs(sum(row["fractions"].values()) - 1.0) < 1e-9

@@ -29,6 +29,8 @@ def _assert_identical(a, b):
 
 
 def test_killed_and_resumed_sweep_equals_uninterrupted(sweeps):
+    """One command run twice, in two processes (one of them killed and resumed): runs.npz and summary.json
+    bit for bit (results depend on the config and the seed only)."""
     out_a, out_b, killed_at = sweeps
     assert killed_at["steps"][-1] < 200                # it was killed part-way
     _assert_identical(_load(out_a), _load(out_b))
@@ -168,3 +170,20 @@ def test_the_progress_bar_counts_each_runs_interactions_and_says_what_it_is_doin
     line = out.getvalue().split("\r")[-1]
     assert "t = 450/1000" in line and "interactions/s over all runs" in line and "compiling" not in line
     bar.close()
+
+
+def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps):
+    """The world's engine choices live in config.json ("engine"): for a robot world under ``auto``, the
+    batch width from which MJX runs (None: never, as on this CPU) and where the IK plans are computed; a
+    resumed sweep runs what its record says, not what the machine would choose now."""
+    _, out_b, _ = sweeps
+    config = json.loads(open(os.path.join(out_b, "config.json")).read())
+    assert config["engine"] == {"backend": "toy (pure JAX)", "engine": "jax", "plans_on": None}
+    args, _ = sweep.resolve_args(["--world", "robot", "--seeds", "1"])
+    _, _, engine = sweep.make_world(args)
+    assert engine == {"backend": "auto", "engine": {"mjx_from_width": None, "below": "mujoco"}, "plans_on": "cpu"}
+    _, _, kept = sweep.make_world(args, None, {"backend": "auto", "engine": {"mjx_from_width": 64, "below": "mujoco"},
+                                               "plans_on": "gpu"})
+    assert kept["engine"]["mjx_from_width"] == 64
+    args, _ = sweep.resolve_args(["--world", "robot", "--seeds", "1", "--backend", "mujoco"])
+    assert sweep.make_world(args)[2] == {"backend": "mujoco", "engine": "mujoco", "plans_on": "cpu"}

@@ -107,23 +107,22 @@ def test_wide_batches_are_planned_in_chunks(monkeypatch):
         np.testing.assert_allclose(np.asarray(got), np.asarray(ref), atol=1e-5)
 
 
-def test_plan_placement_is_measured_once_per_width_on_an_accelerator_machine(monkeypatch):
-    import importlib
+def test_auto_follows_the_width_it_is_given_and_never_a_timing(monkeypatch):
+    """``auto`` is a rule of the batch width with a stated crossover: MJX from ``mjx_from`` on, never when
+    None; on a CPU-only machine the machine's crossover is never.  A sweep resolves the crossover once and
+    records it (tests/test_sweep_cli.py), so nothing about the engines is decided by a race at run time."""
+    from lppa_jax.world import auto_mjx_from
 
-    ex = importlib.import_module("lppa_jax.world.execute")
-    ex.plan_device.cache_clear()
-    assert ex.plan_device(DEFAULT, 16) is None        # CPU-only machine: plans on the default device, unmeasured
-    ex.plan_device.cache_clear()
+    assert auto_mjx_from() is None
+    assert choose_backend(5000, "auto", 1024) == "mjx" and choose_backend(1023, "auto", 1024) == "mujoco"
+    assert choose_backend(10 ** 6, "auto", None) == "mujoco" and choose_backend(1, "mjx", None) == "mjx"
+    import importlib
+    ex_mod = importlib.import_module("lppa_jax.world.execute")   # the module (the package exports the function)
     monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
-    real, calls = ex._plan_jit, []
-    monkeypatch.setattr(ex, "_plan_jit", lambda config: calls.append(config) or real(config))
-    try:
-        chosen = ex.plan_device(DEFAULT, 16)
-        assert chosen in (None, jax.devices("cpu")[0])
-        assert len(calls) == 2 * (1 + 3)              # each device: a compiling call, then three timed ones
-        assert ex.plan_device(DEFAULT, 16) is chosen and len(calls) == 8   # once per width
-    finally:
-        ex.plan_device.cache_clear()
+    monkeypatch.setattr(ex_mod, "mjx_crossover", lambda: 512)
+    assert auto_mjx_from() == 512 and choose_backend(600) == "mjx"
+    monkeypatch.setattr(ex_mod, "mjx_crossover", lambda: ex_mod.DEFAULT_CROSSOVER["jax"])
+    assert auto_mjx_from() is None
 
 
 def test_auto_uses_the_c_engine_on_a_cpu():

@@ -153,8 +153,9 @@ def test_the_fused_world_is_built_for_the_loops_width():
                                   "lppa,random", "--batch", "3", "--interactions", "40", "--bootstrap", "10",
                                   "--chunk", "6", "--hand-interval", "0"])
     cfg = sweep.make_config(args, sweep.validate(args))
-    world, _, backend = sweep.make_world(args, cfg)
-    assert isinstance(world, JaxWorld) and backend == "mjx-fused (jax)"
+    world, _, engine = sweep.make_world(args, cfg)
+    assert isinstance(world, JaxWorld) and engine == {"backend": "mjx-fused (jax)", "engine": "mjx (jax)",
+                                                      "plans_on": "cpu"}
     assert cfg.n_runs == 4 and cfg.batch == 3 and world.setup_width == 12
 
 

@@ -4,4 +4,4 @@ Public API: ``sample_actions(key, n)`` and ``execute(actions, backend="auto")``.
 """
 from lppa_jax.world.action import sample_actions  # noqa: F401
 from lppa_jax.world.config import BETWEEN, DATASHEET, DEFAULT, LITERAL, WORLDS, WorldConfig  # noqa: F401
-from lppa_jax.world.execute import BACKENDS, choose_backend, execute, execute_with_plans  # noqa: F401
+from lppa_jax.world.execute import BACKENDS, auto_mjx_from, choose_backend, execute, execute_with_plans  # noqa: F401

@@ -5,7 +5,6 @@ import dataclasses
 import functools
 import json
 import os
-import time
 from pathlib import Path
 
 import jax
@@ -53,36 +52,13 @@ def plan_width(n: int) -> int:
     return min(PLAN_CHUNK, max(16, -(-n // 16) * 16))
 
 
-@functools.lru_cache(maxsize=64)
-def plan_device(config: WorldConfig, width: int) -> jax.Device | None:
-    """Where plans of ``width`` actions are computed: JAX's default device (None), or on a GPU machine the
-    host CPU where it measured faster.  A plan is 60 dependent DLS iterations of tiny arithmetic, so on a
-    GPU its cost is kernel launches, not width, while a CPU's grows with the width; which wins at a width
-    is measured here, once per width and machine (both compiled, the faster of three calls each; the
-    calls are timed as phases ``world/plan placement: width W on gpu|cpu``)."""
-    if jax.default_backend() == "cpu":
-        return None
-    from lppa_jax.world.action import sample_actions
-
-    probe = np.asarray(sample_actions(jax.random.key(0), width, config), np.float32)
-    cpu, best = jax.devices("cpu")[0], {}
-    for name, device in (("default", None), ("cpu", cpu)):
-        x = probe if device is None else jax.device_put(probe, device)
-        label = f"world/plan placement: width {width} on {jax.devices()[0].platform if device is None else 'cpu'}"
-        times = []
-        for _ in range(4):   # the first call compiles; the phase's "mean of the rest" is the steady cost
-            t = time.perf_counter()
-            with PHASES(label):
-                np.asarray(_plan_jit(config)(x).arm)
-            times.append(time.perf_counter() - t)
-        best[name] = min(times[1:])
-    return cpu if best["cpu"] < best["default"] else None
-
-
 def plan_batch(actions, config: WorldConfig = DEFAULT, device: jax.Device | None = None) -> trajectory.Plan:
     """``vmap(plan_reach)`` over ``actions`` (n, 5) in chunks jitted at ``plan_width(n)``; rows are
     independent, so the padding of the last chunk (copies of its first action) changes nothing and is cut.
-    ``device``: where the plans are computed (default: JAX's default device)."""
+    ``device``: where the plans are computed (default: JAX's default device, where a sweep always plans:
+    on the GPU host of 2026-12-21 a plan took 2.5 ms there against 14 ms on the 16 host cores at width 32,
+    and 2.6 against 88 ms at width 256; the sweep then timed both at every width and took the faster, a
+    race whose outcome a run could not reproduce, removed)."""
     a = np.asarray(actions, np.float32)
     n, w, plan = a.shape[0], plan_width(a.shape[0]), _plan_jit(config)
     pieces = []
@@ -120,16 +96,27 @@ def mjx_crossover() -> int:
         return DEFAULT_CROSSOVER[impl]
 
 
-def choose_backend(batch: int, backend: str = "auto") -> str:
-    """Resolve ``auto``: the C engine on a CPU-only machine (MJX there is ~100× slower), else whichever
-    engine was measured faster at this batch width on this machine."""
+def auto_mjx_from() -> int | None:
+    """The batch width from which ``auto`` runs MJX on this machine, None for never: never on a CPU-only
+    machine (MJX there is ≈ 25× slower), else the calibrated crossover (``mjx_crossover``)."""
+    if jax.default_backend() == "cpu":
+        return None
+    crossover = mjx_crossover()
+    return None if crossover >= DEFAULT_CROSSOVER["jax"] else crossover
+
+
+def choose_backend(batch: int, backend: str = "auto", mjx_from: int | None | str = "machine") -> str:
+    """Resolve ``auto`` for a batch of ``batch`` actions: MJX from width ``mjx_from`` on (None: never), the C
+    engine below.  ``mjx_from="machine"`` reads it from this machine (``auto_mjx_from``); a sweep resolves it
+    once, records it in its config.json and passes it, so that a resumed or repeated sweep runs the same
+    engines whatever a later calibration says."""
     if backend not in BACKENDS:
         raise ValueError(f"backend={backend!r} unknown; choose one of {', '.join(BACKENDS)}")
     if backend != "auto":
         return backend
-    if jax.default_backend() == "cpu":
-        return "mujoco"
-    return "mjx" if batch >= mjx_crossover() else "mujoco"
+    if mjx_from == "machine":
+        mjx_from = auto_mjx_from()
+    return "mjx" if mjx_from is not None and batch >= mjx_from else "mujoco"
 
 
 def check_actions(actions, config: WorldConfig = DEFAULT) -> np.ndarray:
@@ -159,22 +146,24 @@ def finalize(xp, raw: dict, reachable, config: WorldConfig) -> Outcome:
                    valid=valid, lifted=lifted)
 
 
-def execute(actions, backend: str = "auto", config: WorldConfig = DEFAULT) -> Outcome:
+def execute(actions, backend: str = "auto", config: WorldConfig = DEFAULT, mjx_from: int | None | str = "machine") -> Outcome:
     """Execute a batch of reach actions (n, 5) in the simulated world and return their Outcome.
 
-    backend: ``"mujoco"`` (C engine, host threads), ``"mjx"`` (JAX, jit + vmap), or ``"auto"``.
-    Arrays come back as float32 / bool / int32 JAX arrays with the batch axis first.
+    backend: ``"mujoco"`` (C engine, host threads), ``"mjx"`` (JAX, jit + vmap), or ``"auto"`` (by the
+    batch width: ``choose_backend`` with ``mjx_from``).  Arrays come back as float32 / bool / int32 JAX
+    arrays with the batch axis first.
     """
-    return execute_with_plans(actions, backend, config)[0]
+    return execute_with_plans(actions, backend, config, mjx_from)[0]
 
 
-def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEFAULT):
+def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEFAULT,
+                       mjx_from: int | None | str = "machine"):
     """``execute`` that also returns the joint plans (IK residuals, reachability) it ran."""
     with PHASES("world/check"):
         a = check_actions(actions, config)
-        engine = choose_backend(a.shape[0], backend)
+        engine = choose_backend(a.shape[0], backend, mjx_from)
     with PHASES("world/plan"):
-        plans = jax.block_until_ready(plan_batch(a, config, plan_device(config, plan_width(a.shape[0]))))
+        plans = jax.block_until_ready(plan_batch(a, config))
     with PHASES("world/physics"):
         if engine == "mujoco":
             raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
