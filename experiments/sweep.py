@@ -33,11 +33,10 @@ import numpy as np
 
 from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
 from lppa_jax.learner import LearnerParams
+from lppa_jax.names import PURE_WORLDS, STRATEGY_NAMES, THESIS_STRATEGIES
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
-
-STRATEGY_NAMES = ("lppa", "random", "variance", "riac", "alpgmm")  # = lppa_jax.strategies.STRATEGY_NAMES (no jax
-THESIS_STRATEGIES = STRATEGY_NAMES[:3]                              # import here); the default: §8.2.2's three
+from lppa_jax.world.config import WORLDS
 
 # name: (default, type, help).  The single table behind the parser, the config file and --resume.
 OPTIONS: dict[str, tuple] = {
@@ -143,8 +142,7 @@ def _peer_options() -> tuple[dict[str, tuple], dict[str, tuple[str, str]]]:
 
 PEER_OPTIONS, PEER_FIELDS = _peer_options()
 OPTIONS.update(PEER_OPTIONS)
-ROBOT_WORLDS = ("robot", "robot-literal", "robot-datasheet", "robot-between")   # = lppa_jax.world.WORLDS (no jax import here)
-PURE_WORLDS = ("toy", "control")   # analytic, pure JAX: lppa_jax.toy_world, lppa_jax.control_world
+ROBOT_WORLDS = tuple(WORLDS)
 CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mjx-fused", "mujoco"), "hand_models": ("family", "leaf"),
            "alpgmm_criterion": ("aic", "bic")}
 

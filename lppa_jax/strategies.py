@@ -16,19 +16,18 @@ rows of one vmapped batch:
                  absolute learning progress), refitted every N interactions; LPPA splitting for the forward
                  models (``lppa_jax.peers.alpgmm``).
 
-The peers need state of their own (``learner.PeerConfig``); it exists only in sweeps that include them, so
-a sweep of the thesis's three strategies computes exactly what it did before they were added.
+The peers need state of their own (``lppa_jax.peers.hooks``, named by ``LearnerConfig.peers``); it exists
+only in sweeps that include them, so a sweep of the thesis's three strategies computes exactly what it did
+before they were added.  The names and ids live in ``lppa_jax.names`` (no imports).
 """
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
 
-LPPA, RANDOM, VARIANCE, RIAC, ALPGMM = 0, 1, 2, 3, 4
-STRATEGY_NAMES = ("lppa", "random", "variance", "riac", "alpgmm")
-THESIS_STRATEGIES = STRATEGY_NAMES[:3]          # §8.2.2's comparison: the default of a sweep
-PEER_STRATEGIES = STRATEGY_NAMES[3:]            # those with state of their own (learner.PeerConfig)
-STRATEGY_IDS = {name: i for i, name in enumerate(STRATEGY_NAMES)}
+from lppa_jax.names import PEER_STRATEGIES, STRATEGY_IDS, STRATEGY_NAMES, THESIS_STRATEGIES  # noqa: F401
+
+LPPA, RANDOM, VARIANCE, RIAC, ALPGMM = (STRATEGY_IDS[n] for n in STRATEGY_NAMES)
 
 
 def strategy_id(name: str) -> int:

@@ -36,16 +36,17 @@ from typing import Callable
 import numpy as np
 
 from lppa_jax.labels import Family
+from lppa_jax.names import STRATEGY_IDS  # noqa: F401  (every strategy, peers included)
+from lppa_jax.world.config import DEFAULT
 
 REPRODUCED, NOT_REPRODUCED, INCONCLUSIVE = "reproduced", "not reproduced", "inconclusive"
-STRATEGY_IDS = {"lppa": 0, "random": 1, "variance": 2}   # lppa_jax.strategies.STRATEGY_NAMES order
 
 EARLY_FRAC = 0.4                   # first 40 % of the loop: t ∈ [500, 1500) in the thesis
 LATE_FRAC = 0.8                    # last 20 % of the loop: t ∈ [2500, 3000)
 RATIO_TARGET, RATIO_FACTOR = 2.0, 1.5   # "push ≈ 2 × grasp": ratio within a factor 1.5 of 2 → [1.33, 3]
 MEET_REL_GAP = 0.25                # hand errors "meet": |push − grasp| / mean(push, grasp) < 25 %
 FAR_SIDE_RATIO = 0.5               # "die out": late far-side share below half the uniform (bootstrap) share
-DEFAULT_OBJECT_XY = (0.68, 0.0)    # lppa_jax.world.config.WorldConfig.object_xy; robot base at the origin
+DEFAULT_OBJECT_XY = tuple(DEFAULT.object_xy)    # the reference world's cylinder; robot base at the origin
 
 
 @dataclasses.dataclass(frozen=True)

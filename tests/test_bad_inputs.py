@@ -300,3 +300,15 @@ def test_every_peer_parameter_has_a_flag_that_reaches_the_config():
     args, _ = sweep.resolve_args(["--world", "toy", "--strategies", "riac,alpgmm"])
     cfg = sweep.make_config(args, sweep.validate(args))
     assert cfg.riac == RiacParams() and cfg.alpgmm == AlpGmmParams()       # no flag: the papers' values
+
+
+def test_names_world_configs_and_verdicts_import_without_jax():
+    """The shared names, the world configurations and the verdicts are light (a fresh interpreter: none of
+    them pulls in jax), so every layer reads them from one place and no module keeps a copy."""
+    import subprocess
+    import sys
+
+    code = ("import sys, lppa_jax.names, lppa_jax.world.config, lppa_jax.verdicts; "
+            "print(sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -244,6 +244,20 @@ def test_five_strategy_sweep_host_driver_equals_scan(sweep_scan):
     _assert_same(_arrays(host), _arrays(sweep_scan))
 
 
+def test_the_verdicts_and_figures_find_every_strategys_rows(sweep_scan, tmp_path):
+    """The results layer knows all five strategies (one name table, ``lppa_jax.names``): Fig. 9.4, which
+    draws every strategy of a sweep, once failed on R-IAC's rows."""
+    from lppa_jax import verdicts
+    from lppa_jax.plots.common import Run
+    from lppa_jax.plots.exploration import fig_9_4
+
+    arrays = ex.run_arrays(sweep_scan)
+    assert [verdicts.strategy_rows(arrays, n).tolist() for n in strategies.STRATEGY_NAMES] == [[0], [1], [2], [3], [4]]
+    run = Run(tmp_path, {"world": "toy", "bootstrap": 120}, ex.summarize(sweep_scan), {k: np.asarray(v) for k, v in arrays.items()})
+    fig_9_4(run, tmp_path / "fig9_4.png")
+    assert (tmp_path / "fig9_4.png").stat().st_size > 0
+
+
 def test_five_strategy_sweep_resumes_bit_identically(sweep_scan, tmp_path):
     cfg = dataclasses.replace(SWEEP, checkpoint_every=40)
 
