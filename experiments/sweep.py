@@ -33,7 +33,7 @@ import numpy as np
 
 from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
 from lppa_jax.learner import LearnerParams
-from lppa_jax.names import PURE_WORLDS, STRATEGY_NAMES, THESIS_STRATEGIES
+from lppa_jax.names import PURE_WORLDS, THESIS_STRATEGIES
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
 from lppa_jax.world.config import WORLDS

@@ -30,7 +30,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax.driver.worlds import HostWorld
+from lppa_jax.protocols import HostWorld
 from lppa_jax.outcome import Outcome
 from lppa_jax.toy_world import analytic_outcome, hand_path
 from lppa_jax.world.action import APERTURE_MAX

@@ -14,5 +14,6 @@ from lppa_jax.driver.config import HAND_MODELS, ExperimentConfig, Schedule, sche
 from lppa_jax.driver.run import run_experiment  # noqa: F401
 from lppa_jax.driver.state import (ExperimentResult, ExperimentState, StepRecord, bootstrap_seed,  # noqa: F401
                                    initial_state, make_state, setup)
-from lppa_jax.driver.worlds import HostWorld, JaxWorld, WorldCalls, world_key  # noqa: F401
+from lppa_jax.driver.worlds import WorldCalls, world_key  # noqa: F401
+from lppa_jax.protocols import HostWorld, JaxWorld  # noqa: F401
 from lppa_jax.summary import run_arrays, summarize  # noqa: F401

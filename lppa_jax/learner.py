@@ -28,6 +28,7 @@ from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax import progress, strategies
 from lppa_jax.labels import Family
+from lppa_jax.names import PEER_STRATEGIES
 from lppa_jax.outcome import Outcome
 from lppa_jax.peers import hooks as peers
 from lppa_jax.peers.alpgmm import AlpGmmParams
@@ -61,7 +62,7 @@ class LearnerConfig:
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
     world: WorldConfig = DEFAULT  # the action space
-    # Peer strategies whose state every run carries (strategies.PEER_STRATEGIES): () for a sweep of
+    # Peer strategies whose state every run carries (PEER_STRATEGIES): () for a sweep of
     # the thesis's three, which then traces none of the peers' work.  ExperimentConfig sets it from its
     # strategies.
     peers: tuple[str, ...] = ()
@@ -81,9 +82,9 @@ class LearnerConfig:
                 raise ValueError(f"learner config: {name}={getattr(self, name)} must be ≥ 1")
         if self.max_regions < 2:
             raise ValueError(f"learner config: max_regions={self.max_regions} must be ≥ 2")
-        if not isinstance(self.peers, tuple) or any(p not in strategies.PEER_STRATEGIES for p in self.peers):
+        if not isinstance(self.peers, tuple) or any(p not in PEER_STRATEGIES for p in self.peers):
             raise ValueError(f"learner config: peers={self.peers!r} must be a tuple of "
-                             f"{', '.join(strategies.PEER_STRATEGIES)}")
+                             f"{', '.join(PEER_STRATEGIES)}")
         if self.riac_history < 2:
             raise ValueError(f"learner config: riac_history={self.riac_history} must be ≥ 2")
         if not isinstance(self.readings, tuple) or any(r not in TRACED_READINGS for r in self.readings):
@@ -134,7 +135,7 @@ class LearnerParams:
         allowed = [strategies.LPPA, strategies.RANDOM, strategies.VARIANCE] + [
             strategies.strategy_id(p) for p in config.peers]
         named = ", ".join(f"{i} ({strategies.STRATEGY_NAMES[i]})" for i in allowed)
-        peers_note = "" if len(config.peers) == len(strategies.PEER_STRATEGIES) else (
+        peers_note = "" if len(config.peers) == len(PEER_STRATEGIES) else (
             "; a peer strategy needs LearnerConfig.peers to name it")
         checks = [
             ("epsilon", np.all((v["epsilon"] >= 0) & (v["epsilon"] <= 1)), "in [0, 1]"),

@@ -25,7 +25,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from lppa_jax.names import PEER_STRATEGIES, STRATEGY_IDS, STRATEGY_NAMES, THESIS_STRATEGIES  # noqa: F401
+from lppa_jax.names import STRATEGY_IDS, STRATEGY_NAMES
 
 LPPA, RANDOM, VARIANCE, RIAC, ALPGMM = (STRATEGY_IDS[n] for n in STRATEGY_NAMES)
 

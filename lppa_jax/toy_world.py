@@ -27,7 +27,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax.driver.worlds import HostWorld
+from lppa_jax.protocols import HostWorld
 from lppa_jax.outcome import N_WAYPOINTS, Outcome
 from lppa_jax.world.action import APERTURE_MAX, task_waypoints
 from lppa_jax.world.config import LITERAL, WorldConfig

@@ -35,7 +35,8 @@ import jax.numpy as jnp
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(__file__))
-from lppa_jax.driver.worlds import call_world, in_chunks  # noqa: E402
+from lppa_jax.driver.worlds import call_world  # noqa: E402
+from lppa_jax.protocols import in_chunks  # noqa: E402
 from lppa_jax.outcome import categorize  # noqa: E402
 from lppa_jax.world import DEFAULT, execute, sample_actions  # noqa: E402
 from lppa_jax.world.engine_mjx import batched_simulate  # noqa: E402

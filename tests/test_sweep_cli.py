@@ -127,8 +127,6 @@ def test_help_names_every_option_with_default():
     for name, (default, _, _) in sweep.OPTIONS.items():
         assert sweep._flag(name) in text
     assert "§" in text and "(default: 250)" in text
-    from lppa_jax.strategies import STRATEGY_NAMES
-    assert tuple(STRATEGY_NAMES) == sweep.STRATEGY_NAMES
 
 
 def test_grid_is_the_cartesian_product_of_the_listed_values():

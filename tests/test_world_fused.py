@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from cli import as_typed
-from lppa_jax.driver.worlds import JaxWorld, call_world, in_chunks
+from lppa_jax.driver.worlds import call_world
+from lppa_jax.protocols import JaxWorld, in_chunks
 from lppa_jax.labels import Category
 from lppa_jax.outcome import Outcome
 

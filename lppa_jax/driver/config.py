@@ -18,7 +18,8 @@ from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.learner import TRACED_READINGS, LearnerConfig, LearnerParams
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
-from lppa_jax.strategies import PEER_STRATEGIES, STRATEGY_NAMES, THESIS_STRATEGIES, strategy_id
+from lppa_jax.names import PEER_STRATEGIES, STRATEGY_NAMES, THESIS_STRATEGIES
+from lppa_jax.strategies import strategy_id
 
 HAND_MODELS = ("family", "leaf")
 

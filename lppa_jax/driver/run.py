@@ -27,7 +27,8 @@ from lppa_jax.driver.boundary import retrain_hand, test_errors
 from lppa_jax.driver.codec import load_checkpoint, save_checkpoint
 from lppa_jax.driver.config import ExperimentConfig, schedule
 from lppa_jax.driver.state import ExperimentResult, ExperimentState, initial_state
-from lppa_jax.driver.worlds import JaxWorld, WorldCalls, as_world, world_key
+from lppa_jax.driver.worlds import WorldCalls, world_key
+from lppa_jax.protocols import JaxWorld, as_world, typed_outcome
 from lppa_jax.outcome import Outcome
 from lppa_jax.sharding import replicate, run_mesh, shard_runs, to_host, tree_to_host
 from lppa_jax.timing import PHASES
@@ -51,7 +52,7 @@ def _host_call(world, call: int, actions, mesh, n_runs: int) -> Outcome:
     """A host world on every run's k actions (R, k, 5), gathered to this host and run as one call of R·k;
     the outcome (R, k, …) placed like the runs."""
     a = to_host(actions)
-    out = steps.grouped(steps.as_outcome(world.execute(call, a.reshape(-1, a.shape[-1]))), a.shape[1])
+    out = steps.grouped(typed_outcome(world.execute(call, a.reshape(-1, a.shape[-1]))), a.shape[1])
     return out if mesh is None else shard_runs(jax.tree.map(np.asarray, out), mesh, n_runs)
 
 

@@ -20,7 +20,8 @@ from flax import struct
 from lppa_jax import hand_model, learner
 from lppa_jax.bootstrap import BootstrapResult, bootstrap
 from lppa_jax.driver.config import ExperimentConfig, schedule
-from lppa_jax.driver.worlds import WorldCalls, as_world, call_world, hand_key, master_keys, seed_keys
+from lppa_jax.driver.worlds import WorldCalls, call_world, hand_key, master_keys, seed_keys
+from lppa_jax.protocols import as_world
 from lppa_jax.evaluation import TestSet, make_test_set
 from lppa_jax.learner import LearnerState
 from lppa_jax.outcome import Outcome

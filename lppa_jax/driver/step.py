@@ -25,7 +25,8 @@ import jax.numpy as jnp
 
 from lppa_jax import learner
 from lppa_jax.driver.state import StepRecord
-from lppa_jax.driver.worlds import JaxWorld, WorldCalls
+from lppa_jax.driver.worlds import WorldCalls
+from lppa_jax.protocols import JaxWorld, typed_outcome
 from lppa_jax.learner import LearnerState
 from lppa_jax.outcome import Outcome
 
@@ -101,13 +102,6 @@ def grouped(tree, k: int):
     return jax.tree.map(lambda x: x.reshape((-1, k) + x.shape[1:]), tree)
 
 
-def as_outcome(out) -> Outcome:
-    """Any world's outcome as the learner's dtypes (JAX arrays)."""
-    return Outcome(effect=jnp.asarray(out.effect, jnp.float32), hand=jnp.asarray(out.hand, jnp.float32),
-                   contact=jnp.asarray(out.contact, bool), contact_time=jnp.asarray(out.contact_time, jnp.int32),
-                   valid=jnp.asarray(out.valid, bool), lifted=jnp.asarray(out.lifted, jnp.float32))
-
-
 @functools.lru_cache(maxsize=8)
 def make_scan_chunk(world: JaxWorld, calls: WorldCalls):
     """The pure driver: jit(chunk(states, run_keys, world_key, hand, ts) -> (states, hand, records)), a
@@ -117,7 +111,7 @@ def make_scan_chunk(world: JaxWorld, calls: WorldCalls):
         states, run_keys, wkey, hand = carry
 
         def execute(call, actions):
-            return grouped(as_outcome(world.execute(jax.random.fold_in(wkey, call), flat(actions))), calls.batch)
+            return grouped(typed_outcome(world.execute(jax.random.fold_in(wkey, call), flat(actions))), calls.batch)
 
         states, hand, record = step(states, hand, run_keys, t, calls, execute)
         return (states, run_keys, wkey, hand), record

@@ -12,6 +12,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from lppa_jax.outcome import Outcome
+from lppa_jax.protocols import pad_rows, typed_outcome
 from lppa_jax.timing import PHASES
 from lppa_jax.world import control, trajectory
 from lppa_jax.world.action import ACTION_DIM, in_action_space
@@ -33,8 +34,14 @@ DEFAULT_CROSSOVER = {"warp": 1024, "jax": 1 << 30}
 PLAN_FIELDS = ("object_xy", "object_height", "final_rise", "segment_waypoints", "ik_iterations", "ik_tolerance")
 
 
+def planner_config(config: WorldConfig) -> WorldConfig:
+    """The config a joint plan is computed with: ``config``'s planning fields (``PLAN_FIELDS``) on ``DEFAULT``,
+    so that worlds that differ elsewhere share one compiled planner (host path and fused world alike)."""
+    return dataclasses.replace(DEFAULT, **{f: getattr(config, f) for f in PLAN_FIELDS})
+
+
 def _plan_jit(config: WorldConfig):
-    return _plan_jit_for(dataclasses.replace(DEFAULT, **{f: getattr(config, f) for f in PLAN_FIELDS}))
+    return _plan_jit_for(planner_config(config))
 
 
 @functools.lru_cache(maxsize=8)
@@ -65,7 +72,7 @@ def plan_batch(actions, config: WorldConfig = DEFAULT, device: jax.Device | None
     for start in range(0, max(n, 1), w):
         part = a[start:start + w] if n else np.zeros((1, a.shape[1]), np.float32)
         k = part.shape[0] if n else 0
-        padded = np.concatenate([part, np.broadcast_to(part[:1], (w - part.shape[0], part.shape[1]))])
+        padded = pad_rows(part, w)
         if device is not None:
             padded = jax.device_put(padded, device)
         pieces.append(jax.tree.map(lambda x: x[:k], plan(padded)))
@@ -173,11 +180,7 @@ def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEF
 
             raw = batched_simulate(config, "warp" if warp_available() else None, a.shape[0])(plans.arm, plans.fingers)
             out = jax.block_until_ready(finalize(jnp, raw, plans.reachable, config))
-    return Outcome(
-        effect=jnp.asarray(out.effect, jnp.float32), hand=jnp.asarray(out.hand, jnp.float32),
-        contact=jnp.asarray(out.contact, bool), contact_time=jnp.asarray(out.contact_time, jnp.int32),
-        valid=jnp.asarray(out.valid, bool), lifted=jnp.asarray(out.lifted, jnp.float32),
-    ), plans
+    return typed_outcome(out), plans
 
 
 def ik_statistics(plans) -> dict:

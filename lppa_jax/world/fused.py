@@ -29,24 +29,16 @@ contact buffer by ``width`` (``engine_mjx.CONTACTS_PER_WORLD``); a call may be n
 """
 from __future__ import annotations
 
-import dataclasses
 import functools
 
 import jax
 import jax.numpy as jnp
 
 from lppa_jax.outcome import Outcome
+from lppa_jax.protocols import pad_rows, typed_outcome
 from lppa_jax.world import trajectory
 from lppa_jax.world.action import in_action_space
 from lppa_jax.world.config import DEFAULT, WorldConfig
-
-
-def planner_config(config: WorldConfig) -> WorldConfig:
-    """The config a joint plan is computed with: ``config``'s planning fields on ``DEFAULT`` (as the host
-    path's jitted planner, ``execute._plan_jit``)."""
-    from lppa_jax.world.execute import PLAN_FIELDS
-
-    return dataclasses.replace(DEFAULT, **{f: getattr(config, f) for f in PLAN_FIELDS})
 
 
 @functools.lru_cache(maxsize=8)
@@ -56,7 +48,7 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
     per (config, width, impl), so every ``jax.jit`` of it shares one compiled executable per input shape
     (``jax.jit(f)`` caches on ``f``; a ``jax.jit`` of an already jitted function would compile anew)."""
     from lppa_jax.world.engine_mjx import make_simulate
-    from lppa_jax.world.execute import finalize, plan_width
+    from lppa_jax.world.execute import finalize, plan_width, planner_config
 
     if width < 1:
         raise ValueError(f"width={width} must be ≥ 1 (interactions per world call)")
@@ -71,7 +63,7 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
         n = actions.shape[0]
         w = plan_width(n)
         chunks = -(-n // w)
-        padded = jnp.concatenate([actions, jnp.broadcast_to(actions[:1], (chunks * w - n, actions.shape[1]))])
+        padded = pad_rows(actions, chunks * w)
         if chunks == 1:
             plans = plan_one(padded)
         else:
@@ -88,10 +80,7 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
         plans = plan(actions)
         raw = simulate(plans.arm, plans.fingers)
         reachable = plans.reachable & in_action_space(actions, config, xp=jnp)
-        out = finalize(jnp, raw, reachable, config)
-        return Outcome(effect=out.effect.astype(jnp.float32), hand=out.hand.astype(jnp.float32),
-                       contact=out.contact.astype(bool), contact_time=out.contact_time.astype(jnp.int32),
-                       valid=out.valid.astype(bool), lifted=out.lifted.astype(jnp.float32))
+        return typed_outcome(finalize(jnp, raw, reachable, config))
 
     return execute
 
@@ -107,7 +96,7 @@ def robot_world(config: WorldConfig = DEFAULT, width: int = 1, impl: str | None 
     """The robot world as a ``driver.worlds.JaxWorld`` for calls of ``width`` interactions (the sweep's
     R·K); set-up calls are run in chunks of ``width`` through the same compiled function.  ``impl``: MJX's
     backend, ``"auto"`` (``default_impl``), None (JAX) or ``"warp"``."""
-    from lppa_jax.driver.worlds import JaxWorld
+    from lppa_jax.protocols import JaxWorld
 
     impl = default_impl() if impl == "auto" else impl
     return JaxWorld(fused_execute(config, width, impl), setup_width=width)
