@@ -33,13 +33,6 @@ MOVE_EPS_M = 0.005
 ROTATE_EPS_RAD = 0.05
 
 
-def __getattr__(name: str):
-    if name in ("MISS", "PUSH", "GRASP", "INVALID", "CATEGORY_NAMES"):
-        where = "CATEGORY_NAMES" if name == "CATEGORY_NAMES" else f"Category.{name}"
-        raise AttributeError(f"lppa_jax.outcome.{name} moved to lppa_jax.labels.{where} (one labels module)")
-    raise AttributeError(f"module 'lppa_jax.outcome' has no attribute {name!r}")
-
-
 def categorize(outcome: Outcome) -> jax.Array:
     """Physical category per interaction, a ``labels.Category`` (world ground truth, not the learner's
     region families): MISS / PUSH / GRASP / INVALID, int32 of the batch shape."""

@@ -24,13 +24,6 @@ from lppa_jax.world.action import action_features, sample_actions
 from lppa_jax.world.config import WorldConfig
 
 
-def __getattr__(name: str):
-    if name in ("PUSH", "GRASP", "FAMILY_NAMES"):
-        where = "FAMILY_NAMES" if name == "FAMILY_NAMES" else f"Family.{name}"
-        raise AttributeError(f"lppa_jax.regions.{name} moved to lppa_jax.labels.{where} (one labels module)")
-    raise AttributeError(f"module 'lppa_jax.regions' has no attribute {name!r}")
-
-
 @struct.dataclass
 class LatentMap:
     """The bootstrap transform f: latent = action_features(a) @ matrix + offset (a linear map)."""
