@@ -19,7 +19,7 @@ import sys
 from pathlib import Path
 
 from experiments.cli import OneLineParser, check_out_file, write_out_file
-from experiments.sweep import OPTIONS
+from experiments.options import OPTIONS
 
 IGNORED_ARGS = ("out",)   # options that name where a sweep went, not what it computed
 

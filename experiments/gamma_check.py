@@ -22,14 +22,14 @@ INFORMATIVE = (0.1, 0.9)
 
 
 def parse(argv):
-    from experiments import sweep
+    from experiments.options import CHOICES, OPTIONS
 
     p = argparse.ArgumentParser(prog="python -m experiments.gamma_check", description=__doc__.splitlines()[0])
-    p.add_argument("--world", default=sweep.OPTIONS["world"][0], choices=sweep.CHOICES["world"],
-                   help=f"the sweep's world (default: {sweep.OPTIONS['world'][0]})")
-    p.add_argument("--backend", default="auto", choices=sweep.CHOICES["backend"], help="robot physics engine")
+    p.add_argument("--world", default=OPTIONS["world"][0], choices=CHOICES["world"],
+                   help=f"the sweep's world (default: {OPTIONS['world'][0]})")
+    p.add_argument("--backend", default="auto", choices=CHOICES["backend"], help="robot physics engine")
     p.add_argument("--seeds", type=int, default=3, help="bootstraps (seeds 0 … N − 1 of the sweep; default 3)")
-    p.add_argument("--bootstrap", type=int, default=sweep.OPTIONS["bootstrap"][0], help="interactions per bootstrap")
+    p.add_argument("--bootstrap", type=int, default=OPTIONS["bootstrap"][0], help="interactions per bootstrap")
     p.add_argument("--seed", type=int, default=0, help="the sweep's master seed (default 0)")
     p.add_argument("--pos-tol", type=float, default=None, help="position tolerance in m (default: the rule's)")
     p.add_argument("--rot-tol", type=float, default=None, help="tilt tolerance in rad (default: the rule's)")
@@ -37,7 +37,7 @@ def parse(argv):
     args = p.parse_args(argv)
     if args.seeds < 1 or args.bootstrap < 10:
         p.error("--seeds must be ≥ 1 and --bootstrap ≥ 10")
-    values = {name: spec[0] for name, spec in sweep.OPTIONS.items()}
+    values = {name: spec[0] for name, spec in OPTIONS.items()}
     values.update(world=args.world, backend=args.backend, seeds=args.seeds, bootstrap=args.bootstrap,
                   seed=args.seed, interactions=max(values["interactions"], args.bootstrap + 1))
     return args, argparse.Namespace(**values)

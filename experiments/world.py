@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from experiments.cli import OneLineParser, check_out_file
-from experiments.sweep import ROBOT_WORLDS
+from experiments.options import ROBOT_WORLDS
 
 # Contact-model variants for --sensitivity: mjOption overrides on the compiled model (the named worlds use
 # "pyramidal", MuJoCo's default).  The others are the usual ways to make a grasp slip less: an elliptic

@@ -181,13 +181,13 @@ class ExperimentConfig:
             "bootstrap clustering": 112 * self.n_bootstrap ** 2,
         }
         if lcfg.peers:
-            # Memory.error float32; R-IAC: 4 params, (slots, H) int32 histories; ALP-GMM: 2 params, history
+            # Memory.error float32; R-IAC: 4 params, (slots, H) int32 histories, cap; ALP-GMM: 2 params, history
             # (params (H, 6), competence, ALP float32, time int32; n), mixture (K: weights, means (7,),
-            # covariances (7, 7) float32, active bool; fitted), start, fit_t, n_fits
+            # covariances (7, 7) float32, active bool; fitted), start, fit_t, n_fits, cap
             k = self.alpgmm.k_max
             parts["peer strategies"] = R * N * 4 + R * (
-                ("riac" in lcfg.peers) * (4 * 4 + slots * lcfg.riac_history * 4)
-                + ("alpgmm" in lcfg.peers) * (2 * 4 + n_steps * 9 * 4 + 4 + k * (4 + 7 * 4 + 49 * 4 + 1) + 1 + 3 * 4))
+                ("riac" in lcfg.peers) * (4 * 4 + slots * lcfg.riac_history * 4 + 4)
+                + ("alpgmm" in lcfg.peers) * (2 * 4 + n_steps * 9 * 4 + 4 + k * (4 + 7 * 4 + 49 * 4 + 1) + 1 + 3 * 4 + 4))
         if self.hand is not None:
             H, slots_h = self.hand.hidden_size, self.n_hand_slots
             n_hand = len(range(self.n_bootstrap, self.n_interactions + 1, self.hand.retrain_interval))
