@@ -5,6 +5,10 @@ Public API: ``sample_actions(key, n)`` and ``execute(actions, backend="auto")``.
 MuJoCo are imported on first use, so that reading a world's configuration (the command line's choices, its
 ``--help``) does not import jax.
 """
+import importlib
+import sys
+import types
+
 from lppa_jax.world.config import BETWEEN, DATASHEET, DEFAULT, LITERAL, WORLDS, WorldConfig  # noqa: F401
 
 _LAZY = {"sample_actions": "lppa_jax.world.action",
@@ -12,14 +16,15 @@ _LAZY = {"sample_actions": "lppa_jax.world.action",
             ("BACKENDS", "auto_mjx_from", "choose_backend", "execute", "execute_with_plans")}}
 
 
-def __getattr__(name):
-    if name in _LAZY:
-        import importlib
+class _Package(types.ModuleType):
+    """The package, whose lazy names always resolve to the functions, also after Python has bound the
+    submodule ``lppa_jax.world.execute`` to the package attribute of the same name on importing it."""
 
-        value = getattr(importlib.import_module(_LAZY[name]), name)
-        globals()[name] = value
-        return value
-    raise AttributeError(f"module 'lppa_jax.world' has no attribute {name!r}")
+    def __getattribute__(self, name):
+        if name in _LAZY:
+            return getattr(importlib.import_module(_LAZY[name]), name)
+        return super().__getattribute__(name)
 
 
+sys.modules[__name__].__class__ = _Package
 __all__ = ["BETWEEN", "DATASHEET", "DEFAULT", "LITERAL", "WORLDS", "WorldConfig", *_LAZY]
