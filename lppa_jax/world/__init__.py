@@ -17,12 +17,17 @@ _LAZY = {"sample_actions": "lppa_jax.world.action",
 
 
 class _Package(types.ModuleType):
-    """The package, whose lazy names always resolve to the functions, also after Python has bound the
-    submodule ``lppa_jax.world.execute`` to the package attribute of the same name on importing it."""
+    """The package, whose lazy names resolve to the functions on first use, also after Python has bound
+    the submodule ``lppa_jax.world.execute`` to the package attribute of the same name on importing it.  A
+    value set on the package (``monkeypatch.setattr``) is what a later lookup returns."""
 
     def __getattribute__(self, name):
         if name in _LAZY:
-            return getattr(importlib.import_module(_LAZY[name]), name)
+            value = super().__getattribute__("__dict__").get(name)
+            if value is None or isinstance(value, types.ModuleType):      # not loaded, or the submodule
+                value = getattr(importlib.import_module(_LAZY[name]), name)
+                super().__setattr__(name, value)
+            return value
         return super().__getattribute__(name)
 
 
