@@ -108,9 +108,8 @@ def _scaled(n: int, scale: float, floor: int) -> int:
 def thesis_sweep(args) -> dict:
     """T1 / T4: ``python -m experiments.sweep --seeds 10`` itself (figures and report included), timed end to
     end; its outputs land in ``--out``."""
+    import subprocess
     import tempfile
-
-    from experiments import sweep
 
     boot = _scaled(500, args.scale, 20)
     out = args.out or tempfile.mkdtemp(prefix="bench-sweep-")
@@ -127,7 +126,7 @@ def thesis_sweep(args) -> dict:
     t0 = time.perf_counter()
     code = None
     try:
-        code = sweep.main(argv)
+        code = subprocess.run([sys.executable, "-m", "experiments.sweep", *argv]).returncode
         wall = time.perf_counter() - t0
         if code in (130, 143):          # stopped: the sweep has said where it stopped and how to resume, in one line
             raise SystemExit(code)
@@ -154,7 +153,7 @@ def thesis_sweep(args) -> dict:
 def grid_sweep(args) -> dict:
     """T2: 100 grid points × 10 seeds of LPPA, 300 loop interactions each."""
     from lppa_jax import experiment
-    from experiments.sweep import parse_grid
+    from experiments.options import parse_grid
 
     boot = _scaled(500, args.scale, 20)
     grid = parse_grid(GRID)

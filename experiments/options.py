@@ -1,5 +1,6 @@
-"""The sweep's option table: every flag of ``python -m experiments.sweep`` with its default, type and help,
-generated where it can be from the dataclasses it fills (``LearnerParams``, ``RiacParams``, ``AlpGmmParams``),
+"""The sweep's option table and its grammar: every flag of ``python -m experiments.sweep`` with its default,
+type and help, the ``--grid`` parser (``parse_grid``) and ``UsageError`` (a bad input: one line, exit status 2),
+the table generated where it can be from the dataclasses it fills (``LearnerParams``, ``RiacParams``, ``AlpGmmParams``),
 so that flags and fields cannot drift apart.  Not a command: the sweep's parser, its config file and
 ``--resume`` read it, and so do the commands that share the sweep's flags (``gamma_check``) or read its
 config.json (``compare``), without importing the sweep command."""
@@ -125,3 +126,51 @@ OPTIONS.update(PEER_OPTIONS)
 ROBOT_WORLDS = tuple(WORLDS)
 CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mjx-fused", "mujoco"), "hand_models": ("family", "leaf"),
            "alpgmm_criterion": ("aic", "bic")}
+
+
+class UsageError(ValueError):
+    """A bad input: printed as one line, exit status 2."""
+
+
+GRID_INTS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is int)
+GRID_FLOATS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is float)
+
+
+def parse_grid(text: str | None) -> tuple:
+    """"name=v1,v2 name2=w1" → the Cartesian product as ((("name", v1), ("name2", w1)), ...); groups
+    separated by ';' are concatenated in order ("a=1; b=2,3" → three points); a point given twice is refused."""
+    if not text:
+        return ()
+    points = []
+    for group in text.split(";"):
+        if not group.strip():
+            raise UsageError(f"--grid: an empty group in {text!r} (groups are separated by ';')")
+        points.extend(_grid_product(group))
+    seen = set()
+    for point in points:
+        key = tuple(sorted(point))
+        if key in seen:
+            raise UsageError(f"--grid: the point {', '.join(f'{n}={v}' for n, v in point)} is given twice")
+        seen.add(key)
+    return tuple(points)
+
+
+def _grid_product(text: str) -> list:
+    import itertools
+
+    axes = []
+    for part in text.split():
+        name, sep, values = part.partition("=")
+        if not sep or not values:
+            raise UsageError(f"--grid: {part!r} is not name=value[,value…]")
+        if name not in GRID_INTS + GRID_FLOATS:
+            raise UsageError(f"--grid: unknown parameter {name!r}; choose from {', '.join(GRID_INTS + GRID_FLOATS)}")
+        if name in (a[0] for a in axes):
+            raise UsageError(f"--grid: {name} given twice")
+        try:
+            vals = [int(v) if name in GRID_INTS else float(v) for v in values.split(",")]
+        except ValueError:
+            kind = "integers" if name in GRID_INTS else "numbers"
+            raise UsageError(f"--grid: values of {name} must be {kind} (got {values!r})") from None
+        axes.append((name, vals))
+    return [tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes])]

@@ -36,11 +36,7 @@ from lppa_jax.learner import LearnerParams
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
 
-from experiments.options import CHOICES, OPTIONS, PARAM_OPTIONS, PEER_FIELDS, PURE_WORLDS
-
-
-class UsageError(ValueError):
-    """A bad input: printed as one line, exit status 2."""
+from experiments.options import CHOICES, OPTIONS, PARAM_OPTIONS, PEER_FIELDS, PURE_WORLDS, UsageError, parse_grid
 
 
 
@@ -274,50 +270,6 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
             values.update(load_config_file(config_file))
         values.update(given)
     return argparse.Namespace(**values, no_figures=no_figures), resume
-
-
-GRID_INTS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is int)
-GRID_FLOATS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is float)
-
-
-def parse_grid(text: str | None) -> tuple:
-    """"name=v1,v2 name2=w1" → the Cartesian product as ((("name", v1), ("name2", w1)), ...); groups
-    separated by ';' are concatenated in order ("a=1; b=2,3" → three points); a point given twice is refused."""
-    if not text:
-        return ()
-    points = []
-    for group in text.split(";"):
-        if not group.strip():
-            raise UsageError(f"--grid: an empty group in {text!r} (groups are separated by ';')")
-        points.extend(_grid_product(group))
-    seen = set()
-    for point in points:
-        key = tuple(sorted(point))
-        if key in seen:
-            raise UsageError(f"--grid: the point {', '.join(f'{n}={v}' for n, v in point)} is given twice")
-        seen.add(key)
-    return tuple(points)
-
-
-def _grid_product(text: str) -> list:
-    import itertools
-
-    axes = []
-    for part in text.split():
-        name, sep, values = part.partition("=")
-        if not sep or not values:
-            raise UsageError(f"--grid: {part!r} is not name=value[,value…]")
-        if name not in GRID_INTS + GRID_FLOATS:
-            raise UsageError(f"--grid: unknown parameter {name!r}; choose from {', '.join(GRID_INTS + GRID_FLOATS)}")
-        if name in (a[0] for a in axes):
-            raise UsageError(f"--grid: {name} given twice")
-        try:
-            vals = [int(v) if name in GRID_INTS else float(v) for v in values.split(",")]
-        except ValueError:
-            kind = "integers" if name in GRID_INTS else "numbers"
-            raise UsageError(f"--grid: values of {name} must be {kind} (got {values!r})") from None
-        axes.append((name, vals))
-    return [tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes])]
 
 
 def make_config(args, strategies):

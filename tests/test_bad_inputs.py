@@ -260,7 +260,8 @@ def test_every_learner_parameter_has_a_flag_that_reaches_the_config():
 
     fields = [f.name for f in dataclasses.fields(LearnerParams) if f.name != "strategy"]
     assert list(sweep.PARAM_OPTIONS) == fields
-    assert set(sweep.GRID_INTS) | set(sweep.GRID_FLOATS) == set(fields)
+    from experiments.options import GRID_FLOATS, GRID_INTS
+    assert set(GRID_INTS) | set(GRID_FLOATS) == set(fields)
     help_text = sweep.build_parser().format_help()
     values = {"epsilon": "0.2", "tau": "7", "omega": "20", "pos_tol": "0.05", "rot_tol": "0.4", "ridge": "2.0",
               "split_threshold": "200", "min_child": "60"}
