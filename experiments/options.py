@@ -108,6 +108,9 @@ PEER_HELP = {
 }
 
 
+OUR_PEER_DEFAULTS = {"alpgmm_k_max"}      # peer defaults that are not the papers' (their help says the rule)
+
+
 def _peer_options() -> tuple[dict[str, tuple], dict[str, tuple[str, str]]]:
     options, fields = {}, {}
     for peer, cls in (("riac", RiacParams), ("alpgmm", AlpGmmParams)):
@@ -116,7 +119,8 @@ def _peer_options() -> tuple[dict[str, tuple], dict[str, tuple[str, str]]]:
             typ = str if isinstance(f.default, str) else \
                 int if isinstance(f.default, (int, np.integer)) and not isinstance(f.default, bool) else float
             text = PEER_HELP.get(name, f"{peer} parameter {f.name} ({cls.__name__})")
-            options[name] = (None, typ, f"{text} (default: the paper's, {f.default})")
+            source = "ours, by that rule" if name in OUR_PEER_DEFAULTS else "the paper's"
+            options[name] = (None, typ, f"{text} (default: {source}, {f.default})")
             fields[name] = (peer, f.name)
     return options, fields
 
