@@ -473,15 +473,23 @@ def main(argv: list[str] | None = None) -> int:
         handlers = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         return _main(argv, where)
-    except (Interrupted, KeyboardInterrupt) as err:
-        signum = err.signum if isinstance(err, Interrupted) else signal.SIGINT
-        if where.get("bar") is not None:
-            where["bar"].close()
-        print(interrupted_line(where.get("out"), signum, where.get("checkpoint_every")), file=sys.stderr)
-        return 128 + int(signum)
+    except Exception as err:        # a stop raised inside an import or a C extension arrives wrapped in
+        if not (_STOPPED or isinstance(err, Interrupted)):      # its error (ImportError "initialization
+            raise                                               # failed"): once a signal came, it is the stop
+        signum = err.signum if isinstance(err, Interrupted) else _STOPPED[0]
+        return _stopped(where, signum)
+    except KeyboardInterrupt:
+        return _stopped(where, signal.SIGINT)
     finally:
         for s, h in handlers.items():
             signal.signal(s, h)
+
+
+def _stopped(where: dict, signum: int) -> int:
+    if where.get("bar") is not None:
+        where["bar"].close()
+    print(interrupted_line(where.get("out"), signum, where.get("checkpoint_every")), file=sys.stderr)
+    return 128 + int(signum)
 
 
 def threading_main() -> bool:

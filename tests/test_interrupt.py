@@ -52,3 +52,26 @@ def test_a_stopped_sweep_says_one_line_and_resumes(sig, code, when, tmp_path):
         store.close()
     else:
         assert "before the first checkpoint" in last and "run the command again" in last
+
+
+def test_a_stop_wrapped_by_an_import_is_still_the_stop(monkeypatch, capsys):
+    """A signal that lands inside a C extension's import (tensorstore's, under orbax) surfaces as that import's
+    own error ("ImportError: initialization failed"), not as the handler's exception: once a signal came, the
+    sweep still ends with the one line and 128 + signum, and an error without a signal still propagates."""
+    from experiments import sweep
+
+    def stopped_inside_an_import(argv, where):
+        sweep._STOPPED.append(signal.SIGTERM)
+        raise ImportError("initialization failed")
+
+    monkeypatch.setattr(sweep, "_main", stopped_inside_an_import)
+    assert sweep.main([]) == 143
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [sweep.interrupted_line(None, signal.SIGTERM, None)]
+
+    def broken(argv, where):
+        raise ImportError("a real one")
+
+    monkeypatch.setattr(sweep, "_main", broken)
+    with pytest.raises(ImportError, match="a real one"):
+        sweep.main([])
