@@ -13,13 +13,14 @@ SUBCOMMANDS = {
     "split": "jitted 60-candidate split scoring vs a numpy/sklearn loop (thesis §6.4)",
     "hand": "hand-model LSTM training against the matrix products it is made of",
     "sweep": "targets T1–T4 of the speed-and-scale work",
+    "physics": "where a physics step's time goes; candidate cuts judged by their rule",
 }
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in SUBCOMMANDS:
-        print("usage: python -m experiments.bench {world,split,hand,sweep} [--json FILE] [options]\n")
+        print("usage: python -m experiments.bench {world,split,hand,sweep,physics} [--json FILE] [options]\n")
         for name, what in SUBCOMMANDS.items():
             print(f"  {name:6s} {what}")
         if argv and argv[0] not in ("-h", "--help"):

@@ -78,7 +78,7 @@ def test_execute_rejects_bad_actions():
 def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
     from lppa_jax.world.execute import plan_batch, plan_width
 
-    assert [plan_width(n) for n in (0, 1, 16, 17, 256, 257, 5000)] == [16, 16, 16, 32, 256, 256, 256]
+    assert {plan_width(n) for n in (0, 1, 16, 17, 256, 257, 5000)} == {32}
     a = sample_actions(jax.random.key(3), 3)
     batch = plan_batch(a)
     assert batch.arm.shape == (3, 60, 6)
@@ -92,6 +92,19 @@ def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
     assert placed.arm.devices() == {cpu}
     for got, ref in zip(placed, batch):
         np.testing.assert_array_equal(np.asarray(got), np.asarray(ref))
+
+
+def test_a_plan_does_not_depend_on_the_batch_it_is_planned_in():
+    """Bit for bit: each of 80 actions planned in a batch of 80 (three chunks), in reverse order, and among
+    twice as many actions; so a run's outcomes on the robot world do not depend on the other runs of its
+    sweep (the world calls of a five-strategy sweep are 5/3 as wide as a three-strategy one's)."""
+    from lppa_jax.world.execute import plan_batch
+
+    a = np.asarray(sample_actions(jax.random.key(5), 80))
+    ref = np.asarray(plan_batch(a).arm)
+    np.testing.assert_array_equal(np.asarray(plan_batch(a[::-1]).arm)[::-1], ref)
+    other = np.asarray(sample_actions(jax.random.key(6), 80))
+    np.testing.assert_array_equal(np.asarray(plan_batch(np.concatenate([other, a])).arm)[80:], ref)
 
 
 def test_wide_batches_are_planned_in_chunks(monkeypatch):
@@ -303,3 +316,32 @@ def test_mjx_capsule_cylinder_contacts_match_the_c_engine():
         np.testing.assert_allclose(np.asarray(normal)[k], first.frame[:3], atol=2e-3, err_msg=str((centre, axis)))
         # Where the capsule lies nearly along the surface the deepest point is ill-conditioned along it.
         np.testing.assert_allclose(np.asarray(pos)[k], first.pos, atol=1e-4, err_msg=str((centre, axis)))
+
+
+def test_an_interaction_ends_after_its_settle():
+    """``ends_after_settle`` (the default, the physics cut of docs/design/physics-cut.md): an interaction whose
+    reflex fired runs as it did when every interaction ran ``n_periods``; one whose reflex never fired ends 8
+    periods after its last waypoint, exactly as in a world without the reflex pause (60 + 8 periods), bit
+    for bit on the C engine (MJX holds a settled interaction's state: tests/mjx_runs.py, the parity)."""
+    import dataclasses
+
+    from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.execute import plan_batch
+
+    assert DEFAULT.ends_after_settle
+    before = dataclasses.replace(DEFAULT, ends_after_settle=False)
+    no_pause = dataclasses.replace(before, reflex_pause_periods=0)
+    a = sample_actions(jax.random.key(8), 12)
+    plans = plan_batch(a)
+    arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
+    cut = CEngine(DEFAULT, nthread=2).run(arm, fingers)
+    full = CEngine(before, nthread=2).run(arm, fingers)
+    short = CEngine(no_pause, nthread=2).run(arm, fingers)
+    fired = cut["reflex"]
+    assert fired.any() and (~fired).any()
+    np.testing.assert_array_equal(fired, full["reflex"])
+    for key in ("object_qpos", "hand", "contact", "contact_time", "stable"):
+        np.testing.assert_array_equal(cut[key][fired], full[key][fired], err_msg=key)
+        np.testing.assert_array_equal(cut[key][~fired], short[key][~fired], err_msg=key)
+    with pytest.raises(ValueError, match="ends_after_settle"):
+        dataclasses.replace(DEFAULT, ends_after_settle=1).validate()

@@ -107,6 +107,12 @@ def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_
     return new, target, record
 
 
+def settled(state: PeriodState, n_waypoints: int, settle_periods: int):
+    """Whether an interaction has held its last waypoint for ``settle_periods`` control periods (no reflex
+    pause running): from here on a world with ``ends_after_settle`` steps it no more."""
+    return (state.next_waypoint >= n_waypoints + settle_periods) & (state.pause_left == 0)
+
+
 def quat_conj(xp, q):
     return q * xp.asarray([1.0, -1.0, -1.0, -1.0], dtype=q.dtype)
 

@@ -96,10 +96,17 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
             hand = hand.at[slot].set(jnp.where(record >= 0, d.site_xpos[tool], hand[slot]))
             return (d, state, hand, niter, grip, robot), None
 
+        def period_or_hold(carry, i):
+            # A settled interaction (``ends_after_settle``) keeps its carry: the C engine steps it no more.
+            new, _ = period(carry, i)
+            done = control.settled(carry[1], n_wp, config.settle_periods)
+            return jax.tree.map(lambda old, x: jnp.where(done, old, x), carry, new), None
+
         hand0 = jnp.zeros((n_wp, 3), dtype)
         grip0, robot0 = touches(d)
         carry = (d, state, hand0, jnp.full((), -1, jnp.int32), grip0, robot0)
-        (d, state, hand, niter, _, _), _ = jax.lax.scan(period, carry, jnp.arange(config.n_periods))
+        step = period_or_hold if config.ends_after_settle else period
+        (d, state, hand, niter, _, _), _ = jax.lax.scan(step, carry, jnp.arange(config.n_periods))
         obj0 = jnp.asarray(scene.qpos0[scene.object_qpos], dtype)
         ok = control.stable(jnp, d.qpos, d.qvel, obj0, scene.object_qpos)
         return {

@@ -112,6 +112,7 @@ class CEngine:
         self._pause = np.asarray([p.pause_periods for p in params])
         self._max_delta = np.asarray([p.max_delta for p in params], dtype=np.float64)
         self._periods = np.asarray([c.n_periods for c in configs])
+        self._settle = np.asarray([c.settle_periods if c.ends_after_settle else 1 << 20 for c in configs])
         self._object0 = np.stack([sc.qpos0[sc.object_qpos] for sc in scenes])
         self._state0 = np.empty((len(configs), mujoco.mj_stateSize(self.model, STATE)))
         self._sensor0 = np.empty((len(configs), nsensor))
@@ -173,7 +174,7 @@ class CEngine:
         ps = control.initial_period_state(np)
         ps = control.PeriodState(*(np.broadcast_to(x, (n,) + np.shape(x)).copy() for x in ps))
         params = control.ControlParams(self._pause[world], self._max_delta[world][:, None])
-        periods = self._periods[world]
+        periods, settle = self._periods[world], self._settle[world]
         models = [self.models[w] for w in world]
         grip_mask = self._grip_mask[world]
         n_periods = int(periods.max()) if n else 0
@@ -184,7 +185,9 @@ class CEngine:
         robot = np.any(sensors[:, self._robot_cols] > 0, axis=1)
         for i in range(n_periods):
             new, target, record = control.period_control(np, i, ps, arm, pre_shape, grip, robot, params)
-            live = i < periods     # rows of shorter worlds (a shorter reflex pause) are done: hold them
+            # Rows of shorter worlds (a shorter reflex pause) and rows that have settled (``ends_after_settle``)
+            # are done: hold them.
+            live = (i < periods) & ~control.settled(ps, cfg.n_waypoints, settle)
             if live.all():
                 ps, step = new, None
             else:

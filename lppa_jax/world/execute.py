@@ -49,14 +49,18 @@ def _plan_jit_for(config: WorldConfig):
     return jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
 
 
-PLAN_CHUNK = 256   # widest jitted plan call; wider batches are planned in chunks of this width
+PLAN_CHUNK = 32    # every jitted plan call has exactly this many rows (wider batches go in chunks)
 
 
 def plan_width(n: int) -> int:
-    """The width plans are computed at: n rounded up to a multiple of 16, at most ``PLAN_CHUNK`` (wider
-    batches go in chunks), so that the IK planner compiles for a few widths only (each compile takes
-    ≈ 4–15 s on a CPU, ≈ 6 s on a GPU host) whatever the batch sizes of a sweep."""
-    return min(PLAN_CHUNK, max(16, -(-n // 16) * 16))
+    """The width plans are computed at: always ``PLAN_CHUNK``, whatever ``n`` (wider batches go in chunks, the
+    last one padded).  XLA's arithmetic for a row depends on the width of the call it is in (on this 2-core
+    CPU, widths 16–128 agree to the bit and 60, 192 and 256 move arm targets by ≈ 3e-6 rad, which contact
+    dynamics amplify to centimetres), so one fixed width makes a reach's plan a function of its action
+    alone: a run's outcomes do not depend on how many other runs share its world calls (a three-strategy
+    sweep's LPPA runs equal an LPPA-only sweep's, on the robot world).  One width is also one compile."""
+    del n
+    return PLAN_CHUNK
 
 
 def plan_batch(actions, config: WorldConfig = DEFAULT, device: jax.Device | None = None) -> trajectory.Plan:

@@ -9,7 +9,7 @@ three pieces are traced into one program, so the sweep's pure driver (``driver.s
 runs the robot world inside its ``lax.scan`` with no host round trip:
 
 * the plan is ``trajectory.plan_reach`` vmapped over the batch, on the planner's own config
-  (``execute.PLAN_FIELDS``) and at the host planner's widths (``execute.plan_width``, chunks of
+  (``execute.PLAN_FIELDS``) and at the host planner's width (``execute.plan_width``, chunks of
   ``PLAN_CHUNK``), as the host path's ``plan_batch`` computes it;
 * the rollout is ``engine_mjx.make_simulate`` vmapped: the control law and the reflex already in ``lax``
   form (a ``scan`` over control periods of ``fori_loop(mjx.step)``), the exact capsule–cylinder collider
@@ -56,8 +56,8 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
     plan_one = jax.vmap(functools.partial(trajectory.plan_reach, config=planner_config(config)))
 
     def plan(actions):
-        # At the host path's widths (execute.plan_batch): padded with copies of the first action to
-        # plan_width(n), in chunks of PLAN_CHUNK.  XLA's arithmetic depends on the vector width (planned at
+        # At the host path's width (execute.plan_batch): padded with copies of the first action to
+        # a multiple of plan_width(n), in chunks of it.  XLA's arithmetic depends on the width (planned at
         # width 1 instead of 16, arm targets differ by ≈ 1e-6 rad, and contact dynamics amplify that to
         # centimetres), so planning at the same widths keeps the plans equal to the host path's.
         n = actions.shape[0]
