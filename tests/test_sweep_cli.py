@@ -6,6 +6,7 @@ import os
 import shutil
 
 import numpy as np
+import pytest
 
 from conftest import steps as _steps
 from experiments import sweep
@@ -185,3 +186,31 @@ def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps)
     assert kept["engine"]["mjx_from_width"] == 64
     args, _ = sweep.resolve_args(["--world", "robot", "--seeds", "1", "--backend", "mujoco"])
     assert sweep.make_world(args)[2] == {"backend": "mujoco", "engine": "mujoco", "plans_on": "cpu"}
+
+
+def test_hand_budget_replays_the_sweeps_hand_models_bit_for_bit_and_applies_the_rule(sweeps, tmp_path, monkeypatch):
+    """experiments.hand_budget rebuilds every retraining point from the final checkpoint (rows ≥ t masked, the
+    leaves of t), checks the replay against the sweep's own hand error to the bit, then judges warm budgets by
+    the rule of docs/design/hand_model.md; a replay that is not the sweep is refused."""
+    import json
+
+    import jax
+
+    from experiments import hand_budget
+    from lppa_jax.driver import worlds
+
+    out = str(tmp_path / "budget.json")
+    assert hand_budget.main([sweeps[0], "--budgets", "2,5", "--verify", "all", "--json", out]) == 0
+    r = json.load(open(out))
+    assert r["verified_points"] == [120, 160, 200]
+    assert set(r["budgets"]) == {"2", "5"}
+    assert r["budgets"]["5"]["final_within_cold_std_of_largest"]          # the largest budget is within itself
+    passing = [int(b) for b, v in r["budgets"].items()
+               if v["accepted_everywhere"] and v["final_within_cold_std_of_largest"]]
+    assert r["chosen"] == (min(passing) if passing else None)
+    warm = np.asarray(r["warm_hand_error_m"]["5"])
+    assert warm.shape == (6, 3, 2) and np.isfinite(warm).any()
+    key = worlds.hand_key
+    monkeypatch.setattr(worlds, "hand_key", lambda cfg: jax.random.fold_in(key(cfg), 1))
+    with pytest.raises(SystemExit, match="the replay is not the sweep"):
+        hand_budget.main([sweeps[0], "--budgets", "2"])
