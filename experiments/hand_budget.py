@@ -103,9 +103,10 @@ def regions_at(regions, t: int):
     return regions.replace(leaf=exists & ~jnp.any(is_child_of, axis=-1))
 
 
-def replay(cfg, state, hand_cfg, points, verbose=True):
-    """Held-out hand error (R, P, 2) at ``points`` with ``hand_cfg``, exactly as the sweep's boundary computes it
-    with the memory as it was at each point."""
+def replay(cfg, state, hand_cfg, points, verbose=True, first=None):
+    """(held-out hand error (R, P, 2), the models after each point) at ``points`` with ``hand_cfg``, exactly as the
+    sweep's boundary computes it with the memory as it was at each point.  ``first``: (models, error) of the
+    first point, already computed (it trains cold whatever the budget), so that it is not trained again."""
     import jax
     import jax.numpy as jnp
     import numpy as np
@@ -116,8 +117,14 @@ def replay(cfg, state, hand_cfg, points, verbose=True):
 
     params = state.hand_params
     out = np.full((cfg.n_runs, len(points), 2), np.nan, np.float32)
+    models = []
     for i, t in enumerate(points):
         start = time.perf_counter()
+        if first is not None and i == 0 and t == cfg.n_bootstrap:
+            params, err = first
+            out[:, 0] = np.asarray(err)
+            models.append(params)
+            continue
         learners = state.learners.replace(regions=regions_at(state.learners.regions, t))
         owned, slot, family, mask = hand_inputs(learners, state.test, state.test_hand, cfg.hand_models)
         owned = owned & (jnp.arange(owned.shape[-1]) < t)   # the memory as it was at t: rows ≥ t not yet written
@@ -125,9 +132,10 @@ def replay(cfg, state, hand_cfg, points, verbose=True):
             params, jax.random.fold_in(hand_key(cfg), t), state.hand, owned, state.test_hand, slot, family, mask,
             hand_cfg.at_point(first=t == cfg.n_bootstrap))
         out[:, i] = np.asarray(err)
+        models.append(params)
         if verbose:
             print(f"    t = {t}: {time.perf_counter() - start:.0f} s", file=sys.stderr, flush=True)
-    return out
+    return out, models
 
 
 def judge(cold, warm_by_budget, run_strategy, names, points):
@@ -180,7 +188,8 @@ def main(argv=None) -> int:
     print(f"{args.sweep}: {cfg.n_runs} runs, {len(points)} retraining points; replaying t = "
           f"{[points[i] for i in check]} cold ({cfg.hand.steps} steps, each point from a fresh init) to check the "
           f"replay", file=sys.stderr, flush=True)
-    again = replay(cfg, state, cfg.hand, [points[i] for i in check])
+    again, models = replay(cfg, state, cfg.hand, [points[i] for i in check])
+    first = (models[0], again[:, 0]) if check[0] == 0 else None
     if not np.array_equal(again, swept[:, check], equal_nan=True):
         diff = float(np.nanmax(np.abs(again - swept[:, check])))
         raise SystemExit(f"error: the replay is not the sweep (hand error differs by up to {diff:.3g} m at "
@@ -191,7 +200,7 @@ def main(argv=None) -> int:
     for b in args.budgets:
         print(f"  warm, {b} steps after the first point:", file=sys.stderr, flush=True)
         hand_cfg = dataclasses.replace(cfg.hand, warm_start=True, warm_steps=b)
-        warm[b] = replay(cfg, state, hand_cfg, points)
+        warm[b] = replay(cfg, state, hand_cfg, points, first=first)[0]
     result = judge(swept, warm, np.asarray(arrays["run_strategy"]), names, points)
     result.update({"sweep": str(args.sweep), "command": "python -m experiments.hand_budget " +
                    " ".join(sys.argv[1:] if argv is None else argv), "verified_points": [points[i] for i in check],
