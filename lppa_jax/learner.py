@@ -28,9 +28,9 @@ from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax import progress, strategies
 from lppa_jax.labels import Family
-from lppa_jax.names import PEER_STRATEGIES
+from lppa_jax.names import PEER_STRATEGIES, STRATEGY_IDS, THESIS_STRATEGIES
 from lppa_jax.outcome import Outcome
-from lppa_jax.peers import hooks as peers
+from lppa_jax.peers.registry import PEERS
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.common import competence_cap, prediction_error
 from lppa_jax.peers.riac import RiacParams
@@ -132,9 +132,9 @@ class LearnerParams:
         """ValueError naming the first out-of-range field (host-side, concrete values)."""
         resolved = self.resolve(config)
         v = {f.name: np.asarray(getattr(resolved, f.name)) for f in dataclasses.fields(self)}
-        allowed = [strategies.LPPA, strategies.RANDOM, strategies.VARIANCE] + [
-            strategies.strategy_id(p) for p in config.peers]
-        named = ", ".join(f"{i} ({strategies.STRATEGY_NAMES[i]})" for i in allowed)
+        allowed_names = list(THESIS_STRATEGIES) + list(config.peers)
+        allowed = [strategies.strategy_id(p) for p in allowed_names]
+        named = ", ".join(f"{i} ({p})" for i, p in zip(allowed, allowed_names))
         peers_note = "" if len(config.peers) == len(PEER_STRATEGIES) else (
             "; a peer strategy needs LearnerConfig.peers to name it")
         checks = [
@@ -196,30 +196,48 @@ class LearnerState:
     n_invalid: jax.Array     # () int32 invalid interactions observed after bootstrap
     n_fallback: jax.Array    # () int32 proposals whose action fell outside its region box
     n_dropped: jax.Array     # () int32 observations beyond memory_size (not recorded)
-    riac: peers.RiacState | None = None        # R-IAC's params and node histories ('riac' in config.peers)
-    alpgmm: peers.AlpGmmState | None = None    # ALP-GMM's params, history and mixture ('alpgmm' in config.peers)
+    # one state per peer strategy that config.peers names (``peers.registry.PEERS``), by name; empty for a sweep
+    # of the thesis's three
+    peers: dict = struct.field(default_factory=dict)
     config: LearnerConfig = struct.field(pytree_node=False, default=LearnerConfig())
+
+    @property
+    def riac(self):
+        """R-IAC's state (params, node histories, cap), or None."""
+        return self.peers.get("riac")
+
+    @property
+    def alpgmm(self):
+        """ALP-GMM's state (params, history, mixture, cap), or None."""
+        return self.peers.get("alpgmm")
+
+    def with_peer(self, name: str, peer_state) -> "LearnerState":
+        """The state with peer ``name``'s state replaced."""
+        return self.replace(peers={**self.peers, name: peer_state})
 
 
 # ---------------------------------------------------------------------------------------------------
 # init (host)
 
 def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = LearnerParams(),
-         riac: RiacParams = RiacParams(), alpgmm: AlpGmmParams = AlpGmmParams()) -> LearnerState:
+         riac: RiacParams = RiacParams(), alpgmm: AlpGmmParams = AlpGmmParams(),
+         peer_params: dict | None = None) -> LearnerState:
     """Learner state from a ``bootstrap.BootstrapResult`` (host-side; values validated here).  ``key``: the
     run's own PRNG key (its splits' candidates, its peers' refits), first as everywhere; no default, so that
     two runs never share a stream by accident.  ``riac`` / ``alpgmm``: the peers' parameters, used only where
-    ``config.peers`` names them."""
+    ``config.peers`` names them; ``peer_params``: any peer's parameters by name (a plug-in's; default its
+    ``Peer.params()``)."""
     config.validate()
     params.validate(config)
     n = len(boot.actions)
     m = config.memory_size
     if n > m:
         raise ValueError(f"learner config: memory_size={m} smaller than the {n} bootstrap interactions")
-    if "riac" in config.peers:
-        riac.validate(config.riac_history)
-    if "alpgmm" in config.peers:
-        alpgmm.validate(m - n)
+    peer_params = {"riac": riac, "alpgmm": alpgmm, **(peer_params or {})}
+    peer_params = {name: peer_params[name] if name in peer_params else PEERS[name].params() for name in config.peers}
+    for name in config.peers:
+        if PEERS[name].validate is not None:
+            PEERS[name].validate(peer_params[name], config, m - n)
     if len(boot.region_family) > config.max_regions:
         raise ValueError(f"learner config: max_regions={config.max_regions} < {len(boot.region_family)} initial regions")
     latent_map = LatentMap(matrix=jnp.asarray(boot.matrix), offset=jnp.asarray(boot.offset))
@@ -244,14 +262,12 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
         memory=memory, regions=regions, splits=empty_log(config.max_splits), latent_map=latent_map,
         scaler=fm.FeatureScaler(mean=jnp.asarray(boot.feature_mean), std=jnp.asarray(boot.feature_std)),
         params=params.resolve(config).as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
-        n_dropped=zero, riac=None, alpgmm=None, config=config,
+        n_dropped=zero, peers={}, config=config,
     )
     if not config.peers:
         return state
     cap = competence_cap(*_bootstrap_errors(state, jnp.arange(k)))
-    return state.replace(
-        riac=peers.init_riac(riac, config.max_regions, config.riac_history, cap) if "riac" in config.peers else None,
-        alpgmm=peers.init_alpgmm(alpgmm, m - n, n, cap) if "alpgmm" in config.peers else None)
+    return state.replace(peers={name: PEERS[name].init(peer_params[name], config, n, cap) for name in config.peers})
 
 
 @jax.jit
@@ -365,7 +381,7 @@ def choose_region(state: LearnerState, key: jax.Array) -> jax.Array:
 
 def ask(key: jax.Array, state: LearnerState) -> tuple[jax.Array, jax.Array]:
     """(action (5,), region ()): the next interaction of this run (§6.3); for R-IAC and ALP-GMM runs their
-    own choice (``peers.ask_riac`` / ``ask_alpgmm``: their plan keys folded from ``key``, their uniform
+    own choice (``Peer.ask`` of ``peers.registry.PEERS``: their plan keys folded from ``key``, their uniform
     candidates those of ``key_action``), selected by the traced strategy.  The region is always a leaf:
     the one that predicts and owns the action."""
     key_region, key_action = jax.random.split(key)
@@ -374,12 +390,11 @@ def ask(key: jax.Array, state: LearnerState) -> tuple[jax.Array, jax.Array]:
                               state.config.world, state.config.sample_attempts,
                               latent_uniform=("sampling" in state.config.readings
                                               and state.params.sampling == LATENT_UNIFORM))
-    for peer, ask_peer, strategy in ((state.riac, peers.ask_riac, strategies.RIAC),
-                                     (state.alpgmm, peers.ask_alpgmm, strategies.ALPGMM)):
-        if peer is not None:            # static: only in sweeps that include this peer
-            a, r = ask_peer(jax.random.fold_in(key, strategy), key_action, state)
-            chosen = state.params.strategy == strategy
-            action, region = jnp.where(chosen, a, action), jnp.where(chosen, r, region)
+    for name, g in state.peers.items():     # static: only the peers this sweep includes
+        strategy = STRATEGY_IDS[name]
+        a, r = PEERS[name].ask(g, jax.random.fold_in(key, strategy), key_action, state)
+        chosen = state.params.strategy == strategy
+        action, region = jnp.where(chosen, a, action), jnp.where(chosen, r, region)
     return action, region
 
 
@@ -410,11 +425,13 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
         valid=w(mem.valid, valid), scored=w(mem.scored, valid), correct=w(mem.correct, correct),
         region=w(mem.region, region), family=w(mem.family, fam),
     )
-    peer_riac, peer_alpgmm = state.riac, state.alpgmm
+    peer_states = state.peers
     if mem.error is not None:           # static: a sweep with peers (their competence, and their records)
         error = jnp.where(valid, prediction_error(predicted, effects.learner_effect(effect), units(state)), 0.0)
         memory = memory.replace(error=w(mem.error, error))
-        peer_riac, peer_alpgmm = peers.record(state, action, region, i, error, valid)
+        peer_states = {name: g if PEERS[name].record is None else PEERS[name].record(g, state, action, region, i,
+                                                                                     error, valid)
+                       for name, g in state.peers.items()}
     reg = state.regions
     add = lambda buf: jnp.where(valid, buf.at[region].set(append_index(buf[region], i)), buf)
     count = valid.astype(jnp.int32)
@@ -422,7 +439,7 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
                           n_owned=reg.n_owned.at[region].add(count), n_sampled=reg.n_sampled.at[region].add(count))
     inside = jnp.all((z >= reg.lo[region]) & (z <= reg.hi[region]))
     state = state.replace(
-        memory=memory, regions=regions, t=jnp.where(room, i + 1, i), riac=peer_riac, alpgmm=peer_alpgmm,
+        memory=memory, regions=regions, t=jnp.where(room, i + 1, i), peers=peer_states,
         n_invalid=state.n_invalid + (room & ~jnp.asarray(outcome.valid, bool)).astype(jnp.int32),
         n_fallback=state.n_fallback + (room & ~inside).astype(jnp.int32),
         n_dropped=state.n_dropped + (~room).astype(jnp.int32),
@@ -442,10 +459,11 @@ def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.A
                               target, region_weights(state, rows, mask), state.params.pos_tol, state.params.rot_tol,
                               state.params.ridge, units(state))
     best, ok = choose_cut(scores, state.params.min_child, strategies.splits_by_variance(state.params.strategy))
-    if state.riac is not None:          # static: R-IAC cuts where the children's interests differ most
-        best_riac, ok_riac = peers.riac_cut(state, region, dims, values)
-        chosen = strategies.uses_riac(state.params.strategy)
-        best, ok = jnp.where(chosen, best_riac, best), jnp.where(chosen, ok_riac, ok)
+    for name, g in state.peers.items():     # static: a peer that cuts by its own rule (R-IAC: the interest gap)
+        if PEERS[name].cut is not None:
+            best_peer, ok_peer = PEERS[name].cut(g, state, region, dims, values)
+            chosen = state.params.strategy == STRATEGY_IDS[name]
+            best, ok = jnp.where(chosen, best_peer, best), jnp.where(chosen, ok_peer, ok)
     return dims[best], values[best], ok
 
 
@@ -456,10 +474,14 @@ def split(state: LearnerState, region: jax.Array) -> LearnerState:
     pick = lambda a, b: jnp.where(ok, a, b)
     out = state.replace(regions=jax.tree.map(pick, regions, state.regions),
                         splits=jax.tree.map(pick, log, state.splits))
-    if state.riac is not None:          # children inherit their side of the parent's R-IAC history
+    inheriting = [name for name in state.peers if PEERS[name].inherit is not None]
+    if inheriting:                      # static: what a peer's state gives the children (R-IAC: its histories)
         children = state.regions.n_nodes + jnp.arange(2, dtype=jnp.int32)
-        history = peers.inherit(state.riac.history, region, children, dim, value, state.memory.latent)
-        out = out.replace(riac=state.riac.replace(history=pick(history, state.riac.history)))
+        new = dict(state.peers)
+        for name in inheriting:
+            g = state.peers[name]
+            new[name] = jax.tree.map(pick, PEERS[name].inherit(g, state, region, children, dim, value), g)
+        out = out.replace(peers=new)
     return out
 
 
@@ -467,20 +489,24 @@ def maybe_split(state: LearnerState, region: jax.Array, need: jax.Array) -> Lear
     return jax.lax.cond(need, split, lambda s, r: s, state, region)
 
 
-def refit_due(state: LearnerState) -> jax.Array:
-    """() bool: an ALP-GMM run whose last told interaction completes a fit window (``peers.refit_due``)."""
-    if state.alpgmm is None:
-        return jnp.zeros((), bool)
-    return strategies.uses_alpgmm(state.params.strategy) & peers.refit_due(state)
+def refitting(state: LearnerState) -> tuple[str, ...]:
+    """The peers of this state with work done only at some steps (``Peer.refit``; static)."""
+    return tuple(name for name in state.peers if PEERS[name].refit is not None)
 
 
-def refit(state: LearnerState) -> LearnerState:
-    """The state with ALP-GMM's mixture refitted on its last N history entries (``peers.refit``)."""
-    return state.replace(alpgmm=peers.refit(state))
+def refit_due(state: LearnerState, name: str) -> jax.Array:
+    """() bool: a run of peer ``name`` whose last told interaction makes it refit (ALP-GMM: it completes a fit
+    window, ``hooks.refit_due``)."""
+    return (state.params.strategy == STRATEGY_IDS[name]) & PEERS[name].refit_due(state.peers[name], state)
 
 
-def maybe_refit(state: LearnerState, due: jax.Array) -> LearnerState:
-    return jax.lax.cond(due, refit, lambda s: s, state)
+def refit(state: LearnerState, name: str) -> LearnerState:
+    """The state with peer ``name`` refitted (ALP-GMM: its mixture on its last N history entries)."""
+    return state.replace(peers={**state.peers, name: PEERS[name].refit(state.peers[name], state)})
+
+
+def maybe_refit(state: LearnerState, due: jax.Array, name: str) -> LearnerState:
+    return jax.lax.cond(due, lambda s: refit(s, name), lambda s: s, state)
 
 
 def tell(state: LearnerState, action: jax.Array, region: jax.Array, outcome: Outcome) -> LearnerState:
@@ -488,7 +514,9 @@ def tell(state: LearnerState, action: jax.Array, region: jax.Array, outcome: Out
     ALP-GMM the mixture's refit when the interaction completes a fit window."""
     state, need = record(state, action, region, outcome)
     state = maybe_split(state, region, need)
-    return state if state.alpgmm is None else maybe_refit(state, refit_due(state))
+    for name in refitting(state):
+        state = maybe_refit(state, refit_due(state, name), name)
+    return state
 
 
 def tell_runs(states: LearnerState, actions: jax.Array, regions: jax.Array, outcomes: Outcome) -> LearnerState:
@@ -500,11 +528,11 @@ def tell_runs(states: LearnerState, actions: jax.Array, regions: jax.Array, outc
     for the ALP-GMM runs only."""
     states, need = jax.vmap(record)(states, actions, regions, outcomes)
     states = jax.lax.cond(jnp.any(need), lambda s: jax.vmap(maybe_split)(s, regions, need), lambda s: s, states)
-    if states.alpgmm is None:
-        return states
-    due = jax.vmap(refit_due)(states)
-    return jax.lax.cond(jnp.any(due), lambda s: jax.lax.map(lambda a: maybe_refit(*a), (s, due)), lambda s: s,
-                        states)
+    for name in refitting(states):
+        due = jax.vmap(lambda s: refit_due(s, name))(states)
+        states = jax.lax.cond(jnp.any(due), lambda s: jax.lax.map(lambda a: maybe_refit(*a, name), (s, due)),
+                              lambda s: s, states)
+    return states
 
 
 def current_leaf(state: LearnerState, action: jax.Array, region: jax.Array) -> jax.Array:

@@ -6,6 +6,6 @@ input, reading results) never imports jax and no module keeps a copy."""
 STRATEGY_NAMES = ("lppa", "random", "variance", "riac", "alpgmm")
 STRATEGY_IDS = {name: i for i, name in enumerate(STRATEGY_NAMES)}
 THESIS_STRATEGIES = STRATEGY_NAMES[:3]          # §8.2.2's comparison: the default of a sweep
-PEER_STRATEGIES = STRATEGY_NAMES[3:]            # those with state of their own (lppa_jax.peers.hooks)
+PEER_STRATEGIES = STRATEGY_NAMES[3:]            # plug-ins with state of their own (lppa_jax.peers.registry)
 
 PURE_WORLDS = ("toy", "control")                # analytic, pure JAX: lppa_jax.toy_world, lppa_jax.control_world

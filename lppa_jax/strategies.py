@@ -16,7 +16,8 @@ rows of one vmapped batch:
                  absolute learning progress), refitted every N interactions; LPPA splitting for the forward
                  models (``lppa_jax.peers.alpgmm``).
 
-The peers need state of their own (``lppa_jax.peers.hooks``, named by ``LearnerConfig.peers``); it exists
+The peers are plug-ins with state of their own (``lppa_jax.peers.plugin.Peer``, registered in
+``lppa_jax.peers.registry``, named by ``LearnerConfig.peers``); it exists
 only in sweeps that include them, so a sweep of the thesis's three strategies computes exactly what it did
 before they were added.  The names and ids live in ``lppa_jax.names`` (no imports).
 """

@@ -58,7 +58,7 @@ def test_thesis_strategies_compute_the_same_numbers_beside_the_peers(runs):
     peers, plain = runs
     assert plain.riac is None and plain.alpgmm is None and plain.memory.error is None
     old = plain.replace(key=jax.random.key_data(plain.key))
-    new = peers.replace(key=jax.random.key_data(peers.key), riac=None, alpgmm=None,
+    new = peers.replace(key=jax.random.key_data(peers.key), peers={},
                         memory=peers.memory.replace(error=None))
     for (path, a), b in zip(jax.tree_util.tree_leaves_with_path(old), jax.tree.leaves(new)):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b)[:3], err_msg=jax.tree_util.keystr(path))
@@ -103,23 +103,23 @@ def test_riac_asks_by_interest_over_the_whole_tree(runs):
     others = jnp.asarray([n for n in range(s.regions.max_regions) if n != node])
     history = s.riac.history.at[others].set(jnp.where(
         jnp.isin(s.riac.history[others], entries), -1, s.riac.history[others]))   # its rows only there
-    s = s.replace(memory=s.memory.replace(error=error), riac=s.riac.replace(history=history))
+    s = s.replace(memory=s.memory.replace(error=error)).with_peer("riac", s.riac.replace(history=history))
     keys = jax.random.split(jax.random.key(7), 64)
     action_keys = jax.random.split(jax.random.key(8), 64)
-    ask = jax.jit(jax.vmap(hooks.ask_riac, (0, 0, None)))
-    greedy = s.replace(riac=s.riac.replace(params=s.riac.params.replace(p_random=jnp.float32(0.0),
-                                                                        p_near_error=jnp.float32(0.0))))
+    ask = jax.jit(jax.vmap(lambda k, ka, st: hooks.ask_riac(st.riac, k, ka, st), (0, 0, None)))
+    greedy = s.with_peer("riac", s.riac.replace(params=s.riac.params.replace(p_random=jnp.float32(0.0),
+                                                                             p_near_error=jnp.float32(0.0))))
     actions, regions = ask(keys, action_keys, greedy)
     subtree = np.flatnonzero(np.asarray(learner.subtree(s.regions, node)))
     assert set(np.asarray(regions).tolist()) <= set(subtree.tolist())
     assert np.all(np.asarray(s.regions.leaf)[np.asarray(regions)])
-    uniform = s.replace(riac=s.riac.replace(params=s.riac.params.replace(p_random=jnp.float32(1.0))))
+    uniform = s.with_peer("riac", s.riac.replace(params=s.riac.params.replace(p_random=jnp.float32(1.0))))
     actions, regions = ask(keys, action_keys, uniform)
     first = jax.vmap(lambda k: sample_actions(k, CONFIG.sample_attempts, CONFIG.world)[0])(action_keys)
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
     # and the learner's ask hands R-IAC rows to R-IAC, with LPPA's candidate key
     a, r = jax.jit(learner.ask)(keys[0], s)                                # compiled, not op by op
-    want = jax.jit(hooks.ask_riac)(jax.random.fold_in(keys[0], strategies.RIAC), jax.random.split(keys[0])[1], s)
+    want = jax.jit(hooks.ask_riac)(s.riac, jax.random.fold_in(keys[0], strategies.RIAC), jax.random.split(keys[0])[1], s)
     np.testing.assert_array_equal(np.asarray(a), np.asarray(want[0]))
     assert int(r) == int(want[1])
 
@@ -132,7 +132,7 @@ def test_riac_cuts_by_the_interest_gap(runs):
     members = s.regions.members[0]                                    # an initial region's rows as its history
     hist = jnp.concatenate([jnp.full((PEER_CONFIG.riac_history - members.shape[0],), -1, jnp.int32), members])
     error = jnp.asarray(np.random.default_rng(0).uniform(0, 3, s.memory.error.shape), jnp.float32)
-    s = s.replace(memory=s.memory.replace(error=error), riac=s.riac.replace(history=s.riac.history.at[0].set(hist)))
+    s = s.replace(memory=s.memory.replace(error=error)).with_peer("riac", s.riac.replace(history=s.riac.history.at[0].set(hist)))
     best_split = jax.jit(learner.best_split)
     dim, value, ok = best_split(s, region)
     key = jax.random.fold_in(s.key, s.t)
@@ -166,7 +166,7 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
     s = _row(_batch(PEER_CONFIG, (strategies.ALPGMM,)), 0)
     keys = jax.random.split(jax.random.key(3), 16)
     candidate_keys = jax.random.split(jax.random.key(4), 16)
-    ask = jax.jit(jax.vmap(hooks.ask_alpgmm, (0, 0, None)))
+    ask = jax.jit(jax.vmap(lambda k, kc, st: hooks.ask_alpgmm(st.alpgmm, k, kc, st), (0, 0, None)))
     actions, regions = ask(keys, candidate_keys, s)
     first = jax.vmap(lambda k: sample_actions(k, CONFIG.sample_attempts, CONFIG.world)[0])(candidate_keys)
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
@@ -177,7 +177,7 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
     mixture = alpgmm.Mixture(weights=jnp.zeros(k).at[0].set(1.0), means=jnp.zeros((k, 7)).at[0].set(mean),
                              covariances=jnp.broadcast_to(1e-3 * jnp.eye(7), (k, 7, 7)),
                              active=jnp.arange(k) == 0, fitted=jnp.ones((), bool))
-    s = s.replace(alpgmm=s.alpgmm.replace(mixture=mixture, params=s.alpgmm.params.replace(random_share=jnp.float32(0.0))))
+    s = s.with_peer("alpgmm", s.alpgmm.replace(mixture=mixture, params=s.alpgmm.params.replace(random_share=jnp.float32(0.0))))
     actions, regions = ask(keys, candidate_keys, s)
     for key, action, region in zip(candidate_keys, np.asarray(actions), np.asarray(regions)):
         cand = sample_actions(key, CONFIG.sample_attempts, CONFIG.world)

@@ -1,4 +1,4 @@
-"""The peers inside the learner: their part of ``learner.LearnerState`` and what ``ask`` /
+"""R-IAC and ALP-GMM as plug-ins of the learner (``peers.plugin.Peer``): their state, and what ``ask`` and
 ``tell`` do with it (docs/design/peers.md, "Integration").
 
 ``learner`` calls these only when its static ``LearnerConfig.peers`` names the strategy, so a sweep of the
@@ -18,8 +18,9 @@ with ``jnp.where`` whose choice is used.
 Competence for both is ``common.competence`` of the memory column ``Memory.error`` (``peers.prediction_error``
 of the same prediction LPPA's γ scores, written by ``learner.record``) under the run's cap, which each
 peer's state holds (``cap``: ``common.competence_cap`` of the bootstrap, set by ``learner.init``).  R-IAC's
-third mode ("near the worst prediction") reads the error itself, where clipping would make ties.  The functions read the learner state by
-attribute (memory, regions, latent_map, scaler, config) and do not import ``learner``.
+third mode ("near the worst prediction") reads the error itself, where clipping would make ties.  Every hook
+takes the peer's own state first and reads the learner state by attribute (memory, regions, latent_map,
+scaler, config, params, key, t); none imports ``learner``.
 """
 from __future__ import annotations
 
@@ -30,6 +31,7 @@ from flax import struct
 from lppa_jax import forward_model as fm
 from lppa_jax.peers import alpgmm, riac
 from lppa_jax.peers.common import competence
+from lppa_jax.peers.plugin import Peer
 from lppa_jax.regions import assign, keep_indices, sample_in_box, subtree, to_latent
 from lppa_jax.world.action import sample_actions
 
@@ -73,9 +75,9 @@ def features(actions: jax.Array, scaler: fm.FeatureScaler) -> jax.Array:
 
 
 # ---------------------------------------------------------------------------------------------------
-# ask
+# R-IAC
 
-def ask_riac(key: jax.Array, key_action: jax.Array, state) -> tuple[jax.Array, jax.Array]:
+def ask_riac(g: RiacState, key: jax.Array, key_action: jax.Array, state) -> tuple[jax.Array, jax.Array]:
     """(action (5,), leaf ()): R-IAC's choice.  Mode, node (∝ interest among all used nodes) and sampling
     box from ``riac.plan`` (``key``); the action is sampled in that box (unbounded in random mode) from the
     candidates of ``key_action`` and credited to the leaf that holds it, within the drawn node's subtree
@@ -84,58 +86,31 @@ def ask_riac(key: jax.Array, key_action: jax.Array, state) -> tuple[jax.Array, j
     ``learner.ask`` passes the candidate key of LPPA's own ``sample_in_box``: one run uses one strategy,
     the candidates are independent of the plan, and in a batch that mixes strategies XLA then draws and
     maps the candidates once for all of them (common subexpressions)."""
-    key_plan = key
-    reg, mem, p = state.regions, state.memory, state.riac.params
-    hist = state.riac.history
+    reg, mem, p = state.regions, state.memory, g.params
+    hist = g.history
     mask = (hist >= 0) & reg.used[:, None]
     rows = jnp.maximum(hist, 0)
     error, latent = mem.error[rows], mem.latent[rows]                       # (R, H), (R, H, 2)
-    interests = jnp.where(reg.used, riac.interest(competence(error, state.riac.cap), mask, p.window), 0.0)
-    plan = riac.plan(key_plan, p, interests, reg.used, reg.lo, reg.hi, latent, error, mask)
+    interests = jnp.where(reg.used, riac.interest(competence(error, g.cap), mask, p.window), 0.0)
+    plan = riac.plan(key, p, interests, reg.used, reg.lo, reg.hi, latent, error, mask)
     action, _ = sample_in_box(key_action, plan.lo, plan.hi, state.latent_map, state.config.world,
                               state.config.sample_attempts)
     among = jnp.where(plan.mode == riac.RANDOM, reg.used, subtree(reg, jnp.maximum(plan.region, 0)))
     return action, assign(reg, to_latent(state.latent_map, action), among)
 
 
-def ask_alpgmm(key: jax.Array, key_candidates: jax.Array, state) -> tuple[jax.Array, jax.Array]:
-    """(action (5,), leaf ()): ALP-GMM's choice (``alpgmm.plan`` with ``key``) among the
-    ``sample_attempts`` uniform candidates of ``key_candidates`` (the first one before the first fit and for
-    the random share), credited to the leaf its latent image falls in.  ``learner.ask`` passes LPPA's
-    candidate key, as for ``ask_riac``."""
-    key_plan = key
-    candidates = sample_actions(key_candidates, state.config.sample_attempts, state.config.world)
-    g = state.alpgmm
-    plan = alpgmm.plan(key_plan, g.params, g.mixture, features(candidates, state.scaler))
-    action = candidates[plan.index]
-    return action, assign(state.regions, to_latent(state.latent_map, action))
+def record_riac(g: RiacState, state, action, region, row, error, valid) -> RiacState:
+    """The row appended to the leaf's history and all its ancestors' (only when ``valid``: scored)."""
+    return g.replace(history=riac.record(g.history, state.regions.parent, region, row, valid))
 
 
-# ---------------------------------------------------------------------------------------------------
-# tell
-
-def record(state, action: jax.Array, region: jax.Array, row: jax.Array, error: jax.Array, valid: jax.Array):
-    """(riac, alpgmm) states after the interaction at memory ``row`` (told to ``region``, a leaf, before
-    any split): R-IAC appends the row to the leaf and all its ancestors, ALP-GMM appends (features,
-    competence of ``error``) with its ALP against the nearest earlier entry; both only when ``valid``
-    (scored)."""
-    out_riac, out_alp = state.riac, state.alpgmm
-    if out_riac is not None:
-        out_riac = out_riac.replace(history=riac.record(out_riac.history, state.regions.parent, region, row, valid))
-    if out_alp is not None:
-        out_alp = out_alp.replace(history=alpgmm.append(out_alp.history, features(action, state.scaler),
-                                                         competence(error, out_alp.cap), valid))
-    return out_riac, out_alp
-
-
-def riac_cut(state, region: jax.Array, dims: jax.Array, values: jax.Array) -> tuple[jax.Array, jax.Array]:
+def riac_cut(g: RiacState, state, region: jax.Array, dims: jax.Array, values: jax.Array) -> tuple[jax.Array, jax.Array]:
     """(index of the candidate cut with the largest interest gap between the children, any admissible):
     ``riac.split_scores`` on the region's R-IAC history, children of at least ``min_child`` entries."""
-    hist = state.riac.history[region]
+    hist = g.history[region]
     rows = jnp.maximum(hist, 0)
     scores = riac.split_scores(dims, values, state.memory.latent[rows],
-                               competence(state.memory.error[rows], state.riac.cap), hist >= 0,
-                               state.riac.params.window)
+                               competence(state.memory.error[rows], g.cap), hist >= 0, g.params.window)
     return riac.choose_split(scores, state.params.min_child)
 
 
@@ -149,21 +124,58 @@ def inherit(history: jax.Array, region: jax.Array, children: jax.Array, dim: jax
         keep_indices(parent, z >= value))
 
 
-def refit_due(state) -> jax.Array:
+def inherit_riac(g: RiacState, state, region, children, dim, value) -> RiacState:
+    return g.replace(history=inherit(g.history, region, children, dim, value, state.memory.latent))
+
+
+# ---------------------------------------------------------------------------------------------------
+# ALP-GMM
+
+def ask_alpgmm(g: AlpGmmState, key: jax.Array, key_candidates: jax.Array, state) -> tuple[jax.Array, jax.Array]:
+    """(action (5,), leaf ()): ALP-GMM's choice (``alpgmm.plan`` with ``key``) among the
+    ``sample_attempts`` uniform candidates of ``key_candidates`` (the first one before the first fit and for
+    the random share), credited to the leaf its latent image falls in.  ``learner.ask`` passes LPPA's
+    candidate key, as for ``ask_riac``."""
+    candidates = sample_actions(key_candidates, state.config.sample_attempts, state.config.world)
+    plan = alpgmm.plan(key, g.params, g.mixture, features(candidates, state.scaler))
+    action = candidates[plan.index]
+    return action, assign(state.regions, to_latent(state.latent_map, action))
+
+
+def record_alpgmm(g: AlpGmmState, state, action, region, row, error, valid) -> AlpGmmState:
+    """(features, competence of ``error``) appended with its ALP against the nearest earlier entry, when
+    ``valid`` (scored)."""
+    return g.replace(history=alpgmm.append(g.history, features(action, state.scaler), competence(error, g.cap),
+                                           valid))
+
+
+def refit_due(g: AlpGmmState, state) -> jax.Array:
     """() bool: the interaction just told completes ALP-GMM's j-th fit window (memory time start + N·j,
     j ≥ 1) and no refit was made at this time yet."""
-    g = state.alpgmm
     done = state.t - g.start
     return (done > 0) & (done % g.params.fit_window == 0) & (g.fit_t != state.t)
 
 
-def refit(state):
+def refit(g: AlpGmmState, state) -> AlpGmmState:
     """The ALP-GMM state refitted on the last N history entries (``alpgmm.fit_best``, key folded with the
     memory time); unchanged mixture when the window holds fewer than k_max entries."""
-    g = state.alpgmm
     key = jax.random.fold_in(jax.random.fold_in(state.key, ALPGMM_KEY), state.t)
     data, mask = alpgmm.fit_data(g.history, g.params.fit_window)
     mixture, _ = alpgmm.fit_best(key, data, mask, g.params)
     enough = jnp.sum(mask) >= g.params.k_max
     mixture = jax.tree.map(lambda a, b: jnp.where(enough, a, b), mixture, g.mixture)
     return g.replace(mixture=mixture, fit_t=state.t.astype(jnp.int32), n_fits=g.n_fits + 1)
+
+
+# ---------------------------------------------------------------------------------------------------
+# the two as plug-ins
+
+RIAC = Peer(
+    name="riac", params=riac.RiacParams, ask=ask_riac, record=record_riac, cut=riac_cut, inherit=inherit_riac,
+    init=lambda params, config, n, cap: init_riac(params, config.max_regions, config.riac_history, cap),
+    validate=lambda params, config, n_loop: params.validate(config.riac_history))
+ALPGMM = Peer(
+    name="alpgmm", params=alpgmm.AlpGmmParams, ask=ask_alpgmm, record=record_alpgmm, refit_due=refit_due,
+    refit=refit,
+    init=lambda params, config, n, cap: init_alpgmm(params, config.memory_size - n, n, cap),
+    validate=lambda params, config, n_loop: params.validate(n_loop))
