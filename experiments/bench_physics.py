@@ -15,8 +15,10 @@ Two parts, both on the C engine and the reference world:
   ≥ 97.4 %, grasp share of contacts within one binomial standard error, median distance between grasp ends
   ≤ 2 mm; and its wall time against today's, measured back to back in the same run.
 
-Both start from the engine before the cut (``ends_after_settle=False``): the named worlds now end each
-interaction after its settle, the one candidate that was kept and faster (docs/design/physics-cut.md).
+Both start from the named world's engine (``interaction_end="fixed"`` there: every interaction runs its 88
+control periods).  The amended rule (docs/design/physics-cut.md) adds two tests: every end (pushes included)
+within 2 mm at the 90th percentile, and, for a candidate that passes the rest, the 10 headline seeds'
+bootstraps cluster as before (cluster sizes within 1 %).
 """
 from __future__ import annotations
 
@@ -51,7 +53,10 @@ CANDIDATES = {
     "timestep-3ms": {"world": {"timestep": 0.003, "substeps": 10, "contact_timeconst": 0.006}},
     # Fewer steps, none cheaper: an interaction ends 8 periods after its last waypoint, so one without the
     # reflex no longer holds 20 periods more than one with it (judged from the engine before it).
-    "ends-after-settle": {"world": {"ends_after_settle": True}},
+    "ends-after-settle": {"world": {"interaction_end": "settle"}},
+    # The same once the object is also at rest with no robot contact (the issue's candidate; docs/design/
+    # physics-cut.md, the amended rule).
+    "ends-at-rest": {"world": {"interaction_end": "rest"}},
 }
 
 STAGES = ("mjTIMER_STEP", "mjTIMER_POSITION", "mjTIMER_POS_KINEMATICS", "mjTIMER_POS_INERTIA",
@@ -191,6 +196,14 @@ def judge(config, n: int, seed: int, names: list[str]) -> dict:
         finally:
             engine.close()
 
+    def periods(candidate):
+        world = dataclasses.replace(config, **dict(candidate or {}).get("world", {}))
+        engine = CEngine(world)
+        try:
+            return engine.run(np.asarray(plans.arm), np.asarray(plans.fingers))["periods"]
+        finally:
+            engine.close()
+
     def share(cat):
         g, p = int(np.sum(cat == Category.GRASP)), int(np.sum(cat == Category.PUSH))
         return g / max(g + p, 1), g + p
@@ -212,34 +225,57 @@ def judge(config, n: int, seed: int, names: list[str]) -> dict:
         q, _ = share(cat)
         median = s["grasp_end_mm"]["median"]
         tests = {"categories": s["category_agreement"] >= AGREEMENT_FLOOR, "grasp_share": abs(q - p) <= se,
-                 "grasp_ends": median is not None and median <= GRASP_END_MM}
+                 "grasp_ends": median is not None and median <= GRASP_END_MM,
+                 "every_end": s["every_end_mm"]["p90"] <= GRASP_END_MM}
         row = {"options": CANDIDATES[name], "wall_s": wall, "today_wall_s_after": base_again,
                "time_ratio": wall / (0.5 * (base_wall + base_again)), "grasp_share_of_contacts": q,
                "invalid_fraction": float(np.mean(cat == Category.INVALID)), **s, "tests": tests, "kept": all(tests.values())}
-        if CANDIDATES[name].get("world", {}).get("ends_after_settle"):
-            # Exact, unlike the wall time: a row whose reflex fired runs n_periods, one whose reflex did not
-            # ends at n_waypoints + settle_periods.
-            engine = CEngine(config)
-            try:
-                fired = float(np.mean(engine.run(np.asarray(plans.arm), np.asarray(plans.fingers))["reflex"]))
-            finally:
-                engine.close()
-            short = config.n_waypoints + config.settle_periods
-            row["reflex_fraction"] = fired
-            row["physics_steps_ratio"] = (fired * config.n_periods + (1 - fired) * short) / config.n_periods
-            print(f"  {'':16s} reflex fired in {fired:.3f} of the reaches: physics steps × {row['physics_steps_ratio']:.3f} (exact)")
+        if CANDIDATES[name].get("world", {}).get("interaction_end", "fixed") != "fixed":
+            # Exact, unlike the wall time: the control periods each reach was stepped.
+            row["physics_steps_ratio"] = float(periods(CANDIDATES[name]).sum() / periods(None).sum())
+            print(f"  {'':16s} physics steps × {row['physics_steps_ratio']:.3f} (exact)")
+            if row["kept"]:
+                row["bootstrap"] = bootstrap_check(config, CANDIDATES[name]["world"])
+                tests["bootstrap"] = row["bootstrap"]["same"]
+                row["kept"] = all(tests.values())
         result["candidates"][name] = row
         print(f"  {name:16s} time × {row['time_ratio']:.2f}; categories agree {s['category_agreement']:.3f}; grasp share "
-              f"{q:.3f}; grasp ends median {median if median is None else round(median, 3)} mm → "
+              f"{q:.3f}; grasp ends median {median if median is None else round(median, 3)} mm; every end p90 "
+              f"{s['every_end_mm']['p90']:.1f} mm → "
               f"{'kept' if row['kept'] else 'rejected: ' + ', '.join(k for k, v in tests.items() if not v)}", flush=True)
     return result
+
+
+def bootstrap_check(config, change: dict) -> dict:
+    """Test 5 of the amended rule: the headline sweep's 10 seeds' bootstraps (500 actions each, clustered as a
+    sweep clusters them) on ``config`` and on ``config`` with ``change``: every seed forms a grasp and a push
+    cluster in both, with cluster sizes within 1 %."""
+    import numpy as np
+
+    from lppa_jax import experiment
+    from lppa_jax.driver.state import bootstrap_seed
+    from lppa_jax.world import execute
+
+    cfg = experiment.ExperimentConfig()
+    out = {}
+    for label, world in (("today", config), ("candidate", dataclasses.replace(config, **change))):
+        sizes = []
+        for s in range(cfg.n_seeds):
+            boot, _ = bootstrap_seed(cfg, lambda a, w=world: execute(a, "mujoco", w), s)
+            sizes.append(None if boot.degenerate else [int(v) for _, v in sorted(dict(boot.cluster_sizes).items())])
+        out[label] = sizes
+    same = all(a is not None and b is not None and len(a) == len(b) and
+               all(abs(x - y) <= 0.01 * max(x, 1) for x, y in zip(a, b)) for a, b in zip(out["today"], out["candidate"]))
+    print(f"  {'':16s} bootstrap clusters of the 10 headline seeds: {'the same' if same else 'NOT the same'} "
+          f"(today {out['today']}, candidate {out['candidate']})", flush=True)
+    return {**out, "same": bool(same)}
 
 
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
     from lppa_jax.world import DEFAULT
 
-    before = dataclasses.replace(DEFAULT, ends_after_settle=False)   # the engine the rule judges from
+    before = DEFAULT                  # the engine the rule judges from: interaction_end "fixed"
     out = {"command": "python -m experiments.bench physics " + " ".join(sys.argv[1:] if argv is None else argv),
            "cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d")}
     if args.profile_n:

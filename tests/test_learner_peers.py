@@ -278,11 +278,11 @@ def test_config_digest_without_peers_is_the_one_before_them():
     checkpoint of such a sweep); one with a peer digests its parameters too.  The digest of the default sweep
     is pinned: it changed once on purpose, when the open readings (docs/design/learner.md) added four traced learner
     parameters and a step record to the state, so that a checkpoint of the older state is refused in one line
-    ("written by another configuration") instead of failing to restore; and again when the world's
-    interactions began to end after their settle (``WorldConfig.ends_after_settle``, 2026-12-22), so that a
-    sweep begun on the engine before is not continued on the new one."""
+    ("written by another configuration") instead of failing to restore; and again when the world gained
+    ``WorldConfig.interaction_end`` and the IK plans one fixed width (2026-12-22: a plan's floats changed), so
+    that a sweep begun on the engine before is not continued on the new one."""
     from lppa_jax.driver.codec import config_digest
-    assert config_digest(ex.ExperimentConfig()) == "f06ebbedc1bbad18"   # e9b0cc3: 70019f776f277a2f, then c58bb27b80392b9a
+    assert config_digest(ex.ExperimentConfig()) == "f4a5a68ca009ded6"   # e9b0cc3: 70019f776f277a2f, then c58bb27b80392b9a
     assert config_digest(SWEEP) != config_digest(dataclasses.replace(SWEEP, riac=RiacParams(window=30)))
     # the hand models' warm start digests only when set, for the same reason
     from lppa_jax.hand_model import HandModelConfig

@@ -318,30 +318,36 @@ def test_mjx_capsule_cylinder_contacts_match_the_c_engine():
         np.testing.assert_allclose(np.asarray(pos)[k], first.pos, atol=1e-4, err_msg=str((centre, axis)))
 
 
-def test_an_interaction_ends_after_its_settle():
-    """``ends_after_settle`` (the default, the physics cut of docs/design/physics-cut.md): an interaction whose
-    reflex fired runs as it did when every interaction ran ``n_periods``; one whose reflex never fired ends 8
-    periods after its last waypoint, exactly as in a world without the reflex pause (60 + 8 periods), bit
-    for bit on the C engine (MJX holds a settled interaction's state: tests/mjx_runs.py, the parity)."""
+def test_an_interaction_ends_when_its_world_says():
+    """``interaction_end`` (docs/design/physics-cut.md): "fixed", the named worlds', runs every interaction its
+    ``n_periods``; "settle" (measured and withdrawn) ends one whose reflex never fired 8 periods after its
+    last waypoint, exactly as a world without the reflex pause would, and leaves one whose reflex fired as
+    it was; "rest" ends one only once its object is also at rest with no robot contact, which on these
+    reaches never happens before the end, so it equals "fixed" bit for bit.  (MJX holds a finished
+    interaction's state: the same rule, ``control.finished``.)"""
     import dataclasses
 
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import plan_batch
 
-    assert DEFAULT.ends_after_settle
-    before = dataclasses.replace(DEFAULT, ends_after_settle=False)
-    no_pause = dataclasses.replace(before, reflex_pause_periods=0)
+    assert DEFAULT.interaction_end == "fixed"
+    settle = dataclasses.replace(DEFAULT, interaction_end="settle")
+    no_pause = dataclasses.replace(DEFAULT, reflex_pause_periods=0)
     a = sample_actions(jax.random.key(8), 12)
     plans = plan_batch(a)
     arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
-    cut = CEngine(DEFAULT, nthread=2).run(arm, fingers)
-    full = CEngine(before, nthread=2).run(arm, fingers)
+    full = CEngine(DEFAULT, nthread=2).run(arm, fingers)
+    cut = CEngine(settle, nthread=2).run(arm, fingers)
     short = CEngine(no_pause, nthread=2).run(arm, fingers)
+    rest = CEngine(dataclasses.replace(DEFAULT, interaction_end="rest"), nthread=2).run(arm, fingers)
     fired = cut["reflex"]
     assert fired.any() and (~fired).any()
     np.testing.assert_array_equal(fired, full["reflex"])
+    assert set(full["periods"].tolist()) == {DEFAULT.n_periods}
+    assert set(cut["periods"][~fired].tolist()) == {DEFAULT.n_waypoints + DEFAULT.settle_periods}
     for key in ("object_qpos", "hand", "contact", "contact_time", "stable"):
         np.testing.assert_array_equal(cut[key][fired], full[key][fired], err_msg=key)
         np.testing.assert_array_equal(cut[key][~fired], short[key][~fired], err_msg=key)
-    with pytest.raises(ValueError, match="ends_after_settle"):
-        dataclasses.replace(DEFAULT, ends_after_settle=1).validate()
+        np.testing.assert_array_equal(rest[key], full[key], err_msg=key)
+    with pytest.raises(ValueError, match="interaction_end"):
+        dataclasses.replace(DEFAULT, interaction_end="never").validate()

@@ -9,6 +9,7 @@ import dataclasses
 import math
 
 REFLEX_TRIGGERS = ("gripper", "inner")
+INTERACTION_ENDS = ("fixed", "settle", "rest")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -49,12 +50,11 @@ class WorldConfig:
                                           # fingers can close (docs/DESIGN.md, "World layout"): 0.6 s
     settle_periods: int = 8               # control periods after the last waypoint, holding the final
                                           # target, before the object pose is read
-    ends_after_settle: bool = True        # an interaction ends settle_periods after its last waypoint (which
-                                          # a reflex pause delays), at most n_periods; False (the engine
-                                          # before 2026-12-22): every one runs n_periods, so one without the
-                                          # reflex holds 20 periods longer.  The physics cut: same categories
-                                          # on 1000 held-out actions, ≈ 9 % less physics
-                                          # (docs/design/physics-cut.md)
+    interaction_end: str = "fixed"        # when an interaction's physics stops (docs/design/physics-cut.md):
+                                          # "fixed": after n_periods, every one; "settle": settle_periods
+                                          # after its last waypoint (which a reflex pause delays; withdrawn:
+                                          # a push is read before it stops rolling); "rest": after that and
+                                          # once its object is at rest with no robot contact
 
     # --- arm control ------------------------------------------------------------------------------
     arm_kp: float = 2500.0                # N·m/rad, position servo of base, shoulder, elbow (gravity-compensated)
@@ -104,7 +104,7 @@ class WorldConfig:
             ("timestep", 1e-4 <= self.timestep <= 0.005, "in [0.0001, 0.005] s"),
             ("substeps", 1 <= self.substeps <= 100, "in [1, 100]"),
             ("settle_periods", 0 <= self.settle_periods <= 200, "in [0, 200]"),
-            ("ends_after_settle", isinstance(self.ends_after_settle, bool), "True or False"),
+            ("interaction_end", self.interaction_end in INTERACTION_ENDS, f"one of {', '.join(INTERACTION_ENDS)}"),
             ("reflex_pause_periods", 0 <= self.reflex_pause_periods <= 200, "in [0, 200]"),
             ("segment_waypoints", len(self.segment_waypoints) == 3 and min(self.segment_waypoints) >= 1
              and sum(self.segment_waypoints) == 60, "three positive counts summing to 60 (§7.2)"),

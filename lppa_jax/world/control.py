@@ -107,10 +107,29 @@ def period_control(xp, i, state: PeriodState, arm, pre_shape, grip_touch, robot_
     return new, target, record
 
 
+# An object is at rest when every velocity of its free joint is below these (WorldConfig.interaction_end "rest").
+REST_SPEED = 1e-3          # m/s
+REST_SPIN = 1e-3           # rad/s
+
+
 def settled(state: PeriodState, n_waypoints: int, settle_periods: int):
     """Whether an interaction has held its last waypoint for ``settle_periods`` control periods (no reflex
-    pause running): from here on a world with ``ends_after_settle`` steps it no more."""
+    pause running)."""
     return (state.next_waypoint >= n_waypoints + settle_periods) & (state.pause_left == 0)
+
+
+def finished(xp, end: str, state: PeriodState, n_waypoints: int, settle_periods: int, object_qvel, robot_touch):
+    """Whether an interaction's physics stops at this control instant (``WorldConfig.interaction_end``): never
+    for "fixed" (it runs n_periods); once settled for "settle"; once settled with its object at rest
+    (``object_qvel`` (…, 6): linear then angular) and no robot contact in the last period for "rest"."""
+    if end == "fixed":
+        return xp.zeros(xp.shape(state.next_waypoint), bool)
+    done = settled(state, n_waypoints, settle_periods)
+    if end == "rest":
+        still = (xp.max(xp.abs(object_qvel[..., :3]), axis=-1) < REST_SPEED) & (
+            xp.max(xp.abs(object_qvel[..., 3:]), axis=-1) < REST_SPIN)
+        done = done & still & ~robot_touch
+    return done
 
 
 def quat_conj(xp, q):

@@ -96,16 +96,20 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
             hand = hand.at[slot].set(jnp.where(record >= 0, d.site_xpos[tool], hand[slot]))
             return (d, state, hand, niter, grip, robot), None
 
+        dof = scene.model.jnt_dofadr[scene.model.joint("object").id]
+
         def period_or_hold(carry, i):
-            # A settled interaction (``ends_after_settle``) keeps its carry: the C engine steps it no more.
+            # A finished interaction (``interaction_end``) keeps its carry: the C engine steps it no more.
             new, _ = period(carry, i)
-            done = control.settled(carry[1], n_wp, config.settle_periods)
+            d, state, robot = carry[0], carry[1], carry[5]
+            done = control.finished(jnp, config.interaction_end, state, n_wp, config.settle_periods,
+                                    d.qvel[dof:dof + 6], robot)
             return jax.tree.map(lambda old, x: jnp.where(done, old, x), carry, new), None
 
         hand0 = jnp.zeros((n_wp, 3), dtype)
         grip0, robot0 = touches(d)
         carry = (d, state, hand0, jnp.full((), -1, jnp.int32), grip0, robot0)
-        step = period_or_hold if config.ends_after_settle else period
+        step = period if config.interaction_end == "fixed" else period_or_hold
         (d, state, hand, niter, _, _), _ = jax.lax.scan(step, carry, jnp.arange(config.n_periods))
         obj0 = jnp.asarray(scene.qpos0[scene.object_qpos], dtype)
         ok = control.stable(jnp, d.qpos, d.qvel, obj0, scene.object_qpos)

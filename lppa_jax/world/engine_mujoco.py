@@ -112,7 +112,13 @@ class CEngine:
         self._pause = np.asarray([p.pause_periods for p in params])
         self._max_delta = np.asarray([p.max_delta for p in params], dtype=np.float64)
         self._periods = np.asarray([c.n_periods for c in configs])
-        self._settle = np.asarray([c.settle_periods if c.ends_after_settle else 1 << 20 for c in configs])
+        ends = {c.interaction_end for c in configs}
+        if len(ends) > 1:
+            raise ValueError(f"worlds run in one CEngine must share interaction_end; got {sorted(ends)}")
+        self._end = configs[0].interaction_end
+        self._settle = np.asarray([c.settle_periods for c in configs])
+        dof = self.model.jnt_dofadr[self.model.joint("object").id]
+        self._object_dof = slice(dof, dof + 6)
         self._object0 = np.stack([sc.qpos0[sc.object_qpos] for sc in scenes])
         self._state0 = np.empty((len(configs), mujoco.mj_stateSize(self.model, STATE)))
         self._sensor0 = np.empty((len(configs), nsensor))
@@ -180,14 +186,16 @@ class CEngine:
         n_periods = int(periods.max()) if n else 0
         touch_trace = np.zeros((n, n_periods, cfg.substeps), bool) if trace else None
         rows = np.arange(n)
+        stepped = np.zeros(n, np.int32)       # control periods each row was stepped (``interaction_end``)
         # Touches seen during the previous period, at any of its physics steps (the initial state first).
         grip = np.any((sensors > 0) & grip_mask, axis=1)
         robot = np.any(sensors[:, self._robot_cols] > 0, axis=1)
         for i in range(n_periods):
             new, target, record = control.period_control(np, i, ps, arm, pre_shape, grip, robot, params)
-            # Rows of shorter worlds (a shorter reflex pause) and rows that have settled (``ends_after_settle``)
+            # Rows of shorter worlds (a shorter reflex pause) and rows that have finished (``interaction_end``)
             # are done: hold them.
-            live = (i < periods) & ~control.settled(ps, cfg.n_waypoints, settle)
+            qvel_obj = state[:, self._qvel][:, self._object_dof]
+            live = (i < periods) & ~control.finished(np, self._end, ps, cfg.n_waypoints, settle, qvel_obj, robot)
             if live.all():
                 ps, step = new, None
             else:
@@ -196,6 +204,7 @@ class CEngine:
                 record = np.where(live, record, -1)
                 step = np.flatnonzero(live)
             ctrl[:] = np.concatenate([target, ps.fingers], axis=1)[:, None, :]
+            stepped += live
             if step is None and n:
                 pool.rollout(models, datas, state, ctrl, control_spec=CONTROL.value, skip_checks=True,
                              nstep=cfg.substeps, state=out_state, sensordata=out_sensor)
@@ -221,4 +230,5 @@ class CEngine:
             "reflex": np.asarray(ps.reflex, dtype=bool),
             "contact_time": np.asarray(ps.contact_time, dtype=np.int32),
             "stable": np.asarray(control.stable(np, qpos, qvel, self._object0[world], self._object_qpos), dtype=bool),
+            "periods": stepped,
         }
