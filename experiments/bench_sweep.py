@@ -70,9 +70,9 @@ def parse_args(argv):
                    help="interactions per run per loop step for T1/T2/T4 (sweep --batch; default 1, exact)")
     p.add_argument("--backend", choices=("auto", "mjx", "mjx-fused", "mujoco"), default="auto",
                    help="robot world engine of T1/T2/T4 (sweep --backend; default auto)")
-    p.add_argument("--hand-warm-steps", type=int, default=0,
-                   help="T1/T4: warm-started hand retraining with N Adam steps after the first point (sweep "
-                        "--hand-warm-steps; default 0, cold)")
+    p.add_argument("--hand-warm-steps", type=int, default=None,
+                   help="T1/T4: hand retraining with N Adam steps after the first point (sweep --hand-warm-steps; "
+                        "default: the sweep's, warm 300; 0: cold)")
     p.add_argument("--out", default=None, help="output directory of the T1/T4 sweep, kept (default: a temporary "
                                                "one, removed afterwards)")
     args = p.parse_args(argv)
@@ -80,7 +80,7 @@ def parse_args(argv):
         p.error(f"--json {args.json}: directory {args.json.parent} does not exist")
     if args.batch < 1:
         p.error(f"--batch must be ≥ 1 (got {args.batch})")
-    if args.hand_warm_steps < 0:
+    if args.hand_warm_steps is not None and args.hand_warm_steps < 0:
         p.error(f"--hand-warm-steps must be ≥ 0 (got {args.hand_warm_steps})")
     if not 1 <= args.t3_batch <= 65536:
         p.error(f"--t3-batch must be in [1, 65536] (got {args.t3_batch})")
@@ -118,7 +118,7 @@ def thesis_sweep(args) -> dict:
         argv += ["--batch", str(args.batch)]
     if args.world != "toy" and args.backend != "auto":
         argv += ["--backend", args.backend]
-    if args.hand_warm_steps:
+    if args.hand_warm_steps is not None:
         argv += ["--hand-warm-steps", str(args.hand_warm_steps)]
     if args.scale != 1.0:
         argv += ["--bootstrap", str(boot), "--interactions", str(boot + _scaled(2500, args.scale, 10)),
@@ -145,7 +145,7 @@ def thesis_sweep(args) -> dict:
             shutil.rmtree(out, ignore_errors=True)
     return {"wall_s": wall, "runs": 10 * len(config["strategies"]), "interactions_per_run": config["interactions"],
             "loop_interactions_per_s": timing["interactions_per_s"], "devices": timing.get("devices", 1),
-            "hand_models": config["hand"] is not None, "hand_warm_steps": args.hand_warm_steps, "batch": args.batch, "out": args.out, "backend": args.backend,
+            "hand_models": config["hand"] is not None, "hand_warm_steps": (config["hand"] or {}).get("warm_steps") if (config["hand"] or {}).get("warm_start") else 0, "batch": args.batch, "out": args.out, "backend": args.backend,
             "phases": timing.get("phases", {}),
             "command": "python -m experiments.sweep " + " ".join(argv)}
 

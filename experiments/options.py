@@ -47,9 +47,10 @@ OPTIONS: dict[str, tuple] = {
                                    "CPU) or leaf (one per region slot)"),
     "hand_steps": (600, int, "Adam steps per hand-LSTM (re)training (§8.3; our choice)"),
     "hand_hidden": (64, int, "hand-LSTM hidden size (§8.3; our choice)"),
-    "hand_warm_steps": (0, int, "0: every hand-LSTM retraining starts from a fresh init (the default); N > 0: "
-                                "after the first point, continue from the previous point's models for N Adam "
-                                "steps (faster; docs/design/hand_model.md, 'Warm start')"),
+    "hand_warm_steps": (300, int, "after the first retraining point, continue from the previous point's hand "
+                                  "LSTMs for N Adam steps (at most --hand-steps; default 300, chosen by the rule "
+                                  "of docs/design/hand_model.md, 'Warm start'); 0: every retraining from a fresh "
+                                  "init (cold, the default before 2026-12-22)"),
     "grid": (None, str, "hyper-parameter grid as one more run axis, e.g. \"epsilon=0.05,0.1,0.2 tau=5,10\": the "
                         "Cartesian product of the listed values of learner parameters (those with a flag of their "
                         "own below); groups separated by ';' are concatenated (\"boot_weight=1; gamma_clock=1\": "

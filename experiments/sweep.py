@@ -291,7 +291,7 @@ def make_config(args, strategies):
         warm = args.hand_warm_steps > 0
         hand = dataclasses.replace(HandModelConfig(), retrain_interval=args.hand_interval, steps=args.hand_steps,
                                    hidden_size=args.hand_hidden, warm_start=warm,
-                                   warm_steps=args.hand_warm_steps if warm else None)
+                                   warm_steps=min(args.hand_warm_steps, args.hand_steps) if warm else None)
     peer = {"riac": {}, "alpgmm": {}}
     for name, (which, field) in PEER_FIELDS.items():
         if getattr(args, name, None) is not None:

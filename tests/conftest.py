@@ -39,7 +39,7 @@ import pytest  # noqa: E402
 
 SMALL = ["--world", "toy", "--seeds", "2", "--interactions", "200",
          "--bootstrap", "120", "--test", "60", "--chunk", "20", "--hand-interval", "40", "--hand-steps", "10",
-         "--hand-hidden", "8", "--checkpoint-every", "40"]
+         "--hand-hidden", "8", "--hand-warm-steps", "0", "--checkpoint-every", "40"]   # cold: hand_budget replays it
 
 
 def steps(out):
