@@ -250,8 +250,6 @@ def bootstrap_check(config, change: dict) -> dict:
     """Test 5 of the amended rule: the headline sweep's 10 seeds' bootstraps (500 actions each, clustered as a
     sweep clusters them) on ``config`` and on ``config`` with ``change``: every seed forms a grasp and a push
     cluster in both, with cluster sizes within 1 %."""
-    import numpy as np
-
     from lppa_jax import experiment
     from lppa_jax.driver.state import bootstrap_seed
     from lppa_jax.world import execute

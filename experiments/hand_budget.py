@@ -1,7 +1,7 @@
 """The hand models' warm start, judged and its step budget chosen by the rule written before (docs/design/
 hand_model.md, "Warm start, the rule replaced"), from one finished sweep's own data, with no physics rerun.
 
-    python -m experiments.hand_budget SWEEP_DIR [--budgets 50,100,150,300] [--verify 2] [--json FILE]
+    python -m experiments.hand_budget SWEEP_DIR [--budgets 50,100,150,300] [--verify first,last|all] [--json FILE]
 
 The hand LSTMs never feed the learner, so a finished sweep's newest checkpoint (t = the end) holds everything
 each of its retraining points saw: every run's hand trajectories and memory (rows are written once: a row's
@@ -9,8 +9,8 @@ validity and family never change after its interaction), the held-out set and it
 regions with their birth times (the leaves at t, through which a held-out point is routed to its family's
 model). The retraining at point t is replayed exactly by masking the rows ≥ t out and the leaves born after.
 
-1. **The replay's check**: the sweep's own hand configuration replayed at its first ``--verify`` points must
-   give its ``hand_error`` to the bit (else the replay is not the sweep, and the tool stops).
+1. **The replay's check**: the sweep's own hand configuration replayed at the ``--verify`` points (its first
+   and last, or all) must give its ``hand_error`` to the bit (else the replay is not the sweep, and the tool stops).
 2. **Each warm budget b**: the first point trains cold (as the sweep's), every later point continues from the
    previous point's models for b Adam steps, keyed as the sweep keys them.  What the sweep's warm run would
    compute, since nothing the learner does depends on it.
@@ -19,7 +19,8 @@ model). The retraining at point t is replayed exactly by masking the rows ≥ t 
    final error, for every strategy and family, lies within the cold run's final seed standard deviation of
    the final error at the largest budget.
 
-The sweep must have run with cold hand models (``--hand-warm-steps 0``, the default until the rule decides).
+The sweep must have run with cold hand models (``--hand-warm-steps 0``; the sweep's default is warm since
+2026-12-22, by this rule's result).
 """
 from __future__ import annotations
 

@@ -47,13 +47,3 @@ def chooses_randomly(strategy: jax.Array) -> jax.Array:
 def splits_by_variance(strategy: jax.Array) -> jax.Array:
     """True where the cut minimises effect variance instead of maximising prediction accuracy."""
     return jnp.asarray(strategy) == VARIANCE
-
-
-def uses_riac(strategy: jax.Array) -> jax.Array:
-    """True where R-IAC chooses the action and the cut."""
-    return jnp.asarray(strategy) == RIAC
-
-
-def uses_alpgmm(strategy: jax.Array) -> jax.Array:
-    """True where ALP-GMM chooses the action."""
-    return jnp.asarray(strategy) == ALPGMM
