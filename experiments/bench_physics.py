@@ -177,11 +177,11 @@ def judge(config, n: int, seed: int, names: list[str]) -> dict:
     import jax
     import numpy as np
 
-    from experiments.world import c_engine_outcome, grasp_end_spread
     from lppa_jax.labels import Category
     from lppa_jax.world import sample_actions
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import plan_batch
+    from lppa_jax.world.measure import c_engine_outcome, grasp_end_spread
 
     plans = plan_batch(np.asarray(sample_actions(jax.random.key(seed), n, config)), config)
 

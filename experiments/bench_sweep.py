@@ -175,10 +175,10 @@ def gpu_physics(args) -> dict:
     """T3: MJX (Warp when installed) against the C engine on every host core, the same plans."""
     import numpy as np
 
-    from experiments.bench_world import plans_for, time_c_engine, time_mjx
+    from lppa_jax.world import DEFAULT
     from lppa_jax.world.engine_mjx import warp_available
     from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world import DEFAULT
+    from lppa_jax.world.timing import plans_for, time_c_engine, time_mjx
 
     impl = "warp" if warp_available() else "jax"
     plans = plans_for(args.t3_batch)

@@ -53,69 +53,6 @@ def parse_args(argv):
     return p.parse_args(argv)
 
 
-def plans_for(n: int, config=None):
-    """The reach plans of n uniform actions (key n: every engine and run measures the same ones)."""
-    import jax
-
-    from lppa_jax.world import DEFAULT
-    from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.execute import plan_batch
-
-    config = config or DEFAULT
-    return plan_batch(sample_actions(jax.random.key(n), n, config), config)
-
-
-def time_c_engine(engine, plans, repeats: int = 3) -> tuple[dict, "np.ndarray"]:
-    """The median of ``repeats`` timed C-engine batches (after a warm-up) → (table row, categories)."""
-    import numpy as np
-
-    from lppa_jax.outcome import categorize
-    from lppa_jax.world.execute import finalize
-
-    cfg = engine.config
-    n, steps = plans.arm.shape[0], cfg.steps_per_interaction
-    arm, fingers = np.asarray(plans.arm), np.asarray(plans.fingers)
-    engine.run(arm[:min(n, engine.nthread)], fingers[:min(n, engine.nthread)])
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        raw = engine.run(arm, fingers)
-        walls.append(time.perf_counter() - t0)
-    wall = float(np.median(walls))
-    cats = np.asarray(categorize(finalize(np, raw, np.asarray(plans.reachable), cfg)))
-    lanes = f"{engine.lanes} lane{'s' if engine.lanes > 1 else ''}"
-    return {"engine": f"mujoco C ({engine.nthread} threads, {lanes})", "batch": n, "compile_s": 0.0,
-            "solver_niter_max": None, "wall_s": wall, "interactions_per_s": n / wall,
-            "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
-
-
-def time_mjx(impl: str, plans, config=None) -> tuple[dict, "np.ndarray"]:
-    """Compile (timed separately), one untimed and one timed MJX batch → (table row, categories)."""
-    import jax
-    import numpy as np
-
-    from lppa_jax.outcome import categorize
-    from lppa_jax.world import DEFAULT
-    from lppa_jax.world.engine_mjx import batched_simulate
-    from lppa_jax.world.execute import finalize
-
-    config = config or DEFAULT
-    n, steps = plans.arm.shape[0], config.steps_per_interaction
-    fn = batched_simulate(config, None if impl == "jax" else impl, n)
-    t0 = time.perf_counter()
-    compiled = fn.lower(plans.arm, plans.fingers).compile()
-    compile_s = time.perf_counter() - t0
-    jax.block_until_ready(compiled(plans.arm, plans.fingers))   # first run (allocations)
-    t0 = time.perf_counter()
-    raw = jax.block_until_ready(compiled(plans.arm, plans.fingers))
-    wall = time.perf_counter() - t0
-    cats = np.asarray(categorize(finalize(jax.numpy, raw, plans.reachable, config)))
-    return {"engine": f"mjx ({impl})", "batch": n, "compile_s": compile_s, "wall_s": wall,
-            "solver_niter_max": (lambda k: None if k < 0 else k)(int(np.max(raw["solver_niter"]))),
-            "interactions_per_s": n / wall,
-            "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
-
-
 def time_plans(widths, repeats: int = 20) -> list[dict]:
     """``plan_batch`` per width on JAX's default device and, where that is not the CPU, the host CPU:
     first call (compile included) and the median of ``repeats`` timed calls, arm targets fetched (a sweep
@@ -159,6 +96,7 @@ def main(argv=None) -> int:
     from lppa_jax.world.engine_mjx import warp_available
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import CALIBRATION_FILE, machine_key
+    from lppa_jax.world.timing import plans_for, time_c_engine, time_mjx
 
     gpu = jax.default_backend() != "cpu"
     impl = {"auto": "warp" if warp_available() else "jax"}.get(args.impl, args.impl)

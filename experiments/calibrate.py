@@ -122,12 +122,12 @@ def evaluate(configs, n: int, seed: int) -> list[dict]:
     import jax
     import numpy as np
 
-    from experiments.world import effect_statistics
     from lppa_jax.labels import Category
     from lppa_jax.outcome import categorize
     from lppa_jax.world.action import sample_actions
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import finalize, plan_batch
+    from lppa_jax.world.measure import effect_statistics
 
     actions = [np.asarray(sample_actions(jax.random.key(seed), n, c), np.float32) for c in configs]
     plans = [plan_batch(a, c) for a, c in zip(actions, configs)]

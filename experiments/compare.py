@@ -14,36 +14,14 @@ Reads the files only (every sweep writes verdicts.json; for a directory from bef
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 from experiments.cli import OneLineParser, check_out_file, write_out_file
 from experiments.options import OPTIONS
+from lppa_jax.results import load
 
 IGNORED_ARGS = ("out",)   # options that name where a sweep went, not what it computed
-
-
-def _read(run_dir: Path, name: str) -> dict:
-    path = run_dir / name
-    if not path.is_file():
-        hint = " (draw it with python -m experiments.plot DIR)" if name == "verdicts.json" else ""
-        raise FileNotFoundError(f"{path}: no such file{hint}")
-    try:
-        data = json.loads(path.read_text())
-    except ValueError as err:
-        raise ValueError(f"{path}: not valid JSON ({str(err).splitlines()[0]})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: not a sweep's {name} (a JSON object expected)")
-    return data
-
-
-def load(run_dir: str) -> dict:
-    d = Path(run_dir)
-    if not d.is_dir():
-        raise FileNotFoundError(f"{d}: no such sweep directory")
-    return {"verdicts": _read(d, "verdicts.json"), "summary": _read(d, "summary.json"),
-            "args": _read(d, "config.json").get("args", {})}
 
 
 def _mean_std(values) -> str:

@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from experiments.cli import OneLineParser, check_out_file, write_out_file
-from experiments.compare import load
+from lppa_jax.results import load
 
 CLAIM_NAMES = {
     "7.2": "Fig. 7.2: push ≈ 2 × grasp clusters",

@@ -94,36 +94,6 @@ def parse_args(argv):
     return args
 
 
-def effect_statistics(outcome, plans) -> dict:
-    import numpy as np
-
-    from lppa_jax.labels import CATEGORY_NAMES
-    from lppa_jax.outcome import categorize
-    from lppa_jax.world.execute import ik_statistics
-
-    cat = np.asarray(categorize(outcome))
-    counts = np.bincount(cat, minlength=len(CATEGORY_NAMES))
-    effect = np.asarray(outcome.effect)
-    valid = np.asarray(outcome.valid)
-    push = cat == 1
-    stats = {
-        "n": int(cat.size),
-        **{f"{name}_fraction": float(c / cat.size) for name, c in zip(CATEGORY_NAMES, counts)},
-        "grasp_to_push_ratio": float(counts[2] / max(counts[1], 1)),
-        "grasp_share_of_contacts": float(counts[2] / max(counts[1] + counts[2], 1)),
-        "contact_fraction": float(np.mean(np.asarray(outcome.contact))),
-        "toppled_fraction_of_push": float(np.mean(np.abs(effect[push, 2]) > 0.01)) if push.any() else 0.0,
-        "push_displacement_m": {
-            "median": float(np.median(np.linalg.norm(effect[push, :2], axis=1))) if push.any() else 0.0,
-            "p90": float(np.percentile(np.linalg.norm(effect[push, :2], axis=1), 90)) if push.any() else 0.0,
-        },
-        "grasp_lift_m_median": float(np.median(np.asarray(outcome.lifted)[cat == 2])) if counts[2] else 0.0,
-        "ik": ik_statistics(plans),
-        "nan_in_valid": bool(np.any(~np.isfinite(effect[valid]))),
-    }
-    return stats
-
-
 def plot_effects(outcome, path: Path, title: str = "") -> None:
     import matplotlib
 
@@ -250,6 +220,7 @@ def run_compare_engines(args) -> int:
     from lppa_jax.outcome import categorize
     from lppa_jax.world import WORLDS, execute_with_plans, sample_actions
     from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.measure import c_engine_outcome, grasp_end_spread
 
     config = WORLDS[args.world]
     actions = sample_actions(jax.random.key(args.seed), args.n, config)
@@ -298,36 +269,6 @@ def run_compare_engines(args) -> int:
     return 0
 
 
-def c_engine_outcome(engine, plans, config, eps: float = 0.0, seed: int = 0):
-    """(category, effect) of ``plans`` on the C engine ``engine``, with every arm target moved by N(0, eps²)
-    rad (noise from ``seed``; eps 0: as planned)."""
-    import jax
-    import numpy as np
-
-    from lppa_jax.outcome import categorize
-    from lppa_jax.world.execute import finalize
-
-    arm = np.asarray(plans.arm, np.float64)
-    if eps:
-        arm = arm + np.random.default_rng(seed).normal(0.0, eps, arm.shape)
-    out = finalize(np, engine.run(arm, np.asarray(plans.fingers)), np.asarray(plans.reachable), config)
-    return np.asarray(categorize(jax.tree.map(jax.numpy.asarray, out))), np.asarray(out.effect)
-
-
-def grasp_end_spread(category_a, effect_a, category_b, effect_b) -> dict:
-    """How two runs of the same actions agree: categories, and where the objects both grasped end (mm)."""
-    import numpy as np
-
-    from lppa_jax.labels import Category
-
-    both = (category_a == Category.GRASP) & (category_b == Category.GRASP)
-    d = np.linalg.norm(effect_a[both, :3] - effect_b[both, :3], axis=-1) * 1e3
-    q = (lambda f: float(f(d)) if d.size else None)
-    return {"category_agreement": float(np.mean(category_a == category_b)), "grasps_in_both": int(both.sum()),
-            "grasp_end_mm": {"median": q(np.median), "p90": q(lambda x: np.percentile(x, 90)), "max": q(np.max)},
-            "grasps_over_10mm": int(np.sum(d > 10.0))}
-
-
 def run_sensitivity(args) -> int:
     import jax
     import numpy as np
@@ -336,6 +277,7 @@ def run_sensitivity(args) -> int:
     from lppa_jax.world import WORLDS, sample_actions
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import plan_batch
+    from lppa_jax.world.measure import c_engine_outcome, grasp_end_spread
 
     config = WORLDS[args.world]
     plans = plan_batch(np.asarray(sample_actions(jax.random.key(args.seed), args.n, config)), config)
@@ -382,6 +324,7 @@ def main(argv=None) -> int:
     import jax
 
     from lppa_jax.world import WORLDS, choose_backend, execute_with_plans, sample_actions
+    from lppa_jax.world.measure import effect_statistics
 
     config = WORLDS[args.world]
     actions = sample_actions(jax.random.key(args.seed), args.n, config)

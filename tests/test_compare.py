@@ -5,6 +5,7 @@ import shutil
 from pathlib import Path
 
 from experiments import compare
+from lppa_jax.results import load
 
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "robot-seeds10"
 
@@ -21,7 +22,7 @@ def test_identical_directories_agree_and_a_changed_verdict_is_flagged(tmp_path, 
     config["args"]["batch"] = 10
     (other / "config.json").write_text(json.dumps(config))
 
-    same, n_same = compare.compare(compare.load(RESULTS), compare.load(RESULTS), ("a", "a"))
+    same, n_same = compare.compare(load(RESULTS), load(RESULTS), ("a", "a"))
     assert n_same == 0 and "options that differ: none" in same
     assert compare.main([str(RESULTS), str(other), "--out", str(tmp_path / "c.md")]) == 0
     text = capsys.readouterr().out
@@ -63,7 +64,7 @@ def test_bad_out_and_foreign_files_are_one_line_errors(tmp_path, capsys):
 
 
 def test_two_runs_of_one_configuration_are_judged_bit_identical_or_in_distribution(tmp_path):
-    same, _ = compare.compare(compare.load(RESULTS), compare.load(RESULTS), ("a", "a"))
+    same, _ = compare.compare(load(RESULTS), load(RESULTS), ("a", "a"))
     assert "**bit-identical**" in same
     other = tmp_path / "rerun"
     other.mkdir()
@@ -73,12 +74,12 @@ def test_two_runs_of_one_configuration_are_judged_bit_identical_or_in_distributi
     for st in summary["strategies"].values():          # another machine: finals moved well within the spread
         st["test_error"]["per_seed"] = [seed[:-1] + [seed[-1] + 1e-4] for seed in st["test_error"]["per_seed"]]
     (other / "summary.json").write_text(json.dumps(summary))
-    text, _ = compare.compare(compare.load(RESULTS), compare.load(other), ("a", "b"))
+    text, _ = compare.compare(load(RESULTS), load(other), ("a", "b"))
     assert "not bit-identical; the runs agree in distribution" in text
     for st in summary["strategies"].values():          # far outside the seed spread
         st["test_error"]["per_seed"] = [seed[:-1] + [seed[-1] + 5.0] for seed in st["test_error"]["per_seed"]]
     (other / "summary.json").write_text(json.dumps(summary))
-    text, _ = compare.compare(compare.load(RESULTS), compare.load(other), ("a", "b"))
+    text, _ = compare.compare(load(RESULTS), load(other), ("a", "b"))
     assert "do **not** agree in distribution" in text
 
 
@@ -93,7 +94,7 @@ def test_hand_error_table_and_plot_against_the_seed_spread(tmp_path, capsys):
     moved = [v - 2 * s if i % 2 else v for i, (v, s) in enumerate(zip(hand["grasp"], hand["grasp_std"]))]
     summary["strategies"]["lppa"]["hand_error"] = {**hand, "grasp": moved}
     (other / "summary.json").write_text(json.dumps(summary))
-    lines = compare.hand_errors(compare.load(RESULTS)["summary"], summary)
+    lines = compare.hand_errors(load(RESULTS)["summary"], summary)
     row = next(line for line in lines if line.startswith("| lppa | grasp |"))
     n = len(hand["t"])
     assert f"| {n - n // 2} / {n} |" in row                                 # every second point moved by 2 std

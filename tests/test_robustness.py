@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 
 from experiments import robustness
-from experiments.compare import load
+from lppa_jax.results import load
 
 RESULTS = Path(__file__).parents[1] / "docs/results"
 WORLDS = ("robot-seeds10", "robot-literal-seeds10", "robot-datasheet-seeds10")

@@ -1,0 +1,30 @@
+"""A finished sweep's directory read back for comparisons: its verdicts.json, summary.json and the
+options of config.json (``python -m experiments.compare``, ``experiments.robustness``). Reads files only."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+
+def _read(run_dir: Path, name: str) -> dict:
+    path = run_dir / name
+    if not path.is_file():
+        hint = " (draw it with python -m experiments.plot DIR)" if name == "verdicts.json" else ""
+        raise FileNotFoundError(f"{path}: no such file{hint}")
+    try:
+        data = json.loads(path.read_text())
+    except ValueError as err:
+        raise ValueError(f"{path}: not valid JSON ({str(err).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path}: not a sweep's {name} (a JSON object expected)")
+    return data
+
+
+def load(run_dir: str) -> dict:
+    """{"verdicts", "summary", "args"} of the sweep in ``run_dir``; a missing or malformed file raises
+    FileNotFoundError / ValueError naming it."""
+    d = Path(run_dir)
+    if not d.is_dir():
+        raise FileNotFoundError(f"{d}: no such sweep directory")
+    return {"verdicts": _read(d, "verdicts.json"), "summary": _read(d, "summary.json"),
+            "args": _read(d, "config.json").get("args", {})}
