@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 
 from experiments.cli import OneLineParser
-from lppa_jax.timing import PHASES, render as render_phases
+from lppa_jax.timing import Phases, active, render as render_phases
 
 TARGETS = {"T1": 300.0, "T2": 600.0, "T3": 10.0, "T4": 1800.0}
 GRID = "epsilon=0.05,0.1,0.2,0.3,0.5 tau=5,10 omega=15,25 split_threshold=160,200,240,280,320"
@@ -195,7 +195,7 @@ def stop_handler(start: float):
     exit 124, so that a benchmark stopped before its end still says which phase held it."""
     def handler(signum, frame):
         print(f"\nstopped by signal {signum} after {time.perf_counter() - start:.0f} s; phases so far:\n"
-              + PHASES.render(), flush=True)
+              + (active() or Phases()).render(), flush=True)
         sys.exit(124)
 
     return handler

@@ -118,17 +118,17 @@ def run(args, sweep_args, report=print) -> dict:
     import dataclasses
 
     import jax
-    import numpy as np
 
-    from experiments import sweep
+    from experiments.options import validate
     from lppa_jax import experiment, learner
+    from lppa_jax.driver import build
 
-    strategies = sweep.validate(sweep_args)
-    cfg = sweep.make_config(sweep_args, strategies[:1])
+    strategies = validate(sweep_args)
+    cfg = build.experiment_config(sweep_args, strategies[:1])
     params = dataclasses.replace(cfg.params, **{k: v for k, v in (("pos_tol", args.pos_tol),
                                                                      ("rot_tol", args.rot_tol)) if v is not None})
     cfg = dataclasses.replace(cfg, params=params)
-    world, device, engine = sweep.make_world(sweep_args)
+    world, device, engine = build.world(sweep_args)
     backend = engine["backend"]
     lcfg = cfg.resolved_learner()
     resolved = params.resolve(lcfg)

@@ -66,12 +66,13 @@ def load(sweep: Path):
     """(cfg, final state, runs.npz arrays) of a finished sweep with cold hand models."""
     import numpy as np
 
-    from experiments.sweep import make_config, resolve_args, validate
+    from experiments.options import resolve_args, validate
+    from lppa_jax.driver.build import experiment_config
     from lppa_jax.checkpoint import CheckpointStore
     from lppa_jax.driver.codec import load_checkpoint
 
     args, _ = resolve_args(["--resume", str(sweep)])
-    cfg = make_config(args, validate(args))
+    cfg = experiment_config(args, validate(args))
     if cfg.hand is None:
         raise SystemExit(f"error: {sweep} ran with hand models off (--hand-interval 0): nothing to replay")
     if cfg.hand.warm_start:

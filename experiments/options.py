@@ -6,14 +6,20 @@ so that flags and fields cannot drift apart.  Not a command: the sweep's parser,
 config.json (``compare``), without importing the sweep command."""
 from __future__ import annotations
 
+import argparse
 import dataclasses
+import json
+import os
+import re
 
 import numpy as np
 
+from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
+
+from lppa_jax.driver import build
+from lppa_jax.driver.build import PEER_FIELDS, experiment_config, machine_memory
 from lppa_jax.learner import LearnerParams
 from lppa_jax.names import PURE_WORLDS, THESIS_STRATEGIES
-from lppa_jax.peers.alpgmm import AlpGmmParams
-from lppa_jax.peers.riac import RiacParams
 from lppa_jax.world.config import WORLDS
 
 # name: (default, type, help).  The single table behind the parser, the config file and --resume.
@@ -112,21 +118,20 @@ PEER_HELP = {
 OUR_PEER_DEFAULTS = {"alpgmm_k_max"}      # peer defaults that are not the papers' (their help says the rule)
 
 
-def _peer_options() -> tuple[dict[str, tuple], dict[str, tuple[str, str]]]:
-    options, fields = {}, {}
-    for peer, cls in (("riac", RiacParams), ("alpgmm", AlpGmmParams)):
-        for f in dataclasses.fields(cls):
-            name = f"{peer}_{f.name}"
-            typ = str if isinstance(f.default, str) else \
-                int if isinstance(f.default, (int, np.integer)) and not isinstance(f.default, bool) else float
-            text = PEER_HELP.get(name, f"{peer} parameter {f.name} ({cls.__name__})")
-            source = "ours, by that rule" if name in OUR_PEER_DEFAULTS else "the paper's"
-            options[name] = (None, typ, f"{text} (default: {source}, {f.default})")
-            fields[name] = (peer, f.name)
-    return options, fields
+def _peer_options() -> dict[str, tuple]:
+    options = {}
+    for name, (peer, field) in PEER_FIELDS.items():
+        cls = build.PEER_PARAMS[peer]
+        default = {f.name: f.default for f in dataclasses.fields(cls)}[field]
+        typ = str if isinstance(default, str) else \
+            int if isinstance(default, (int, np.integer)) and not isinstance(default, bool) else float
+        text = PEER_HELP.get(name, f"{peer} parameter {field} ({cls.__name__})")
+        source = "ours, by that rule" if name in OUR_PEER_DEFAULTS else "the paper's"
+        options[name] = (None, typ, f"{text} (default: {source}, {default})")
+    return options
 
 
-PEER_OPTIONS, PEER_FIELDS = _peer_options()
+PEER_OPTIONS = _peer_options()
 OPTIONS.update(PEER_OPTIONS)
 ROBOT_WORLDS = tuple(WORLDS)
 CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mjx-fused", "mujoco"), "hand_models": ("family", "leaf"),
@@ -137,45 +142,184 @@ class UsageError(ValueError):
     """A bad input: printed as one line, exit status 2."""
 
 
-GRID_INTS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is int)
-GRID_FLOATS = tuple(name for name, spec in PARAM_OPTIONS.items() if spec[1] is float)
-
-
 def parse_grid(text: str | None) -> tuple:
-    """"name=v1,v2 name2=w1" → the Cartesian product as ((("name", v1), ("name2", w1)), ...); groups
-    separated by ';' are concatenated in order ("a=1; b=2,3" → three points); a point given twice is refused."""
-    if not text:
-        return ()
-    points = []
-    for group in text.split(";"):
-        if not group.strip():
-            raise UsageError(f"--grid: an empty group in {text!r} (groups are separated by ';')")
-        points.extend(_grid_product(group))
-    seen = set()
-    for point in points:
-        key = tuple(sorted(point))
-        if key in seen:
-            raise UsageError(f"--grid: the point {', '.join(f'{n}={v}' for n, v in point)} is given twice")
-        seen.add(key)
-    return tuple(points)
+    """``lppa_jax.driver.build.parse_grid`` with its refusal as a usage error in this command's words."""
+    try:
+        return build.parse_grid(text)
+    except ValueError as err:
+        raise UsageError("--" + str(err)) from None
 
 
-def _grid_product(text: str) -> list:
-    import itertools
+def flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
 
-    axes = []
-    for part in text.split():
-        name, sep, values = part.partition("=")
-        if not sep or not values:
-            raise UsageError(f"--grid: {part!r} is not name=value[,value…]")
-        if name not in GRID_INTS + GRID_FLOATS:
-            raise UsageError(f"--grid: unknown parameter {name!r}; choose from {', '.join(GRID_INTS + GRID_FLOATS)}")
-        if name in (a[0] for a in axes):
-            raise UsageError(f"--grid: {name} given twice")
+
+def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
+    """The parser; ``defaults=False`` leaves unset options out of the namespace (to see what was given)."""
+    p = _Parser(
+        prog="python -m experiments.sweep",
+        description="Run LPPA and its comparison strategies (thesis §8.2) for several seeds, vmapped together: "
+                    "bootstrap (§8.1), developmental loop (§6.2–6.4), generalisation error (Fig. 8.8), hand "
+                    "LSTMs (Fig. 9.1). Precedence: defaults < --config FILE < flags.",
+        epilog="Outputs: OUT/config.json, summary.json, runs.npz, checkpoints/. A killed sweep continues with "
+               "--resume OUT (same results as an uninterrupted run).",
+    )
+    p.add_argument("--config", metavar="FILE", default=argparse.SUPPRESS if not defaults else None,
+                   help="JSON object of option values (keys as below, with _ or -); flags given on the command "
+                        "line override them (default: none)")
+    p.add_argument("--resume", metavar="DIR", default=argparse.SUPPRESS if not defaults else None,
+                   help="continue the killed sweep in DIR from its newest usable checkpoint, with the configuration "
+                        "of DIR/config.json; other flags may be given only if they agree with it (default: none)")
+    for name, (default, typ, text) in OPTIONS.items():
+        kw = {"type": typ, "help": text if default is None else f"{text} (default: {default})"}
+        if name in CHOICES:
+            kw["choices"] = CHOICES[name]
+        kw["default"] = default if defaults else argparse.SUPPRESS
+        p.add_argument(flag(name), dest=name, **kw)
+    p.add_argument("--no-figures", action="store_true", default=False if defaults else argparse.SUPPRESS,
+                   help="do not draw OUT/figures/*.png and OUT/report.md at the end (redraw any time with "
+                        "python -m experiments.plot OUT)")
+    return p
+
+
+def _check_type(name: str, value, where: str):
+    default, typ, _ = OPTIONS[name]
+    if value is None and default is None:
+        return None
+    if name == "strategies" and isinstance(value, list) and all(isinstance(v, str) for v in value):
+        return ",".join(value)
+    if typ is int and (not isinstance(value, int) or isinstance(value, bool)):
+        raise UsageError(f"{where}: {name} must be an integer (got {json.dumps(value)})")
+    if typ is float:
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise UsageError(f"{where}: {name} must be a number (got {json.dumps(value)})")
+        value = float(value)
+    if typ is str and not isinstance(value, str):
+        raise UsageError(f"{where}: {name} must be a string (got {json.dumps(value)})")
+    if name in CHOICES and value not in CHOICES[name]:
+        raise UsageError(f"{where}: {name} must be one of {', '.join(CHOICES[name])} (got {value!r})")
+    return value
+
+
+def load_config_file(path: str) -> dict:
+    """Option values from a JSON object (unknown keys, wrong types and bad choices are errors)."""
+    if not os.path.isfile(path):
+        raise UsageError(f"--config {path}: no such file")
+    try:
+        with open(path) as f:
+            data = json.load(f)
+    except (OSError, ValueError) as err:
+        raise UsageError(f"--config {path}: not valid JSON ({str(err).splitlines()[0]})") from None
+    if not isinstance(data, dict):
+        raise UsageError(f"--config {path}: must hold a JSON object of option values")
+    out = {}
+    for key, value in data.items():
+        name = key.replace("-", "_")
+        if name not in OPTIONS:
+            raise UsageError(f"--config {path}: unknown key {key!r} (known: {', '.join(OPTIONS)})")
+        out[name] = _check_type(name, value, f"--config {path}")
+    return out
+
+
+# ExperimentConfig field (as its ValueErrors name it, ``field=value``) → this command's option.
+FIELD_OPTIONS = {
+    "n_seeds": "seeds", "n_interactions": "interactions", "n_bootstrap": "bootstrap", "n_test": "test",
+    "strategies": "strategies", "chunk": "chunk", "seed": "seed", "batch": "batch", "grid": "grid",
+    "hand_models": "hand_models", "checkpoint_every": "checkpoint_every",
+    "hand.retrain_interval": "hand_interval", "hand.steps": "hand_steps", "hand.hidden_size": "hand_hidden",
+    "hand.warm_steps": "hand_warm_steps", "HandModelConfig.warm_steps": "hand_warm_steps",
+    "HandModelConfig.retrain_interval": "hand_interval", "HandModelConfig.steps": "hand_steps",
+    "HandModelConfig.hidden_size": "hand_hidden",
+    **{name: name for name in PARAM_OPTIONS},
+    **{f"{peer} params: {field}": name for name, (peer, field) in PEER_FIELDS.items()},
+}
+_FIELD_RE = re.compile(r"(?<![\w.\-])(" + "|".join(sorted(map(re.escape, FIELD_OPTIONS), key=len, reverse=True))
+                       + r")(?![\w])(\s?=\s?)?")
+
+
+def flag_message(message: str) -> str:
+    """A validation message in this command's words: ``n_interactions=100`` → ``--interactions 100``; a bare
+    field name is rewritten where it cannot be an English word (it has ``_`` or ``.``); a message about a
+    grid point keeps the point's own names."""
+    if message.startswith("grid"):
+        return "--grid" + message[len("grid"):]
+
+    def one(match):
+        name, equals = match.group(1), match.group(2)
+        if not equals and "_" not in name and "." not in name:
+            return match.group(0)
+        return flag(FIELD_OPTIONS[name]) + (" " if equals else "")
+
+    return _FIELD_RE.sub(one, message)
+
+
+def validate(args) -> list[str]:
+    """Every value, before anything compiles: the command line's own rules, then ExperimentConfig.validate
+    (with this machine's memory) in flag words; returns the strategy list."""
+    if args.world in PURE_WORLDS and args.backend != "auto":
+        raise UsageError(f"--backend {args.backend} applies to the robot worlds only (--world {args.world} is pure JAX)")
+    if args.hand_interval < 0:
+        raise UsageError(f"--hand-interval {args.hand_interval} must be ≥ 0 (0: no hand models)")
+    if args.hand_warm_steps < 0:
+        raise UsageError(f"--hand-warm-steps {args.hand_warm_steps} must be ≥ 0 (0: cold retraining)")
+    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
+    for name, (peer, _) in PEER_FIELDS.items():
+        if getattr(args, name, None) is not None and peer not in strategies:
+            raise UsageError(f"{flag(name)} {getattr(args, name)} applies to --strategies {peer} only, which this "
+                             f"sweep does not run")
+    for name in sorted({name for point in parse_grid(args.grid) for name, _ in point}):
+        if getattr(args, name, None) is not None:
+            raise UsageError(f"{flag(name)} {getattr(args, name)} and --grid both set {name}; give it in one place")
+    try:
+        experiment_config(args, strategies).validate(memory_bytes=machine_memory())
+    except ValueError as err:
+        raise UsageError(flag_message(str(err))) from None
+    return strategies
+
+
+def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None]:
+    """(arguments, resume dir): defaults < config file < explicit flags; --resume reads DIR/config.json."""
+    given = vars(build_parser(defaults=False).parse_args(argv))
+    resume = given.pop("resume", None)
+    # --no-figures is a choice of this invocation, not of the sweep's configuration: never stored, never
+    # compared on --resume (a resumed sweep draws its figures unless told not to, like a fresh one).
+    no_figures = given.pop("no_figures", False)
+    config_file = given.pop("config", None)
+    values = {name: spec[0] for name, spec in OPTIONS.items()}
+    if resume is not None:
+        if config_file is not None:
+            raise UsageError("--config cannot be combined with --resume (the sweep keeps its own configuration)")
+        path = os.path.join(resume, "config.json")
+        if not os.path.isdir(resume):
+            raise UsageError(f"--resume {resume}: no such directory")
+        if not os.path.isfile(path):
+            raise UsageError(f"--resume {resume}: no config.json there (not a sweep output directory)")
         try:
-            vals = [int(v) if name in GRID_INTS else float(v) for v in values.split(",")]
-        except ValueError:
-            kind = "integers" if name in GRID_INTS else "numbers"
-            raise UsageError(f"--grid: values of {name} must be {kind} (got {values!r})") from None
-        axes.append((name, vals))
-    return [tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes])]
+            with open(path) as f:
+                whole = json.load(f)
+            stored = whole["args"]
+        except (OSError, ValueError, KeyError, TypeError):
+            raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry") from None
+        for key, value in stored.items():
+            if key == "no_figures":        # stored by versions before 2026-12-17, which then refused to resume
+                continue
+            if key not in OPTIONS:
+                raise UsageError(f"--resume {resume}: config.json has unknown option {key!r}")
+            values[key] = _check_type(key, value, f"--resume {path}")
+        for key, value in given.items():
+            want = os.path.abspath(resume) if key == "out" else values[key]
+            have = os.path.abspath(value) if key == "out" else value
+            if have != want:
+                shown = values[key]
+                if shown is None and key in PARAM_OPTIONS and isinstance(whole.get("params"), dict):
+                    shown = whole["params"].get(key)     # a learner parameter left at its default: the value used
+                raise UsageError(f"{flag(key)} {value} disagrees with {path} ({key} = {shown}); a resumed sweep "
+                                 f"keeps its configuration")
+        values["out"] = resume
+    else:
+        if config_file is not None:
+            values.update(load_config_file(config_file))
+        values.update(given)
+    return argparse.Namespace(**values, no_figures=no_figures), resume
+
+

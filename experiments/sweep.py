@@ -20,166 +20,20 @@ from lppa_jax.gl import prefer_egl
 
 prefer_egl()
 
-import argparse
 import dataclasses
 import json
 import os
-import re
 import sys
 import tempfile
 import time
 
 import numpy as np
 
-from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
-from lppa_jax.learner import LearnerParams
-from lppa_jax.peers.alpgmm import AlpGmmParams
-from lppa_jax.peers.riac import RiacParams
-
-from experiments.options import CHOICES, OPTIONS, PARAM_OPTIONS, PEER_FIELDS, PURE_WORLDS, UsageError, parse_grid
-
-
-
-def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
-
-
-def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
-    """The parser; ``defaults=False`` leaves unset options out of the namespace (to see what was given)."""
-    p = _Parser(
-        prog="python -m experiments.sweep",
-        description="Run LPPA and its comparison strategies (thesis §8.2) for several seeds, vmapped together: "
-                    "bootstrap (§8.1), developmental loop (§6.2–6.4), generalisation error (Fig. 8.8), hand "
-                    "LSTMs (Fig. 9.1). Precedence: defaults < --config FILE < flags.",
-        epilog="Outputs: OUT/config.json, summary.json, runs.npz, checkpoints/. A killed sweep continues with "
-               "--resume OUT (same results as an uninterrupted run).",
-    )
-    p.add_argument("--config", metavar="FILE", default=argparse.SUPPRESS if not defaults else None,
-                   help="JSON object of option values (keys as below, with _ or -); flags given on the command "
-                        "line override them (default: none)")
-    p.add_argument("--resume", metavar="DIR", default=argparse.SUPPRESS if not defaults else None,
-                   help="continue the killed sweep in DIR from its newest usable checkpoint, with the configuration "
-                        "of DIR/config.json; other flags may be given only if they agree with it (default: none)")
-    for name, (default, typ, text) in OPTIONS.items():
-        kw = {"type": typ, "help": text if default is None else f"{text} (default: {default})"}
-        if name in CHOICES:
-            kw["choices"] = CHOICES[name]
-        kw["default"] = default if defaults else argparse.SUPPRESS
-        p.add_argument(_flag(name), dest=name, **kw)
-    p.add_argument("--no-figures", action="store_true", default=False if defaults else argparse.SUPPRESS,
-                   help="do not draw OUT/figures/*.png and OUT/report.md at the end (redraw any time with "
-                        "python -m experiments.plot OUT)")
-    return p
-
-
-def _check_type(name: str, value, where: str):
-    default, typ, _ = OPTIONS[name]
-    if value is None and default is None:
-        return None
-    if name == "strategies" and isinstance(value, list) and all(isinstance(v, str) for v in value):
-        return ",".join(value)
-    if typ is int and (not isinstance(value, int) or isinstance(value, bool)):
-        raise UsageError(f"{where}: {name} must be an integer (got {json.dumps(value)})")
-    if typ is float:
-        if not isinstance(value, (int, float)) or isinstance(value, bool):
-            raise UsageError(f"{where}: {name} must be a number (got {json.dumps(value)})")
-        value = float(value)
-    if typ is str and not isinstance(value, str):
-        raise UsageError(f"{where}: {name} must be a string (got {json.dumps(value)})")
-    if name in CHOICES and value not in CHOICES[name]:
-        raise UsageError(f"{where}: {name} must be one of {', '.join(CHOICES[name])} (got {value!r})")
-    return value
-
-
-def load_config_file(path: str) -> dict:
-    """Option values from a JSON object (unknown keys, wrong types and bad choices are errors)."""
-    if not os.path.isfile(path):
-        raise UsageError(f"--config {path}: no such file")
-    try:
-        with open(path) as f:
-            data = json.load(f)
-    except (OSError, ValueError) as err:
-        raise UsageError(f"--config {path}: not valid JSON ({str(err).splitlines()[0]})") from None
-    if not isinstance(data, dict):
-        raise UsageError(f"--config {path}: must hold a JSON object of option values")
-    out = {}
-    for key, value in data.items():
-        name = key.replace("-", "_")
-        if name not in OPTIONS:
-            raise UsageError(f"--config {path}: unknown key {key!r} (known: {', '.join(OPTIONS)})")
-        out[name] = _check_type(name, value, f"--config {path}")
-    return out
-
-
-# ExperimentConfig field (as its ValueErrors name it, ``field=value``) → this command's option.
-FIELD_OPTIONS = {
-    "n_seeds": "seeds", "n_interactions": "interactions", "n_bootstrap": "bootstrap", "n_test": "test",
-    "strategies": "strategies", "chunk": "chunk", "seed": "seed", "batch": "batch", "grid": "grid",
-    "hand_models": "hand_models", "checkpoint_every": "checkpoint_every",
-    "hand.retrain_interval": "hand_interval", "hand.steps": "hand_steps", "hand.hidden_size": "hand_hidden",
-    "hand.warm_steps": "hand_warm_steps", "HandModelConfig.warm_steps": "hand_warm_steps",
-    "HandModelConfig.retrain_interval": "hand_interval", "HandModelConfig.steps": "hand_steps",
-    "HandModelConfig.hidden_size": "hand_hidden",
-    **{name: name for name in PARAM_OPTIONS},
-    **{f"{peer} params: {field}": name for name, (peer, field) in PEER_FIELDS.items()},
-}
-_FIELD_RE = re.compile(r"(?<![\w.\-])(" + "|".join(sorted(map(re.escape, FIELD_OPTIONS), key=len, reverse=True))
-                       + r")(?![\w])(\s?=\s?)?")
-
-
-def flag_message(message: str) -> str:
-    """A validation message in this command's words: ``n_interactions=100`` → ``--interactions 100``; a bare
-    field name is rewritten where it cannot be an English word (it has ``_`` or ``.``); a message about a
-    grid point keeps the point's own names."""
-    if message.startswith("grid"):
-        return "--grid" + message[len("grid"):]
-
-    def one(match):
-        name, equals = match.group(1), match.group(2)
-        if not equals and "_" not in name and "." not in name:
-            return match.group(0)
-        return _flag(FIELD_OPTIONS[name]) + (" " if equals else "")
-
-    return _FIELD_RE.sub(one, message)
-
-
-def machine_memory() -> int | None:
-    """Bytes of memory this process may use: the physical memory, or a smaller cgroup limit (None: unknown)."""
-    sizes = []
-    try:
-        sizes.append(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
-    except (ValueError, OSError, AttributeError):
-        pass
-    try:
-        with open("/sys/fs/cgroup/memory.max") as f:
-            sizes.append(int(f.read().strip()))
-    except (OSError, ValueError):   # no cgroup v2 limit ("max") or not Linux
-        pass
-    return min(sizes) if sizes else None
-
-
-def validate(args) -> list[str]:
-    """Every value, before anything compiles: the command line's own rules, then ExperimentConfig.validate
-    (with this machine's memory) in flag words; returns the strategy list."""
-    if args.world in PURE_WORLDS and args.backend != "auto":
-        raise UsageError(f"--backend {args.backend} applies to the robot worlds only (--world {args.world} is pure JAX)")
-    if args.hand_interval < 0:
-        raise UsageError(f"--hand-interval {args.hand_interval} must be ≥ 0 (0: no hand models)")
-    if args.hand_warm_steps < 0:
-        raise UsageError(f"--hand-warm-steps {args.hand_warm_steps} must be ≥ 0 (0: cold retraining)")
-    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
-    for name, (peer, _) in PEER_FIELDS.items():
-        if getattr(args, name, None) is not None and peer not in strategies:
-            raise UsageError(f"{_flag(name)} {getattr(args, name)} applies to --strategies {peer} only, which this "
-                             f"sweep does not run")
-    for name in sorted({name for point in parse_grid(args.grid) for name, _ in point}):
-        if getattr(args, name, None) is not None:
-            raise UsageError(f"{_flag(name)} {getattr(args, name)} and --grid both set {name}; give it in one place")
-    try:
-        make_config(args, strategies).validate(memory_bytes=machine_memory())
-    except ValueError as err:
-        raise UsageError(flag_message(str(err))) from None
-    return strategies
+# The sweep's grammar (its option table, parser, --config / --resume reading and validation in flag words)
+# is experiments.options, shared with the commands that take the sweep's flags; the experiment it builds
+# is lppa_jax.driver.build's.
+from experiments.options import UsageError, resolve_args, validate
+from lppa_jax.driver import build
 
 
 def check_out(out: str) -> None:
@@ -224,140 +78,6 @@ def check_resume(resume: str, cfg) -> None:
     if None not in digests and config_digest(cfg) not in digests:
         raise UsageError(f"--resume {resume}: its checkpoints were written by another configuration than "
                          f"{os.path.join(resume, 'config.json')} holds (edited or copied from another sweep?)")
-
-
-def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None]:
-    """(arguments, resume dir): defaults < config file < explicit flags; --resume reads DIR/config.json."""
-    given = vars(build_parser(defaults=False).parse_args(argv))
-    resume = given.pop("resume", None)
-    # --no-figures is a choice of this invocation, not of the sweep's configuration: never stored, never
-    # compared on --resume (a resumed sweep draws its figures unless told not to, like a fresh one).
-    no_figures = given.pop("no_figures", False)
-    config_file = given.pop("config", None)
-    values = {name: spec[0] for name, spec in OPTIONS.items()}
-    if resume is not None:
-        if config_file is not None:
-            raise UsageError("--config cannot be combined with --resume (the sweep keeps its own configuration)")
-        path = os.path.join(resume, "config.json")
-        if not os.path.isdir(resume):
-            raise UsageError(f"--resume {resume}: no such directory")
-        if not os.path.isfile(path):
-            raise UsageError(f"--resume {resume}: no config.json there (not a sweep output directory)")
-        try:
-            with open(path) as f:
-                whole = json.load(f)
-            stored = whole["args"]
-        except (OSError, ValueError, KeyError, TypeError):
-            raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry") from None
-        for key, value in stored.items():
-            if key == "no_figures":        # stored by versions before 2026-12-17, which then refused to resume
-                continue
-            if key not in OPTIONS:
-                raise UsageError(f"--resume {resume}: config.json has unknown option {key!r}")
-            values[key] = _check_type(key, value, f"--resume {path}")
-        for key, value in given.items():
-            want = os.path.abspath(resume) if key == "out" else values[key]
-            have = os.path.abspath(value) if key == "out" else value
-            if have != want:
-                shown = values[key]
-                if shown is None and key in PARAM_OPTIONS and isinstance(whole.get("params"), dict):
-                    shown = whole["params"].get(key)     # a learner parameter left at its default: the value used
-                raise UsageError(f"{_flag(key)} {value} disagrees with {path} ({key} = {shown}); a resumed sweep "
-                                 f"keeps its configuration")
-        values["out"] = resume
-    else:
-        if config_file is not None:
-            values.update(load_config_file(config_file))
-        values.update(given)
-    return argparse.Namespace(**values, no_figures=no_figures), resume
-
-
-def make_config(args, strategies):
-    import dataclasses
-
-    from lppa_jax import experiment
-    from lppa_jax.hand_model import HandModelConfig
-    from lppa_jax.learner import LearnerConfig
-    from lppa_jax.control_world import CONTROL_DEFAULT
-    from lppa_jax.toy_world import TOY_DEFAULT
-    from lppa_jax.world import WORLDS
-
-    given = {name: getattr(args, name, None) for name in PARAM_OPTIONS}
-    params = LearnerParams(**{name: value for name, value in given.items() if value is not None})
-    pure = {"toy": TOY_DEFAULT.world, "control": CONTROL_DEFAULT.world}
-    world = pure[args.world] if args.world in pure else WORLDS[args.world]   # the action distribution
-    hand = None
-    if args.hand_interval > 0:
-        warm = args.hand_warm_steps > 0
-        hand = dataclasses.replace(HandModelConfig(), retrain_interval=args.hand_interval, steps=args.hand_steps,
-                                   hidden_size=args.hand_hidden, warm_start=warm,
-                                   warm_steps=min(args.hand_warm_steps, args.hand_steps) if warm else None)
-    peer = {"riac": {}, "alpgmm": {}}
-    for name, (which, field) in PEER_FIELDS.items():
-        if getattr(args, name, None) is not None:
-            peer[which][field] = getattr(args, name)
-    return experiment.ExperimentConfig(
-        riac=RiacParams(**peer["riac"]), alpgmm=AlpGmmParams(**peer["alpgmm"]),
-        n_seeds=args.seeds, strategies=tuple(strategies), n_interactions=args.interactions,
-        n_bootstrap=args.bootstrap, n_test=args.test, chunk=args.chunk, seed=args.seed, params=params,
-        hand=hand, hand_models=args.hand_models, checkpoint_every=args.checkpoint_every, grid=parse_grid(args.grid),
-        batch=args.batch, learner=LearnerConfig(world=world),
-    )
-
-
-def make_world(args, cfg=None, engine: dict | None = None):
-    """(world for experiment.run_experiment, device description, engine record).
-
-    The engine record says every engine choice the world makes, for config.json: ``backend`` (the flag's
-    value, or the world's own for toy / control), ``engine`` (what runs: for ``auto`` on the robot, MJX from
-    batch width ``mjx_from_width`` on, None for never, the C engine below) and ``plans_on`` (the platform of
-    the IK plans).  ``engine``: a resumed sweep's record, whose choices are kept instead of asking the
-    machine again (its calibration file may have changed since).
-
-    ``--backend mjx-fused``: the robot world as a pure JAX world (``lppa_jax.world.fused``) built for the
-    loop's width, R·K interactions per call (``cfg``; 1 without one), so the pure driver scans over it."""
-    import jax
-
-    from lppa_jax import control_world, experiment, toy_world
-
-    device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind}"
-    platform = jax.default_backend()
-    if args.world == "toy":
-        return experiment.JaxWorld(toy_world.execute), device, {"backend": "toy (pure JAX)", "engine": "jax",
-                                                                "plans_on": None}
-    if args.world == "control":
-        return experiment.JaxWorld(control_world.execute), device, {"backend": "control (pure JAX)",
-                                                                    "engine": "jax", "plans_on": None}
-    try:
-        from lppa_jax.world import WORLDS, execute  # the robot world (written separately)
-    except ImportError as err:
-        raise RuntimeError(f"--world {args.world} is not available ({err}); use --world toy") from None
-    from lppa_jax.world import auto_mjx_from
-
-    backend, config = args.backend, WORLDS[args.world]
-    if backend == "mjx-fused":
-        from lppa_jax.world.fused import default_impl, robot_world
-
-        impl = default_impl()
-        world = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, impl)
-        return world, device, {"backend": f"mjx-fused ({impl or 'jax'})", "engine": f"mjx ({impl or 'jax'})",
-                               "plans_on": platform}
-    if backend == "auto":
-        mjx_from = engine["engine"]["mjx_from_width"] if engine and isinstance(engine.get("engine"), dict) \
-            else auto_mjx_from()
-        record = {"backend": "auto", "engine": {"mjx_from_width": mjx_from, "below": "mujoco"}, "plans_on": platform}
-    else:
-        mjx_from, record = None, {"backend": backend, "engine": backend, "plans_on": platform}
-    return (lambda actions: execute(actions, backend=backend, config=config, mjx_from=mjx_from)), device, record
-
-
-def mjx_on_cpu_note(backend: str, device: str) -> str | None:
-    """The line a robot sweep prints when it runs MJX on a CPU, where the C engine is the fast engine."""
-    if backend.startswith("mjx") and device.startswith("cpu"):
-        return ("note: MJX on a CPU runs ≈ 25× slower than the C engine (--backend mujoco, or auto). If you want "
-                "MJX here, XLA_FLAGS=--xla_backend_optimization_level=2 ran it ≈ 7× faster than XLA's default on a "
-                "2-core CPU (docs/PERFORMANCE.md, \"MJX on a CPU\")")
-    return None
 
 
 def _fmt(x, spec=".3f"):
@@ -501,7 +221,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
     try:
         args, resume = resolve_args(argv)
         strategies = validate(args)
-        cfg = make_config(args, strategies)
+        cfg = build.experiment_config(args, strategies)
         if resume is not None:
             check_resume(resume, cfg)
             out = resume
@@ -516,7 +236,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
         if resume is not None:
             with open(os.path.join(resume, "config.json")) as f:
                 stored = json.load(f).get("engine")
-        world, device, engine = make_world(args, cfg, stored)
+        world, device, engine = build.world(args, cfg, stored)
         backend = engine["backend"]
         os.makedirs(out, exist_ok=True)   # the first thing written, after every check
         where.update(out=out, checkpoint_every=cfg.checkpoint_every)
@@ -532,7 +252,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
     from lppa_jax import experiment
     from lppa_jax.checkpoint import NoCheckpointError
 
-    note = mjx_on_cpu_note(backend, device)
+    note = build.mjx_on_cpu_note(backend, device)
     if note:
         print(note, file=sys.stderr)
 

@@ -1,10 +1,15 @@
 """Wall time per phase of a sweep (host side): where the seconds of a run go, measured in the run itself.
 
-    with PHASES("loop/tell"):
-        states = jax.block_until_ready(tell_jit(...))
+    with timing.recording(Phases()) as phases:      # run_experiment does this, one Phases per run
+        ...
+        with timing.phase("loop/tell"):             # anywhere below it: the world, the driver
+            states = jax.block_until_ready(tell_jit(...))
+    phases.table()
 
-``PHASES`` accumulates, per phase name, the total time, the number of entries and the first entry's time
-(which holds the compile of a jitted phase).  Only host code is timed: a phase that launches device work
+A ``Phases`` accumulates, per phase name, the total time, the number of entries and the first entry's time
+(which holds the compile of a jitted phase).  ``phase(name)`` times into the innermost ``recording`` (and
+does nothing outside one), so a run's table holds that run's time only, two runs never share one, and
+nothing here is read by any computation: timing never changes a result.  Only host code is timed: a phase that launches device work
 must wait for it (``block_until_ready``) inside the ``with``, or its time shows up in the next phase that
 waits.  The driver's phases block where the next step would wait anyway, so timing costs nothing.
 """
@@ -57,4 +62,30 @@ def render(table: dict[str, dict[str, float]]) -> str:
     return "\n".join(rows)
 
 
-PHASES = Phases()
+_RECORDING: list[Phases] = []      # the recordings open now, innermost last
+
+
+@contextlib.contextmanager
+def recording(phases: Phases):
+    """Time every ``phase`` inside this block into ``phases``."""
+    _RECORDING.append(phases)
+    try:
+        yield phases
+    finally:
+        _RECORDING.remove(phases)
+
+
+def active() -> Phases | None:
+    """The innermost open recording (None: none), e.g. for a stop handler's "where did the time go"."""
+    return _RECORDING[-1] if _RECORDING else None
+
+
+@contextlib.contextmanager
+def phase(name: str):
+    """Time this block as ``name`` into the innermost recording; outside any recording, just run it."""
+    phases = active()
+    if phases is None:
+        yield
+        return
+    with phases(name):
+        yield

@@ -121,6 +121,8 @@ np.savez(os.path.join(out_dir, "engines.npz"), **timed("engine parity: C engine 
                                                        engine_parity))
 
 from experiments import sweep  # noqa: E402
+from experiments import options
+from lppa_jax.driver import build
 from lppa_jax import experiment  # noqa: E402
 
 
@@ -153,8 +155,8 @@ def fused_sweep_and_resume(name, k):
 def host_sweep(name, k):
     """The same sweep on the host driver with the host MJX path, in calls of R·K rows (rows are independent),
     into OUT_DIR/name.npz."""
-    args, _ = sweep.resolve_args([*tiny_sweep(k), "--backend", "mjx"])
-    cfg = sweep.make_config(args, sweep.validate(args))
+    args, _ = options.resolve_args([*tiny_sweep(k), "--backend", "mjx"])
+    cfg = build.experiment_config(args, options.validate(args))
     width = cfg.n_runs * cfg.batch
     result = timed(f"host driver, host MJX, --batch {k}", lambda: experiment.run_experiment(
         cfg, lambda a: host_rows(a, width), report=lambda line: None))

@@ -13,6 +13,8 @@ import pytest
 
 from cli import as_typed, in_process
 from experiments import sweep
+from experiments import options
+from lppa_jax.driver import build
 from lppa_jax.peers.alpgmm import AlpGmmParams
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -222,13 +224,13 @@ def test_validate_names_fields_and_the_cli_names_flags():
         ExperimentConfig(n_interactions=100).validate()
     with pytest.raises(ValueError, match=r"n_seeds=0 out of range"):
         ExperimentConfig(n_seeds=0).validate()
-    assert sweep.flag_message("n_interactions=100 must exceed n_bootstrap=500") == \
+    assert options.flag_message("n_interactions=100 must exceed n_bootstrap=500") == \
         "--interactions 100 must exceed --bootstrap 500"
-    assert sweep.flag_message("HandModelConfig.steps = 0: must be ≥ 1") == "--hand-steps 0: must be ≥ 1"
-    assert sweep.flag_message("split_threshold=1 must be ≥ 2 · min_child") == "--split-threshold 1 must be ≥ 2 · --min-child"
+    assert options.flag_message("HandModelConfig.steps = 0: must be ≥ 1") == "--hand-steps 0: must be ≥ 1"
+    assert options.flag_message("split_threshold=1 must be ≥ 2 · min_child") == "--split-threshold 1 must be ≥ 2 · --min-child"
     # bare short names are English words unless they carry a value
-    assert sweep.flag_message("per seed, batch=3 per chunk") == "per seed, --batch 3 per chunk"
-    assert sweep.flag_message("grid point epsilon 1.5: epsilon=1.5 bad") == "--grid point epsilon 1.5: epsilon=1.5 bad"
+    assert options.flag_message("per seed, batch=3 per chunk") == "per seed, --batch 3 per chunk"
+    assert options.flag_message("grid point epsilon 1.5: epsilon=1.5 bad") == "--grid point epsilon 1.5: epsilon=1.5 bad"
 
 
 @pytest.mark.parametrize("kw", [
@@ -259,22 +261,22 @@ def test_every_learner_parameter_has_a_flag_that_reaches_the_config():
     from lppa_jax.learner import LearnerParams
 
     fields = [f.name for f in dataclasses.fields(LearnerParams) if f.name != "strategy"]
-    assert list(sweep.PARAM_OPTIONS) == fields
-    from experiments.options import GRID_FLOATS, GRID_INTS
+    assert list(options.PARAM_OPTIONS) == fields
+    from lppa_jax.driver.build import GRID_FLOATS, GRID_INTS
     assert set(GRID_INTS) | set(GRID_FLOATS) == set(fields)
-    help_text = sweep.build_parser().format_help()
+    help_text = options.build_parser().format_help()
     values = {"epsilon": "0.2", "tau": "7", "omega": "20", "pos_tol": "0.05", "rot_tol": "0.4", "ridge": "2.0",
               "split_threshold": "200", "min_child": "60"}
     argv = ["--world", "toy"]
     for name in fields:
-        assert sweep._flag(name) in help_text
-        argv += [sweep._flag(name), values.get(name, "1")]
-    args, _ = sweep.resolve_args(argv)
-    cfg = sweep.make_config(args, sweep.validate(args))
+        assert options.flag(name) in help_text
+        argv += [options.flag(name), values.get(name, "1")]
+    args, _ = options.resolve_args(argv)
+    cfg = build.experiment_config(args, options.validate(args))
     for name in fields:
         assert float(getattr(cfg.params, name)) == pytest.approx(float(values.get(name, "1"))), name
-    args, _ = sweep.resolve_args(["--world", "toy"])
-    assert sweep.make_config(args, sweep.validate(args)).params == LearnerParams()   # no flag: the defaults
+    args, _ = options.resolve_args(["--world", "toy"])
+    assert build.experiment_config(args, options.validate(args)).params == LearnerParams()   # no flag: the defaults
 
 
 def test_every_peer_parameter_has_a_flag_that_reaches_the_config():
@@ -283,23 +285,23 @@ def test_every_peer_parameter_has_a_flag_that_reaches_the_config():
 
     expected = {f"riac_{f.name}": ("riac", f.name) for f in dataclasses.fields(RiacParams)}
     expected.update({f"alpgmm_{f.name}": ("alpgmm", f.name) for f in dataclasses.fields(AlpGmmParams)})
-    assert sweep.PEER_FIELDS == expected
-    help_text = sweep.build_parser().format_help()
+    assert options.PEER_FIELDS == expected
+    help_text = options.build_parser().format_help()
     values = {"riac_window": "150", "riac_p_random": "0.3", "riac_p_near_error": "0.05", "riac_near_spread": "0.2",
               "alpgmm_random_share": "0.1", "alpgmm_reg_covar": "1e-5", "alpgmm_fit_window": "200",
               "alpgmm_k_min": "3", "alpgmm_k_max": "6", "alpgmm_criterion": "bic", "alpgmm_em_iters": "50"}
     assert set(values) == set(expected)
     argv = ["--world", "toy", "--strategies", "lppa,riac,alpgmm"]
     for name in expected:
-        assert sweep._flag(name) in help_text
-        argv += [sweep._flag(name), values[name]]
-    args, _ = sweep.resolve_args(argv)
-    cfg = sweep.make_config(args, sweep.validate(args))
+        assert options.flag(name) in help_text
+        argv += [options.flag(name), values[name]]
+    args, _ = options.resolve_args(argv)
+    cfg = build.experiment_config(args, options.validate(args))
     for name, (peer, field) in expected.items():
         got = getattr(getattr(cfg, peer), field)
         assert (got == values[name]) if isinstance(got, str) else float(got) == pytest.approx(float(values[name]))
-    args, _ = sweep.resolve_args(["--world", "toy", "--strategies", "riac,alpgmm"])
-    cfg = sweep.make_config(args, sweep.validate(args))
+    args, _ = options.resolve_args(["--world", "toy", "--strategies", "riac,alpgmm"])
+    cfg = build.experiment_config(args, options.validate(args))
     assert cfg.riac == RiacParams() and cfg.alpgmm == AlpGmmParams()       # no flag: the papers' values
 
 

@@ -37,13 +37,13 @@ def test_a_stopped_bench_sweep_still_reports_its_phases(capsys):
     """`timeout` (SIGTERM) mid-sweep: the handler prints the per-phase table measured so far and exits 124."""
     import pytest
 
-    from lppa_jax.timing import PHASES
+    from lppa_jax.timing import Phases, phase, recording
 
-    PHASES.reset()
-    with PHASES("setup/test set"):
-        pass
-    with pytest.raises(SystemExit) as stop:
-        bench_sweep.stop_handler(0.0)(15, None)
+    with recording(Phases()):                 # a run in progress, as run_experiment records it
+        with phase("setup/test set"):
+            pass
+        with pytest.raises(SystemExit) as stop:
+            bench_sweep.stop_handler(0.0)(15, None)
     assert stop.value.code == 124
     text = capsys.readouterr().out
     assert "stopped by signal 15" in text and "| setup/test set | 0.0 | 1 |" in text

@@ -10,6 +10,8 @@ import pytest
 
 from conftest import steps as _steps
 from experiments import sweep
+from experiments import options
+from lppa_jax.driver import build
 
 def _load(out):
     with open(os.path.join(out, "summary.json")) as f:
@@ -98,7 +100,7 @@ def test_resume_refuses_checkpoints_of_another_configuration(sweeps, tmp_path, c
 def test_config_file_values_and_flag_precedence(tmp_path):
     path = tmp_path / "c.json"
     path.write_text(json.dumps({"seeds": 3, "strategies": ["lppa", "variance"], "hand-models": "leaf", "chunk": 50}))
-    args, resume = sweep.resolve_args(["--config", str(path), "--seeds", "2"])
+    args, resume = options.resolve_args(["--config", str(path), "--seeds", "2"])
     assert resume is None and args.seeds == 2 and args.strategies == "lppa,variance"
     assert args.hand_models == "leaf" and args.chunk == 50 and args.interactions == 3000
 
@@ -109,34 +111,34 @@ def test_no_figures_is_this_invocations_choice_and_never_blocks_a_resume(sweeps,
     _, out_b, _ = sweeps
     config = json.loads(open(os.path.join(out_b, "config.json")).read())
     assert "no_figures" not in config["args"]
-    args, resume = sweep.resolve_args(["--resume", out_b, "--no-figures"])
+    args, resume = options.resolve_args(["--resume", out_b, "--no-figures"])
     assert resume == out_b and args.no_figures is True
-    args, _ = sweep.resolve_args(["--resume", out_b])
+    args, _ = options.resolve_args(["--resume", out_b])
     assert args.no_figures is False
     old = tmp_path / "old"
     old.mkdir()
     config["args"]["no_figures"] = True
     (old / "config.json").write_text(json.dumps(config))
-    args, _ = sweep.resolve_args(["--resume", str(old)])
+    args, _ = options.resolve_args(["--resume", str(old)])
     assert args.no_figures is False and args.seeds == config["args"]["seeds"]
-    fresh, _ = sweep.resolve_args(["--world", "toy", "--no-figures"])
+    fresh, _ = options.resolve_args(["--world", "toy", "--no-figures"])
     assert fresh.no_figures is True
 
 
 def test_help_names_every_option_with_default():
-    text = sweep.build_parser().format_help()
-    for name, (default, _, _) in sweep.OPTIONS.items():
-        assert sweep._flag(name) in text
+    text = options.build_parser().format_help()
+    for name, (default, _, _) in options.OPTIONS.items():
+        assert options.flag(name) in text
     assert "§" in text and "(default: 250)" in text
 
 
 def test_grid_is_the_cartesian_product_of_the_listed_values():
-    grid = sweep.parse_grid("epsilon=0.05,0.2 tau=5,10,20")
+    grid = options.parse_grid("epsilon=0.05,0.2 tau=5,10,20")
     assert len(grid) == 6 and grid[0] == (("epsilon", 0.05), ("tau", 5)) and grid[-1] == (("epsilon", 0.2), ("tau", 20))
     assert all(isinstance(dict(p)["tau"], int) for p in grid)
-    assert sweep.parse_grid(None) == () and sweep.parse_grid("") == ()
-    args, _ = sweep.resolve_args(["--world", "toy", "--seeds", "3", "--grid", "split_threshold=200,280"])
-    cfg = sweep.make_config(args, ["lppa", "random"])
+    assert options.parse_grid(None) == () and options.parse_grid("") == ()
+    args, _ = options.resolve_args(["--world", "toy", "--seeds", "3", "--grid", "split_threshold=200,280"])
+    cfg = build.experiment_config(args, ["lppa", "random"])
     assert cfg.n_runs == 3 * 2 * 2 and len(cfg.points) == 2
 
 
@@ -178,14 +180,14 @@ def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps)
     _, out_b, _ = sweeps
     config = json.loads(open(os.path.join(out_b, "config.json")).read())
     assert config["engine"] == {"backend": "toy (pure JAX)", "engine": "jax", "plans_on": None}
-    args, _ = sweep.resolve_args(["--world", "robot", "--seeds", "1"])
-    _, _, engine = sweep.make_world(args)
+    args, _ = options.resolve_args(["--world", "robot", "--seeds", "1"])
+    _, _, engine = build.world(args)
     assert engine == {"backend": "auto", "engine": {"mjx_from_width": None, "below": "mujoco"}, "plans_on": "cpu"}
-    _, _, kept = sweep.make_world(args, None, {"backend": "auto", "engine": {"mjx_from_width": 64, "below": "mujoco"},
+    _, _, kept = build.world(args, None, {"backend": "auto", "engine": {"mjx_from_width": 64, "below": "mujoco"},
                                                "plans_on": "gpu"})
     assert kept["engine"]["mjx_from_width"] == 64
-    args, _ = sweep.resolve_args(["--world", "robot", "--seeds", "1", "--backend", "mujoco"])
-    assert sweep.make_world(args)[2] == {"backend": "mujoco", "engine": "mujoco", "plans_on": "cpu"}
+    args, _ = options.resolve_args(["--world", "robot", "--seeds", "1", "--backend", "mujoco"])
+    assert build.world(args)[2] == {"backend": "mujoco", "engine": "mujoco", "plans_on": "cpu"}
 
 
 def test_hand_budget_replays_the_sweeps_hand_models_bit_for_bit_and_applies_the_rule(sweeps, tmp_path, monkeypatch):

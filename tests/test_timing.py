@@ -39,3 +39,25 @@ def test_render_is_a_markdown_table():
     assert lines[0].startswith("| phase |") and lines[1].startswith("| --- |")
     assert lines[2] == "| loop/ask | 2.5 | 3 | 1.50 | 500.0 |"
     assert lines[3] == "| setup/state | 1.0 | 1 | 1.00 | — |"
+
+
+def test_phases_go_to_the_innermost_recording_and_nowhere_outside_one():
+    """No global timer: ``phase`` outside a recording only runs its block; inside, it times into the innermost
+    open recording, so a run's table (``run_experiment`` opens one per run) holds that run's phases only."""
+    from lppa_jax.timing import active, phase, recording
+
+    with phase("world/physics"):          # outside: nothing is recorded anywhere
+        pass
+    assert active() is None
+    outer, inner = Phases(), Phases()
+    with recording(outer):
+        with phase("setup/state"):
+            pass
+        with recording(inner):
+            assert active() is inner
+            with phase("loop/ask"):
+                pass
+        with phase("loop/tell"):
+            pass
+    assert active() is None
+    assert list(outer.table()) == ["setup/state", "loop/tell"] and list(inner.table()) == ["loop/ask"]

@@ -148,20 +148,21 @@ def test_in_chunks_calls_only_its_width():
 def test_the_fused_world_is_built_for_the_loops_width():
     """``--backend mjx-fused`` with K interactions per run per step: the robot world is built for R·K rows a
     call (the scan driver's world call), and its set-up calls go in chunks of that width (nothing compiled)."""
-    from experiments import sweep
+    from experiments import options
+    from lppa_jax.driver import build
 
-    args, _ = sweep.resolve_args(["--world", "robot", "--backend", "mjx-fused", "--seeds", "2", "--strategies",
+    args, _ = options.resolve_args(["--world", "robot", "--backend", "mjx-fused", "--seeds", "2", "--strategies",
                                   "lppa,random", "--batch", "3", "--interactions", "40", "--bootstrap", "10",
                                   "--chunk", "6", "--hand-interval", "0"])
-    cfg = sweep.make_config(args, sweep.validate(args))
-    world, _, engine = sweep.make_world(args, cfg)
+    cfg = build.experiment_config(args, options.validate(args))
+    world, _, engine = build.world(args, cfg)
     assert isinstance(world, JaxWorld) and engine == {"backend": "mjx-fused (jax)", "engine": "mjx (jax)",
                                                       "plans_on": "cpu"}
     assert cfg.n_runs == 4 and cfg.batch == 3 and world.setup_width == 12
 
 
 def test_mjx_on_a_cpu_gets_one_note_pointing_to_the_c_engine():
-    from experiments.sweep import mjx_on_cpu_note
+    from lppa_jax.driver.build import mjx_on_cpu_note
 
     for backend in ("mjx", "mjx-fused (jax)"):
         note = mjx_on_cpu_note(backend, "cpu:cpu")
@@ -173,12 +174,12 @@ def test_mjx_on_a_cpu_gets_one_note_pointing_to_the_c_engine():
 def test_backend_choice_and_help():
     """``auto`` keeps the host choice (the C engine on this CPU); mjx-fused is a sweep backend of the robot
     worlds only, explained by ``--help``."""
-    from experiments import sweep
+    from experiments import options
     from lppa_jax.world import choose_backend
 
     assert choose_backend(30) == "mujoco"
-    assert "mjx-fused" in sweep.CHOICES["backend"]
-    help_text = " ".join(sweep.build_parser().format_help().split())
+    assert "mjx-fused" in options.CHOICES["backend"]
+    help_text = " ".join(options.build_parser().format_help().split())
     assert "mjx-fused (MJX inside the jitted loop" in help_text and "auto never picks mjx-fused" in help_text
     code, _, err = as_typed("experiments.sweep", ["--world", "toy", "--backend", "mjx-fused"],
                             env=dict(os.environ, PYTHONPATH=os.getcwd()))

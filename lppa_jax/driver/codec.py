@@ -79,14 +79,14 @@ def state_template(cfg: ExperimentConfig) -> ExperimentState:
         matrix=np.zeros((6, 2), np.float32), offset=np.zeros(2, np.float32), labels=np.full(n, -1, np.int32),
         region_family=np.asarray([Family.GRASP, Family.PUSH], np.int32), lo=np.zeros((2, 2), np.float32),
         hi=np.ones((2, 2), np.float32), categories=np.zeros(n, np.int32), cluster_sizes={})
-    one = jax.eval_shape(lambda key: learner.init(key, lcfg, dummy, cfg.params, cfg.riac, cfg.alpgmm),
-                         jax.random.key(0))
+    abstract_key = jax.eval_shape(jax.random.key, 0)      # shapes only: nothing is compiled or run
+    one = jax.eval_shape(lambda key: learner.init(key, lcfg, dummy, cfg.params, cfg.riac, cfg.alpgmm), abstract_key)
     runs = lambda tree: jax.tree.map(lambda x: jax.ShapeDtypeStruct((R,) + x.shape, x.dtype), tree)
     sds = jax.ShapeDtypeStruct
     test = TestSet(actions=sds((T, 5), np.float32), effect=sds((T, 6), np.float32), valid=sds((T,), bool))
     hand = cfg.hand is not None
     return jax.eval_shape(lambda *args: to_saveable(make_state(cfg, *args)), runs(one),
-                          runs(jax.eval_shape(jax.random.key, 0)), test,
+                          runs(abstract_key), test,
                           sds((T, 60, 3), np.float32) if hand else None,
                           sds((R, n, 60, 3), np.dtype(cfg.hand_dtype)) if hand else None)
 

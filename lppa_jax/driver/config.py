@@ -155,49 +155,36 @@ class ExperimentConfig:
         return self
 
     def memory_estimate(self) -> dict[str, int]:
-        """Bytes of the fixed-shape state a run of this configuration holds (``state_template``'s arrays,
-        by arithmetic on the shapes, so that it is cheap for any size), plus the bootstrap's clustering
-        workspace (pairwise distances of one seed's effects).  Keys name the parts."""
-        lcfg = self.resolved_learner()
-        R, N, n_steps = self.n_runs, self.n_interactions, self.n_interactions - self.n_bootstrap
-        slots, C, G = lcfg.max_regions, lcfg.capacity, lcfg.gamma_len
-        n_eval = -(-n_steps // self.chunk) + 1                     # schedule(): t0, t0 + chunk, …, t_end
-        n_params = len(dataclasses.fields(LearnerParams))
+        """Bytes a run of this configuration holds: every array of its fixed-shape state, read from
+        ``codec.state_template`` (``jax.eval_shape`` of the one state constructor: exact, and cheap for any
+        size), grouped by what it is, plus the bootstrap's clustering workspace (pairwise distances of one
+        seed's effects, host side).  Keys name the parts."""
+        import jax
+
+        from lppa_jax.driver.codec import state_template
+
+        template = state_template(self)
+
+        def nbytes(tree) -> int:
+            return sum(int(np.prod(x.shape)) * np.dtype(x.dtype).itemsize for x in jax.tree.leaves(tree))
+
+        learners = template.learners
         parts = {
-            # Memory: actions 5, latent 2, effect 6 float32; valid, scored, correct bool; region, family int32
-            "interaction memory": R * N * (13 * 4 + 3 + 2 * 4),
-            # Regions: lo, hi (2,) float32, leaf, used bool, family, parent, born, n_owned, n_sampled int32;
-            # members (C,), gamma (G,) int32; n_nodes
-            "region buffers": R * (slots * (4 * 4 + 2 + 5 * 4 + 4 * (C + G)) + 4),
-            # split log (S = slots // 2: t, parent, dim, family int32, value float32, children (2,) int32, n),
-            # latent map, scaler, params, key data, 4 counters; the run keys; t
-            "split logs, keys, counters": R * ((slots // 2) * 7 * 4 + 4 + (12 + 2) * 4 + 12 * 4
-                                               + 4 * n_params + 8 + 4 * 4 + 8) + 4,
-            # StepRecord: region, family int32, lp (2,) float32, valid, lp_nonzero bool, lp_chosen float32
-            "records": R * n_steps * (4 + 4 + 8 + 2 + 4),
-            "test set and errors": self.n_test * (11 * 4 + 1) + R * n_eval * 4,
+            "interaction memory": nbytes(learners.memory),
+            "region buffers": nbytes(learners.regions),
+            "split logs, keys, counters": nbytes(learners.replace(memory=None, regions=None, peers={}))
+                                          + nbytes(template.run_keys) + nbytes(template.t),
+            "records": nbytes(template.records),
+            "test set and errors": nbytes((template.test, template.test_error)),
             # bootstrap.cluster_effects: (n, n, 6) float64 differences and their squares, (n, n) distances,
             # triangle indices and the affinity matrix (one seed at a time)
             "bootstrap clustering": 112 * self.n_bootstrap ** 2,
         }
-        if lcfg.peers:
-            # Memory.error float32; R-IAC: 4 params, (slots, H) int32 histories, cap; ALP-GMM: 2 params, history
-            # (params (H, 6), competence, ALP float32, time int32; n), mixture (K: weights, means (7,),
-            # covariances (7, 7) float32, active bool; fitted), start, fit_t, n_fits, cap
-            k = self.alpgmm.k_max
-            parts["peer strategies"] = R * N * 4 + R * (
-                ("riac" in lcfg.peers) * (4 * 4 + slots * lcfg.riac_history * 4 + 4)
-                + ("alpgmm" in lcfg.peers) * (2 * 4 + n_steps * 9 * 4 + 4 + k * (4 + 7 * 4 + 49 * 4 + 1) + 1 + 3 * 4 + 4))
+        if learners.peers:
+            parts["peer strategies"] = nbytes(learners.peers)
         if self.hand is not None:
-            H, slots_h = self.hand.hidden_size, self.n_hand_slots
-            n_hand = len(range(self.n_bootstrap, self.n_interactions + 1, self.hand.retrain_interval))
-            n_hand += (self.n_interactions - self.n_bootstrap) % self.hand.retrain_interval != 0
-            waypoints = hand_model.N_WAYPOINTS * 3
-            lstm = (hand_model.N_FEATURES * 4 * H + H * 4 * H + 4 * H     # cell: input and recurrent kernels, bias
-                    + H * H + H + H * hand_model.N_PREDICTED * 3 + hand_model.N_PREDICTED * 3   # MLP head
-                    + 3 + 1)                                               # normalisation centre, scale
-            parts["hand buffers"] = R * N * waypoints * np.dtype(self.hand_dtype).itemsize + self.n_test * waypoints * 4
-            parts["hand models"] = R * slots_h * lstm * 4 + R * n_hand * 2 * 4
+            parts["hand buffers"] = nbytes((template.hand, template.test_hand))
+            parts["hand models"] = nbytes((template.hand_params, template.hand_error))
         return parts
 
     def point_params(self, point: tuple[tuple[str, float], ...]) -> LearnerParams:

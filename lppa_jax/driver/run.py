@@ -16,6 +16,7 @@ uninterrupted run.
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Callable
 
@@ -31,7 +32,7 @@ from lppa_jax.driver.worlds import WorldCalls, world_key
 from lppa_jax.protocols import JaxWorld, as_world, typed_outcome
 from lppa_jax.outcome import Outcome
 from lppa_jax.sharding import replicate, run_mesh, shard_runs, to_host, tree_to_host
-from lppa_jax.timing import PHASES
+from lppa_jax.timing import Phases, phase, recording
 
 
 def _gathered(tree):
@@ -61,22 +62,22 @@ def _host_chunk(world, calls: WorldCalls, learners, hand, run_keys, t: int, t_ne
     """The host driver over [t, t_next): ``step`` with jitted halves, each phase timed (and waited for,
     where the next phase would wait anyway: timing.py).  Records (steps, R, …) numpy."""
     def ask(states, run_keys, t, k):
-        with PHASES("loop/ask"):
+        with phase("loop/ask"):
             return jax.block_until_ready(steps.ask_jit(states, run_keys, whole(np.asarray(t, np.int32)), k))
 
     def execute(call, actions):
-        with PHASES("loop/world"):
+        with phase("loop/world"):
             return jax.block_until_ready(_host_call(world, call, actions, mesh, n_runs))
 
     def tell(states, hand, t, actions, regions, outcome):
-        with PHASES("loop/tell"):
+        with phase("loop/tell"):
             return jax.block_until_ready(
                 steps.tell_jit(states, hand, whole(np.asarray(t, np.int32)), actions, regions, outcome))
 
     records = []
     for step_t in range(t, t_next, calls.batch):
         learners, hand, record = steps.step(learners, hand, run_keys, step_t, calls, execute, ask, tell)
-        with PHASES("loop/records"):
+        with phase("loop/records"):
             records.append(tree_to_host(record))
     return learners, hand, _per_step(jax.tree.map(lambda *xs: np.stack(xs), *records))
 
@@ -94,10 +95,15 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     keeping the last 2).  ``resume``: continue from the newest usable checkpoint there (the result is
     identical to an uninterrupted run: every step's world call index follows from its memory time).
     """
+    with recording(Phases()) as phases:      # this run's wall time per phase (lppa_jax.timing)
+        result = _run(cfg, world, progress, checkpoint_dir, resume, report, devices)
+    return dataclasses.replace(result, phases=phases.table())
+
+
+def _run(cfg, world, progress, checkpoint_dir, resume, report, devices) -> ExperimentResult:
     cfg.validate()
     world = as_world(world)
     start = time.perf_counter()
-    PHASES.reset()
     sch = schedule(cfg)
     calls = WorldCalls.of(cfg)
     store = None
@@ -134,18 +140,18 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
 
     def at_boundary(state: ExperimentState, t: int) -> ExperimentState:
         if t in eval_index:
-            with PHASES("boundary/test error"):
+            with phase("boundary/test error"):
                 err = state.test_error.copy()
                 err[:, eval_index[t]] = to_host(test_errors(state.learners, state.test))
                 state = state.replace(test_error=err)
         if t in hand_index:
-            with PHASES("boundary/hand models"):
+            with phase("boundary/hand models"):
                 params, err = retrain_hand(cfg, state, t, whole)
                 hand_error = state.hand_error.copy()
                 hand_error[:, hand_index[t]] = err
                 state = state.replace(hand_params=params, hand_error=hand_error)
         if store is not None and t in ckpt_t and cfg.checkpoint_every > 0:
-            with PHASES("boundary/checkpoint"):
+            with phase("boundary/checkpoint"):
                 save_checkpoint(store, cfg, state, boots)
         return state
 
@@ -157,7 +163,7 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
     for t_next in [b for b in sch.bounds if b > t]:
         learners, hand = state.learners, state.hand
         if chunk_fn is not None:
-            with PHASES("loop/scan chunk"):
+            with phase("loop/scan chunk"):
                 learners, hand, rec = chunk_fn(learners, state.run_keys, wkey, hand,
                                                whole(np.arange(t, t_next, cfg.batch, dtype=np.int32)))
                 rec = _per_step(tree_to_host(rec))                        # (steps, R, ...)
@@ -183,5 +189,5 @@ def run_experiment(cfg: ExperimentConfig, world, progress: Callable[[int], None]
         hand_t=np.asarray(sch.hand_t, np.int64), hand_error=state.hand_error,
         hand_params=None if state.hand_params is None else _gathered(state.hand_params),
         wall_s=end - start, loop_s=end - loop_start, resumed_from=resumed_from,
-        n_devices=1 if mesh is None else int(mesh.devices.size), phases=PHASES.table(),
+        n_devices=1 if mesh is None else int(mesh.devices.size),
     )

@@ -26,7 +26,7 @@ from lppa_jax.evaluation import TestSet, make_test_set
 from lppa_jax.learner import LearnerState
 from lppa_jax.outcome import Outcome
 from lppa_jax.strategies import strategy_id
-from lppa_jax.timing import PHASES
+from lppa_jax.timing import phase
 from lppa_jax.world.action import sample_actions
 
 
@@ -101,7 +101,7 @@ def setup(cfg: ExperimentConfig, world):
         return captured["outcome"]
 
     lcfg = cfg.resolved_learner()
-    with PHASES("setup/test set"):
+    with phase("setup/test set"):
         test = make_test_set(k_test, cfg.n_test, execute_test, lcfg.world)
     test_hand = np.asarray(captured["outcome"].hand, np.float32)
     boots, states, run_keys, boot_hand = [], [], [], []
@@ -110,13 +110,13 @@ def setup(cfg: ExperimentConfig, world):
         boot, outcome = bootstrap_seed(cfg, world, s)
         boots.append(boot)
         boot_hand.append(np.asarray(outcome.hand, np.float32))
-        with PHASES("setup/learner init"):
+        with phase("setup/learner init"):
             for point in cfg.points:
                 for name in cfg.strategies:
                     params = dataclasses.replace(cfg.point_params(point), strategy=strategy_id(name))
                     states.append(learner.init(k_learn, lcfg, boot, params, cfg.riac, cfg.alpgmm))
                     run_keys.append(k_ask)
-    with PHASES("setup/learner init"):
+    with phase("setup/learner init"):
         batched = jax.block_until_ready(jax.tree.map(lambda *xs: jnp.stack(xs), *states))
     return batched, test, boots, jnp.stack(run_keys), test_hand, boot_hand
 
@@ -127,11 +127,11 @@ def bootstrap_seed(cfg: ExperimentConfig, world, s: int) -> tuple[BootstrapResul
     k_world = master_keys(cfg.seed)[0]
     k_actions = jax.random.split(seed_keys(cfg.seed, cfg.n_seeds)[s], 3)[0]
     lcfg = cfg.resolved_learner()
-    with PHASES("setup/bootstrap world"):
+    with phase("setup/bootstrap world"):
         actions = sample_actions(k_actions, cfg.n_bootstrap, lcfg.world)
         outcome = jax.tree.map(np.asarray, call_world(as_world(world), k_world, WorldCalls.of(cfg).bootstrap(s),
                                                       actions))
-    with PHASES("setup/bootstrap clustering"):
+    with phase("setup/bootstrap clustering"):
         boot = bootstrap(np.asarray(actions), outcome, seed=cfg.seed * 1000 + s, world=lcfg.world)
     return boot, outcome
 
@@ -171,7 +171,7 @@ def make_state(cfg: ExperimentConfig, learners: LearnerState, run_keys: jax.Arra
 def initial_state(cfg: ExperimentConfig, world) -> tuple[ExperimentState, list[BootstrapResult]]:
     """Set-up on the host, then ``make_state``: the experiment state at t = n_bootstrap."""
     learners, test, boots, run_keys, test_hand, boot_hand = setup(cfg, world)
-    with PHASES("setup/state"):
+    with phase("setup/state"):
         runs_hand = None
         if cfg.hand is not None:   # each run's seed's bootstrap rows, cast on the host
             runs_hand = np.stack([boot_hand[s] for s in cfg.run_index()[0]]).astype(cfg.hand_dtype)

@@ -13,7 +13,7 @@ import numpy as np
 
 from lppa_jax.outcome import Outcome
 from lppa_jax.protocols import pad_rows, typed_outcome
-from lppa_jax.timing import PHASES
+from lppa_jax.timing import phase
 from lppa_jax.world import control, trajectory
 from lppa_jax.world.action import ACTION_DIM, in_action_space
 from lppa_jax.world.config import DEFAULT, WorldConfig
@@ -170,12 +170,12 @@ def execute(actions, backend: str = "auto", config: WorldConfig = DEFAULT, mjx_f
 def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEFAULT,
                        mjx_from: int | None | str = "machine"):
     """``execute`` that also returns the joint plans (IK residuals, reachability) it ran."""
-    with PHASES("world/check"):
+    with phase("world/check"):
         a = check_actions(actions, config)
         engine = choose_backend(a.shape[0], backend, mjx_from)
-    with PHASES("world/plan"):
+    with phase("world/plan"):
         plans = jax.block_until_ready(plan_batch(a, config))
-    with PHASES("world/physics"):
+    with phase("world/physics"):
         if engine == "mujoco":
             raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
             out = finalize(np, raw, np.asarray(plans.reachable), config)

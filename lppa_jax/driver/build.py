@@ -1,0 +1,189 @@
+"""An experiment from its options: the one library path from a sweep's named options to a configuration
+and a world, so that every command (``python -m experiments.sweep``, ``gamma_check``, ``hand_budget``, a
+downstream script) builds the same experiment from the same options.
+
+    cfg = build.experiment_config(options)            # ExperimentConfig (validate() it before running)
+    world, device, engine = build.world(options, cfg)   # the world, "platform:device kind", engine record
+    result = experiment.run_experiment(cfg, world)
+
+``options`` is anything with the sweep's option names as attributes (an ``argparse.Namespace``, or
+``build.options(**config_json["args"])``): ``world``, ``backend``, ``seeds``, ``strategies`` (comma-separated),
+``interactions``, ``bootstrap``, ``test``, ``chunk``, ``seed``, ``batch``, ``checkpoint_every``, ``grid`` (text,
+``parse_grid``), the hand-model options, one per ``LearnerParams`` field (None: the learner's default) and one
+per peer parameter (``riac_window``, ``alpgmm_fit_window``, …; None: the paper's).  The command line's own table
+of these options, with defaults and help, is ``experiments.options``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import itertools
+import os
+import types
+
+from lppa_jax.learner import LearnerParams
+from lppa_jax.peers.alpgmm import AlpGmmParams
+from lppa_jax.peers.riac import RiacParams
+
+PEER_PARAMS = {"riac": RiacParams, "alpgmm": AlpGmmParams}
+# option name → (peer, field): riac_window → ("riac", "window"), …
+PEER_FIELDS = {f"{peer}_{f.name}": (peer, f.name) for peer, cls in PEER_PARAMS.items() for f in dataclasses.fields(cls)}
+GRID_NAMES = tuple(f.name for f in dataclasses.fields(LearnerParams) if f.name != "strategy")
+GRID_INTS = tuple(f.name for f in dataclasses.fields(LearnerParams) if f.name in GRID_NAMES
+                  and isinstance(f.default, int) and not isinstance(f.default, bool))
+GRID_FLOATS = tuple(name for name in GRID_NAMES if name not in GRID_INTS)
+
+
+def options(**values) -> types.SimpleNamespace:
+    """Options as attributes (e.g. ``options(**json.load(f)["args"])``); a missing learner or peer parameter is
+    None (its default)."""
+    base = {name: None for name in GRID_NAMES + tuple(PEER_FIELDS)}
+    return types.SimpleNamespace(**{**base, **values})
+
+
+def strategies_of(opts) -> tuple[str, ...]:
+    text = opts.strategies
+    names = text.split(",") if isinstance(text, str) else list(text)
+    return tuple(s.strip() for s in names if s.strip())
+
+
+def parse_grid(text: str | None) -> tuple:
+    """"name=v1,v2 name2=w1" → the Cartesian product as ((("name", v1), ("name2", w1)), ...); groups
+    separated by ';' are concatenated in order ("a=1; b=2,3" → three points); a point given twice is refused.
+    A bad text raises ValueError starting "grid:"."""
+    if not text:
+        return ()
+    points = []
+    for group in text.split(";"):
+        if not group.strip():
+            raise ValueError(f"grid: an empty group in {text!r} (groups are separated by ';')")
+        points.extend(_grid_product(group))
+    seen = set()
+    for point in points:
+        key = tuple(sorted(point))
+        if key in seen:
+            raise ValueError(f"grid: the point {', '.join(f'{n}={v}' for n, v in point)} is given twice")
+        seen.add(key)
+    return tuple(points)
+
+
+def _grid_product(text: str) -> list:
+    axes = []
+    for part in text.split():
+        name, sep, values = part.partition("=")
+        if not sep or not values:
+            raise ValueError(f"grid: {part!r} is not name=value[,value…]")
+        if name not in GRID_NAMES:
+            raise ValueError(f"grid: unknown parameter {name!r}; choose from {', '.join(GRID_INTS + GRID_FLOATS)}")
+        if name in (a[0] for a in axes):
+            raise ValueError(f"grid: {name} given twice")
+        try:
+            vals = [int(v) if name in GRID_INTS else float(v) for v in values.split(",")]
+        except ValueError:
+            kind = "integers" if name in GRID_INTS else "numbers"
+            raise ValueError(f"grid: values of {name} must be {kind} (got {values!r})") from None
+        axes.append((name, vals))
+    return [tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes])]
+
+
+def experiment_config(opts, strategies: tuple[str, ...] | None = None):
+    """The ``ExperimentConfig`` the options describe (not yet validated; ``strategies``: instead of the
+    options' own list)."""
+    from lppa_jax import experiment
+    from lppa_jax.control_world import CONTROL_DEFAULT
+    from lppa_jax.hand_model import HandModelConfig
+    from lppa_jax.learner import LearnerConfig
+    from lppa_jax.toy_world import TOY_DEFAULT
+    from lppa_jax.world import WORLDS
+
+    given = {name: getattr(opts, name, None) for name in GRID_NAMES}
+    params = LearnerParams(**{name: value for name, value in given.items() if value is not None})
+    pure = {"toy": TOY_DEFAULT.world, "control": CONTROL_DEFAULT.world}
+    action_space = pure[opts.world] if opts.world in pure else WORLDS[opts.world]
+    hand = None
+    if opts.hand_interval > 0:
+        warm = opts.hand_warm_steps > 0
+        hand = dataclasses.replace(HandModelConfig(), retrain_interval=opts.hand_interval, steps=opts.hand_steps,
+                                   hidden_size=opts.hand_hidden, warm_start=warm,
+                                   warm_steps=min(opts.hand_warm_steps, opts.hand_steps) if warm else None)
+    peer = {name: {} for name in PEER_PARAMS}
+    for name, (which, field) in PEER_FIELDS.items():
+        if getattr(opts, name, None) is not None:
+            peer[which][field] = getattr(opts, name)
+    return experiment.ExperimentConfig(
+        riac=RiacParams(**peer["riac"]), alpgmm=AlpGmmParams(**peer["alpgmm"]),
+        n_seeds=opts.seeds, strategies=strategies_of(opts) if strategies is None else tuple(strategies),
+        n_interactions=opts.interactions, n_bootstrap=opts.bootstrap, n_test=opts.test, chunk=opts.chunk,
+        seed=opts.seed, params=params, hand=hand, hand_models=opts.hand_models,
+        checkpoint_every=opts.checkpoint_every, grid=parse_grid(opts.grid), batch=opts.batch,
+        learner=LearnerConfig(world=action_space),
+    )
+
+
+def world(opts, cfg=None, engine: dict | None = None):
+    """(world for ``experiment.run_experiment``, device description, engine record).
+
+    The engine record says every engine choice the world makes, for config.json: ``backend`` (the option's
+    value, or the world's own for toy / control), ``engine`` (what runs: for ``auto`` on the robot, MJX from
+    batch width ``mjx_from_width`` on, None for never, the C engine below) and ``plans_on`` (the platform of
+    the IK plans).  ``engine``: a resumed sweep's record, whose choices are kept instead of asking the
+    machine again (its calibration file may have changed since).
+
+    ``backend="mjx-fused"``: the robot world as a pure JAX world (``lppa_jax.world.fused``) built for the
+    loop's width, R·K interactions per call (``cfg``; 1 without one), so the pure driver scans over it."""
+    import jax
+
+    from lppa_jax import control_world, experiment, toy_world
+
+    device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind}"
+    platform = jax.default_backend()
+    if opts.world == "toy":
+        return experiment.JaxWorld(toy_world.execute), device, {"backend": "toy (pure JAX)", "engine": "jax",
+                                                                "plans_on": None}
+    if opts.world == "control":
+        return experiment.JaxWorld(control_world.execute), device, {"backend": "control (pure JAX)",
+                                                                    "engine": "jax", "plans_on": None}
+    try:
+        from lppa_jax.world import WORLDS, execute
+    except ImportError as err:
+        raise RuntimeError(f"--world {opts.world} is not available ({err}); use --world toy") from None
+    from lppa_jax.world import auto_mjx_from
+
+    backend, config = opts.backend, WORLDS[opts.world]
+    if backend == "mjx-fused":
+        from lppa_jax.world.fused import default_impl, robot_world
+
+        impl = default_impl()
+        fused = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, impl)
+        return fused, device, {"backend": f"mjx-fused ({impl or 'jax'})", "engine": f"mjx ({impl or 'jax'})",
+                               "plans_on": platform}
+    if backend == "auto":
+        mjx_from = engine["engine"]["mjx_from_width"] if engine and isinstance(engine.get("engine"), dict) \
+            else auto_mjx_from()
+        record = {"backend": "auto", "engine": {"mjx_from_width": mjx_from, "below": "mujoco"}, "plans_on": platform}
+    else:
+        mjx_from, record = None, {"backend": backend, "engine": backend, "plans_on": platform}
+    return (lambda actions: execute(actions, backend=backend, config=config, mjx_from=mjx_from)), device, record
+
+
+def mjx_on_cpu_note(backend: str, device: str) -> str | None:
+    """The line to print when MJX runs on a CPU, where the C engine is the fast engine."""
+    if backend.startswith("mjx") and device.startswith("cpu"):
+        return ("note: MJX on a CPU runs ≈ 25× slower than the C engine (--backend mujoco, or auto). If you want "
+                "MJX here, XLA_FLAGS=--xla_backend_optimization_level=2 ran it ≈ 7× faster than XLA's default on a "
+                "2-core CPU (docs/PERFORMANCE.md, \"MJX on a CPU\")")
+    return None
+
+
+def machine_memory() -> int | None:
+    """Bytes of memory this process may use: the physical memory, or a smaller cgroup limit (None: unknown)."""
+    sizes = []
+    try:
+        sizes.append(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        pass
+    try:
+        with open("/sys/fs/cgroup/memory.max") as f:
+            sizes.append(int(f.read().strip()))
+    except (OSError, ValueError):   # no cgroup v2 limit ("max") or not Linux
+        pass
+    return min(sizes) if sizes else None
