@@ -17,7 +17,7 @@ import numpy as np
 from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
 
 from lppa_jax.driver import build
-from lppa_jax.driver.build import PEER_FIELDS, experiment_config, machine_memory
+from lppa_jax.driver.build import PEER_FIELDS, check_memory, experiment_config, machine_memory
 from lppa_jax.learner import LearnerParams
 from lppa_jax.names import PURE_WORLDS, THESIS_STRATEGIES
 from lppa_jax.world.config import WORLDS
@@ -271,7 +271,7 @@ def validate(args) -> list[str]:
         if getattr(args, name, None) is not None:
             raise UsageError(f"{flag(name)} {getattr(args, name)} and --grid both set {name}; give it in one place")
     try:
-        experiment_config(args, strategies).validate(memory_bytes=machine_memory())
+        check_memory(experiment_config(args, strategies).validate(), machine_memory())
     except ValueError as err:
         raise UsageError(flag_message(str(err))) from None
     return strategies

@@ -241,7 +241,8 @@ def test_validate_names_fields_and_the_cli_names_flags():
     dict(strategies=("lppa", "riac", "alpgmm"), alpgmm=AlpGmmParams(fit_window=40, k_max=4)),   # the peers' state
 ])
 def test_memory_estimate_is_the_state_template_size(kw):
-    """The arithmetic that refuses oversized runs counts exactly the arrays the sweep's state holds."""
+    """The parts that refuse oversized runs count every array of the sweep's state exactly once (grouped from
+    the same template the checkpoint restores into), and the refusal sits at that sum."""
     from lppa_jax import experiment as ex
     from lppa_jax.hand_model import HandModelConfig
 
@@ -250,11 +251,11 @@ def test_memory_estimate_is_the_state_template_size(kw):
     cfg = ex.ExperimentConfig(**{**base, **kw}).validate()
     template = ex.state_template(cfg)
     nbytes = sum(int(np.prod(x.shape)) * np.dtype(x.dtype).itemsize for x in jax.tree.leaves(template))
-    parts = cfg.memory_estimate()
+    parts = build.memory_estimate(cfg)
     assert sum(v for k, v in parts.items() if k != "bootstrap clustering") == nbytes, parts
     with pytest.raises(ValueError, match="GiB of memory"):
-        cfg.validate(memory_bytes=sum(parts.values()) - 1)
-    cfg.validate(memory_bytes=sum(parts.values()))
+        build.check_memory(cfg, sum(parts.values()) - 1)
+    build.check_memory(cfg, sum(parts.values()))
 
 
 def test_every_learner_parameter_has_a_flag_that_reaches_the_config():

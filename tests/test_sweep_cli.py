@@ -174,13 +174,18 @@ def test_the_progress_bar_counts_each_runs_interactions_and_says_what_it_is_doin
 
 
 def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps):
-    """The world's engine choices live in config.json ("engine"): for a robot world under ``auto``, the
+    """The world's engine choices live in config.json ("engine", beside "device" and "world_config"): for a robot world under ``auto``, the
     batch width from which MJX runs (None: never, as on this CPU) and where the IK plans are computed; a
     resumed sweep runs what its record says, not what the machine would choose now."""
     _, out_b, _ = sweeps
     config = json.loads(open(os.path.join(out_b, "config.json")).read())
     assert config["engine"] == {"backend": "toy (pure JAX)", "engine": "jax", "plans_on": None}
+    assert config["device"] == "cpu:cpu"                       # and the device, and every world parameter
+    from lppa_jax.toy_world import TOY_DEFAULT
+    assert config["world_config"]["grasp_threshold"] == TOY_DEFAULT.grasp_threshold
+    assert config["world_config"]["world"]["interaction_end"] == TOY_DEFAULT.world.interaction_end
     args, _ = options.resolve_args(["--world", "robot", "--seeds", "1"])
+    assert build.world_config(args)["interaction_end"] == "fixed"
     _, _, engine = build.world(args)
     assert engine == {"backend": "auto", "engine": {"mjx_from_width": None, "below": "mujoco"}, "plans_on": "cpu"}
     _, _, kept = build.world(args, None, {"backend": "auto", "engine": {"mjx_from_width": 64, "below": "mujoco"},

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import json
 import os
 import types
 
@@ -165,6 +166,18 @@ def world(opts, cfg=None, engine: dict | None = None):
     return (lambda actions: execute(actions, backend=backend, config=config, mjx_from=mjx_from)), device, record
 
 
+def world_config(opts) -> dict:
+    """Every parameter of the options' world (its ``WorldConfig``, or the toy / control world's config), as
+    plain JSON values: what config.json records beside the engine, so that a run's physics is on file."""
+    from lppa_jax.control_world import CONTROL_DEFAULT
+    from lppa_jax.toy_world import TOY_DEFAULT
+    from lppa_jax.world import WORLDS
+
+    pure = {"toy": TOY_DEFAULT, "control": CONTROL_DEFAULT}
+    config = pure[opts.world] if opts.world in pure else WORLDS[opts.world]
+    return json.loads(json.dumps(dataclasses.asdict(config), default=str))
+
+
 def mjx_on_cpu_note(backend: str, device: str) -> str | None:
     """The line to print when MJX runs on a CPU, where the C engine is the fast engine."""
     if backend.startswith("mjx") and device.startswith("cpu"):
@@ -172,6 +185,60 @@ def mjx_on_cpu_note(backend: str, device: str) -> str | None:
                 "MJX here, XLA_FLAGS=--xla_backend_optimization_level=2 ran it ≈ 7× faster than XLA's default on a "
                 "2-core CPU (docs/PERFORMANCE.md, \"MJX on a CPU\")")
     return None
+
+
+def memory_estimate(cfg) -> dict[str, int]:
+    """Bytes a run of ``cfg`` holds: every array of its fixed-shape state, read from
+    ``codec.state_template`` (``jax.eval_shape`` of the one state constructor: exact, nothing compiled, cheap
+    for any size), grouped by what it is, plus the bootstrap's clustering workspace (pairwise distances of
+    one seed's effects, host side).  Keys name the parts."""
+    import jax
+    import numpy as np
+
+    from lppa_jax.driver.codec import state_template
+
+    template = state_template(cfg)
+
+    def nbytes(tree) -> int:
+        return sum(int(np.prod(x.shape)) * np.dtype(x.dtype).itemsize for x in jax.tree.leaves(tree))
+
+    learners = template.learners
+    parts = {
+        "interaction memory": nbytes(learners.memory),
+        "region buffers": nbytes(learners.regions),
+        "split logs, keys, counters": nbytes(learners.replace(memory=None, regions=None, peers={}))
+                                      + nbytes(template.run_keys) + nbytes(template.t),
+        "records": nbytes(template.records),
+        "test set and errors": nbytes((template.test, template.test_error)),
+        # bootstrap.cluster_effects: (n, n, 6) float64 differences and their squares, (n, n) distances,
+        # triangle indices and the affinity matrix (one seed at a time)
+        "bootstrap clustering": 112 * cfg.n_bootstrap ** 2,
+    }
+    if learners.peers:
+        parts["peer strategies"] = nbytes(learners.peers)
+    if cfg.hand is not None:
+        parts["hand buffers"] = nbytes((template.hand, template.test_hand))
+        parts["hand models"] = nbytes((template.hand_params, template.hand_error))
+    return parts
+
+
+def check_memory(cfg, memory_bytes: int | None) -> None:
+    """Refuse (ValueError, in ``field=value`` words) a valid configuration whose state and bootstrap
+    workspace (``memory_estimate``) would not fit ``memory_bytes`` (None: unknown, nothing refused)."""
+    if memory_bytes is None:
+        return
+    parts = memory_estimate(cfg)
+    need = sum(parts.values())
+    if need > memory_bytes:
+        def gib(n):
+            x = n / 2**30
+            return f"{x:.2g} GiB" if x < 10 else f"{x:,.0f} GiB"
+        top = ", ".join(f"{k} {gib(v)}" for k, v in sorted(parts.items(), key=lambda kv: -kv[1])[:3])
+        raise ValueError(
+            f"{cfg.n_runs} runs (n_seeds={cfg.n_seeds} × {len(cfg.points)} grid point(s) × "
+            f"{len(cfg.strategies)} strategies) of n_interactions={cfg.n_interactions} would need ≈ {gib(need)} "
+            f"of memory for their fixed-shape state ({top}, …), more than this machine's "
+            f"{gib(memory_bytes)}; use fewer seeds, strategies or interactions, or no hand models")
 
 
 def machine_memory() -> int | None:

@@ -51,16 +51,15 @@ class ExperimentConfig:
     riac: RiacParams = RiacParams()
     alpgmm: AlpGmmParams = AlpGmmParams()
 
-    def validate(self, memory_bytes: int | None = None) -> "ExperimentConfig":
+    def validate(self) -> "ExperimentConfig":
         """The one check of a configuration's values, host-side, before anything is compiled.
 
         Raises ValueError naming the first bad field as ``field=value`` (the sweep CLI rewrites these
         tokens to its flags: ``n_interactions=…`` → ``--interactions …``).  Sizes have upper bounds from
         what the fixed-shape state needs: memory times and indices are int32, so every count is ≤ 2³¹ − 1;
         ``n_seeds`` ≤ 1000 and ``seed`` keep the bootstrap clustering seeds (seed · 1000 + s) distinct and
-        within scikit-learn's 32-bit range.  ``memory_bytes``: also refuse a configuration whose
-        ``memory_estimate()`` (the fixed-shape state plus the bootstrap clustering) is larger — the CLI
-        passes this machine's physical memory.
+        within scikit-learn's 32-bit range.  Whether the state fits a machine's memory is
+        ``driver.build.check_memory`` (it needs the state's shapes, which are the codec's).
         """
         def is_int(v):
             return isinstance(v, (int, np.integer)) and not isinstance(v, bool)
@@ -119,19 +118,6 @@ class ExperimentConfig:
                 self.alpgmm.validate(self.n_interactions - self.n_bootstrap)
         except ValueError as err:
             raise ValueError(f"strategies={','.join(names)}: {err}") from None
-        if memory_bytes is not None:
-            parts = self.memory_estimate()
-            need = sum(parts.values())
-            if need > memory_bytes:
-                def gib(nbytes):
-                    x = nbytes / 2**30
-                    return f"{x:.2g} GiB" if x < 10 else f"{x:,.0f} GiB"
-                top = ", ".join(f"{k} {gib(v)}" for k, v in sorted(parts.items(), key=lambda kv: -kv[1])[:3])
-                raise ValueError(
-                    f"{self.n_runs} runs (n_seeds={self.n_seeds} × {len(self.points)} grid point(s) × "
-                    f"{len(names)} strategies) of n_interactions={self.n_interactions} would need ≈ {gib(need)} "
-                    f"of memory for their fixed-shape state ({top}, …), more than this machine's "
-                    f"{gib(memory_bytes)}; use fewer seeds, strategies or interactions, or no hand models")
         if self.batch > 1:
             bounds = schedule(self).bounds
             gaps = sorted({b - a for a, b in zip(bounds[:-1], bounds[1:])})
@@ -153,39 +139,6 @@ class ExperimentConfig:
             except ValueError as err:
                 raise ValueError(f"{where}: {err}") from None
         return self
-
-    def memory_estimate(self) -> dict[str, int]:
-        """Bytes a run of this configuration holds: every array of its fixed-shape state, read from
-        ``codec.state_template`` (``jax.eval_shape`` of the one state constructor: exact, and cheap for any
-        size), grouped by what it is, plus the bootstrap's clustering workspace (pairwise distances of one
-        seed's effects, host side).  Keys name the parts."""
-        import jax
-
-        from lppa_jax.driver.codec import state_template
-
-        template = state_template(self)
-
-        def nbytes(tree) -> int:
-            return sum(int(np.prod(x.shape)) * np.dtype(x.dtype).itemsize for x in jax.tree.leaves(tree))
-
-        learners = template.learners
-        parts = {
-            "interaction memory": nbytes(learners.memory),
-            "region buffers": nbytes(learners.regions),
-            "split logs, keys, counters": nbytes(learners.replace(memory=None, regions=None, peers={}))
-                                          + nbytes(template.run_keys) + nbytes(template.t),
-            "records": nbytes(template.records),
-            "test set and errors": nbytes((template.test, template.test_error)),
-            # bootstrap.cluster_effects: (n, n, 6) float64 differences and their squares, (n, n) distances,
-            # triangle indices and the affinity matrix (one seed at a time)
-            "bootstrap clustering": 112 * self.n_bootstrap ** 2,
-        }
-        if learners.peers:
-            parts["peer strategies"] = nbytes(learners.peers)
-        if self.hand is not None:
-            parts["hand buffers"] = nbytes((template.hand, template.test_hand))
-            parts["hand models"] = nbytes((template.hand_params, template.hand_error))
-        return parts
 
     def point_params(self, point: tuple[tuple[str, float], ...]) -> LearnerParams:
         return dataclasses.replace(self.params, **dict(point))
