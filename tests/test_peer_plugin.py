@@ -11,7 +11,7 @@ import numpy as np
 from flax import struct
 
 from learner_fixtures import CONFIG, PARAMS, boot
-from lppa_jax import learner, names, toy_world
+from lppa_jax import learner, learner_config, names, toy_world
 from lppa_jax.peers import registry
 from lppa_jax.peers.plugin import Peer
 from lppa_jax.regions import sample_in_box
@@ -43,7 +43,7 @@ BUSIEST = Peer(name="busiest", params=BusiestParams, ask=ask_busiest,
 def test_a_sixth_strategy_is_one_plug_in(monkeypatch):
     busiest = len(names.STRATEGY_NAMES)                                  # its id: the next one
     monkeypatch.setitem(names.STRATEGY_IDS, "busiest", busiest)          # what a line in names.py gives it
-    monkeypatch.setattr(learner, "PEER_STRATEGIES", names.PEER_STRATEGIES + ("busiest",))
+    monkeypatch.setattr(learner_config, "PEER_STRATEGIES", names.PEER_STRATEGIES + ("busiest",))   # its validation
     monkeypatch.setitem(registry.PEERS, "busiest", BUSIEST)              # its registry line
 
     config = dataclasses.replace(CONFIG, peers=("busiest",))

@@ -1,0 +1,145 @@
+"""The learner's configuration (thesis §6.2–§6.4): the static ``LearnerConfig`` (structural sizes; changing
+it recompiles) against the traced ``LearnerParams`` (numeric hyper-parameters, the strategy and the open
+readings, which may differ between the rows of one vmapped batch), each with its host-side ``validate``.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from lppa_jax import effects
+from lppa_jax import forward_model as fm
+from lppa_jax import progress, strategies
+from lppa_jax.names import PEER_STRATEGIES, THESIS_STRATEGIES
+from lppa_jax.splitting import N_CUTS
+from lppa_jax.world.config import DEFAULT, WorldConfig
+
+# The γ clock (LearnerParams.gamma_clock) and the in-box sampling (LearnerParams.sampling): see
+# docs/design/learner.md, "Open readings".
+VISIT_CLOCK, INTERACTION_CLOCK = 0, 1
+ACTION_UNIFORM, LATENT_UNIFORM = 0, 1
+TRACED_READINGS = {"gamma_clock": VISIT_CLOCK, "sampling": ACTION_UNIFORM}   # field: its default
+
+# Samples a child must own for its 7-parameter local linear fit to count (10 per parameter; see design).
+MIN_CHILD = 10 * fm.N_PARAMS
+# Split when more than this many interactions were sampled from a region (§6.4; see docs/design/learner.md).
+SPLIT_THRESHOLD = 4 * MIN_CHILD
+
+
+@dataclasses.dataclass(frozen=True)
+class LearnerConfig:
+    """Static structure (hashable; changing it recompiles)."""
+
+    memory_size: int = 3000      # rows of the interaction memory: bootstrap + loop interactions
+    max_regions: int = 64        # region slots (initial regions + 2 per split)
+    capacity: int = 1024         # members per region (≥ bootstrap + split threshold + 1: see design)
+    gamma_len: int = 64          # γ history per region (≥ τ + ω + 1)
+    sample_attempts: int = 512   # rejection-sampling candidates per proposal
+    n_cuts: int = N_CUTS         # cut values per latent dimension
+    world: WorldConfig = DEFAULT  # the action space
+    # Peer strategies whose state every run carries (PEER_STRATEGIES): () for a sweep of
+    # the thesis's three, which then traces none of the peers' work.  ExperimentConfig sets it from its
+    # strategies.
+    peers: tuple[str, ...] = ()
+    riac_history: int = 256      # R-IAC: scored interactions kept per node (≥ its window ζ)
+    # The costly open readings (LearnerParams fields in TRACED_READINGS) whose other value some run takes:
+    # only those trace their alternative, so a sweep of the default reading runs the default program.
+    # ExperimentConfig sets it from its params and grid.
+    readings: tuple[str, ...] = ()
+
+    @property
+    def max_splits(self) -> int:
+        return self.max_regions // 2
+
+    def validate(self) -> "LearnerConfig":
+        for name in ("memory_size", "max_regions", "capacity", "gamma_len", "sample_attempts", "n_cuts"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"learner config: {name}={getattr(self, name)} must be ≥ 1")
+        if self.max_regions < 2:
+            raise ValueError(f"learner config: max_regions={self.max_regions} must be ≥ 2")
+        if not isinstance(self.peers, tuple) or any(p not in PEER_STRATEGIES for p in self.peers):
+            raise ValueError(f"learner config: peers={self.peers!r} must be a tuple of "
+                             f"{', '.join(PEER_STRATEGIES)}")
+        if self.riac_history < 2:
+            raise ValueError(f"learner config: riac_history={self.riac_history} must be ≥ 2")
+        if not isinstance(self.readings, tuple) or any(r not in TRACED_READINGS for r in self.readings):
+            raise ValueError(f"learner config: readings={self.readings!r} must be a tuple of "
+                             f"{', '.join(TRACED_READINGS)}")
+        return self
+
+
+@struct.dataclass
+class LearnerParams:
+    """Traced hyper-parameters (thesis defaults); may differ between vmapped runs."""
+
+    epsilon: jax.Array = 0.10                      # §6.3 ε-greedy
+    tau: jax.Array = progress.TAU                  # §6.3
+    omega: jax.Array = progress.OMEGA              # §6.3
+    pos_tol: jax.Array | None = None               # m; None: the object radius (effects.object_units)
+    rot_tol: jax.Array | None = None               # rad, tilt; None: effects.object_units(world).tilt
+    ridge: jax.Array = fm.RIDGE
+    split_threshold: jax.Array = SPLIT_THRESHOLD   # split when interactions sampled from a region exceed this
+    min_child: jax.Array = MIN_CHILD               # degenerate-child guard
+    strategy: jax.Array = strategies.LPPA          # strategies.LPPA / RANDOM / VARIANCE / RIAC / ALPGMM
+    # The readings of what §6.2–§6.4 leave open (docs/design/learner.md, "Open readings"); the defaults are
+    # the pre-registered reading.  Each is traced, so a --grid over them is one vmapped sweep.
+    boot_weight: jax.Array = 1.0   # weight of the bootstrap interactions in a region's forward model and its
+                                   # split scoring: 1 fitted on them, 0 on the loop's own interactions only,
+                                   # between: a weak prior that the loop's interactions outweigh
+    gamma_clock: jax.Array = VISIT_CLOCK   # γ_i indexed by the region's own visits, or by every interaction
+                                           # (INTERACTION_CLOCK: an unvisited region repeats its last value)
+    lp_partial: jax.Array = 0      # LP of a history shorter than τ + ω + 1: 0 (0), or over what exists (1)
+    sampling: jax.Array = ACTION_UNIFORM   # an action in a box: uniform actions whose latent image falls in it,
+                                           # or LATENT_UNIFORM: the candidate nearest a uniform point of the box
+
+    def resolve(self, config: LearnerConfig) -> "LearnerParams":
+        """The tolerances left None set by the object-size rule of ``config.world`` (effects.object_units)."""
+        units = effects.object_units(config.world)
+        return dataclasses.replace(self, pos_tol=units.position if self.pos_tol is None else self.pos_tol,
+                                   rot_tol=units.tilt if self.rot_tol is None else self.rot_tol)
+
+    def as_arrays(self) -> "LearnerParams":
+        ints = {"tau", "omega", "split_threshold", "min_child", "strategy", "gamma_clock", "lp_partial", "sampling"}
+        return LearnerParams(**{f.name: jnp.asarray(getattr(self, f.name), jnp.int32 if f.name in ints else jnp.float32)
+                                for f in dataclasses.fields(self)})
+
+    def validate(self, config: LearnerConfig) -> "LearnerParams":
+        """ValueError naming the first out-of-range field (host-side, concrete values)."""
+        resolved = self.resolve(config)
+        v = {f.name: np.asarray(getattr(resolved, f.name)) for f in dataclasses.fields(self)}
+        allowed_names = list(THESIS_STRATEGIES) + list(config.peers)
+        allowed = [strategies.strategy_id(p) for p in allowed_names]
+        named = ", ".join(f"{i} ({p})" for i, p in zip(allowed, allowed_names))
+        peers_note = "" if len(config.peers) == len(PEER_STRATEGIES) else (
+            "; a peer strategy needs LearnerConfig.peers to name it")
+        checks = [
+            ("epsilon", np.all((v["epsilon"] >= 0) & (v["epsilon"] <= 1)), "in [0, 1]"),
+            ("tau", np.all(v["tau"] >= 1), "≥ 1"),
+            ("omega", np.all(v["omega"] >= 0), "≥ 0"),
+            ("tau", np.all(v["tau"] + v["omega"] + 1 <= config.gamma_len), f"with ω: τ + ω + 1 ≤ gamma_len={config.gamma_len}"),
+            ("pos_tol", np.all(np.isfinite(v["pos_tol"]) & (v["pos_tol"] > 0)), "finite and > 0 m"),
+            ("rot_tol", np.all(np.isfinite(v["rot_tol"]) & (v["rot_tol"] > 0)), "finite and > 0 rad"),
+            ("ridge", np.all(np.isfinite(v["ridge"]) & (v["ridge"] > 0)), "finite and > 0"),
+            ("min_child", np.all(v["min_child"] >= 1), "≥ 1"),
+            ("split_threshold", np.all(v["split_threshold"] >= 2 * v["min_child"]), "≥ 2 · min_child"),
+            ("split_threshold", np.all(v["split_threshold"] < config.capacity), f"< capacity={config.capacity}"),
+            ("strategy", np.all(np.isin(v["strategy"], allowed)), f"one of {named}{peers_note}"),
+            ("boot_weight", np.all((v["boot_weight"] >= 0) & (v["boot_weight"] <= 1)), "in [0, 1]"),
+            ("gamma_clock", np.all(np.isin(v["gamma_clock"], [VISIT_CLOCK, INTERACTION_CLOCK])),
+             "0 (per visit) or 1 (per interaction)"),
+            ("lp_partial", np.all(np.isin(v["lp_partial"], [0, 1])), "0 or 1"),
+            ("sampling", np.all(np.isin(v["sampling"], [ACTION_UNIFORM, LATENT_UNIFORM])),
+             "0 (action-uniform) or 1 (latent-uniform)"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"learner params: {name}={v[name].tolist()!r} out of range; must be {allowed}")
+        for name in TRACED_READINGS:
+            if name not in config.readings and np.any(v[name] != TRACED_READINGS[name]):
+                raise ValueError(f"learner params: {name}={v[name].tolist()!r} needs {name!r} in "
+                                 f"LearnerConfig.readings (the learner traces that reading only where asked)")
+        return self

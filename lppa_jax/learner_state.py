@@ -1,0 +1,138 @@
+"""The learner's state (thesis §6.1–§6.4): a run's interaction ``Memory``, the ``LearnerState`` pytree
+(memory, regions, split log, latent map, traced params, peers' states) and ``init``, its host-side
+constructor from a bootstrap result.
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from lppa_jax import forward_model as fm
+from lppa_jax.learner_config import LearnerConfig, LearnerParams
+from lppa_jax.learner_models import region_data, units
+from lppa_jax.peers.alpgmm import AlpGmmParams
+from lppa_jax.peers.common import competence_cap, prediction_error
+from lppa_jax.peers.registry import PEERS
+from lppa_jax.peers.riac import RiacParams
+from lppa_jax.regions import LatentMap, Regions, make_regions, to_latent
+from lppa_jax.splitting import SplitLog, empty_log
+
+
+@struct.dataclass
+class Memory:
+    """A run's interactions, row = time (bootstrap first)."""
+
+    actions: jax.Array   # (M, 5) float32
+    latent: jax.Array    # (M, 2) float32 latent image of the action
+    effect: jax.Array    # (M, 6) float32 the world's raw effect (Δpos m, rotation vector rad); 0 where invalid
+    valid: jax.Array     # (M,) bool (False also for rows not written yet)
+    scored: jax.Array    # (M,) bool: predicted before execution (loop interactions, not bootstrap)
+    correct: jax.Array   # (M,) bool: that prediction was within tolerance
+    region: jax.Array    # (M,) int32 region drawn for / initial cluster region; −1 none
+    family: jax.Array    # (M,) int32 family of that region; −1 none
+    # (M,) float32 the peers' competence: ‖scaled (prediction − effect)‖ of the scored prediction
+    # (peers.prediction_error), 0 where not scored; None unless LearnerConfig.peers is non-empty
+    error: jax.Array | None = None
+
+
+@struct.dataclass
+class LearnerState:
+    memory: Memory
+    regions: Regions
+    splits: SplitLog
+    latent_map: LatentMap
+    scaler: fm.FeatureScaler
+    params: LearnerParams
+    key: jax.Array           # () key for split candidates (folded with time)
+    t: jax.Array             # () int32 rows written (next row index)
+    n_invalid: jax.Array     # () int32 invalid interactions observed after bootstrap
+    n_fallback: jax.Array    # () int32 proposals whose action fell outside its region box
+    n_dropped: jax.Array     # () int32 observations beyond memory_size (not recorded)
+    # one state per peer strategy that config.peers names (``peers.registry.PEERS``), by name; empty for a sweep
+    # of the thesis's three
+    peers: dict = struct.field(default_factory=dict)
+    config: LearnerConfig = struct.field(pytree_node=False, default=LearnerConfig())
+
+    @property
+    def riac(self):
+        """R-IAC's state (params, node histories, cap), or None."""
+        return self.peers.get("riac")
+
+    @property
+    def alpgmm(self):
+        """ALP-GMM's state (params, history, mixture, cap), or None."""
+        return self.peers.get("alpgmm")
+
+    def with_peer(self, name: str, peer_state) -> "LearnerState":
+        """The state with peer ``name``'s state replaced."""
+        return self.replace(peers={**self.peers, name: peer_state})
+
+
+# ---------------------------------------------------------------------------------------------------
+# init (host)
+
+def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = LearnerParams(),
+         riac: RiacParams = RiacParams(), alpgmm: AlpGmmParams = AlpGmmParams(),
+         peer_params: dict | None = None) -> LearnerState:
+    """Learner state from a ``bootstrap.BootstrapResult`` (host-side; values validated here).  ``key``: the
+    run's own PRNG key (its splits' candidates, its peers' refits), first as everywhere; no default, so that
+    two runs never share a stream by accident.  ``riac`` / ``alpgmm``: the peers' parameters, used only where
+    ``config.peers`` names them; ``peer_params``: any peer's parameters by name (a plug-in's; default its
+    ``Peer.params()``)."""
+    config.validate()
+    params.validate(config)
+    n = len(boot.actions)
+    m = config.memory_size
+    if n > m:
+        raise ValueError(f"learner config: memory_size={m} smaller than the {n} bootstrap interactions")
+    peer_params = {"riac": riac, "alpgmm": alpgmm, **(peer_params or {})}
+    peer_params = {name: peer_params[name] if name in peer_params else PEERS[name].params() for name in config.peers}
+    for name in config.peers:
+        if PEERS[name].validate is not None:
+            PEERS[name].validate(peer_params[name], config, m - n)
+    if len(boot.region_family) > config.max_regions:
+        raise ValueError(f"learner config: max_regions={config.max_regions} < {len(boot.region_family)} initial regions")
+    latent_map = LatentMap(matrix=jnp.asarray(boot.matrix), offset=jnp.asarray(boot.offset))
+    pad = lambda x, fill, dtype: np.concatenate([np.asarray(x, dtype), np.full((m - n,) + np.shape(x)[1:], fill, dtype)])
+    actions = pad(boot.actions, 0.0, np.float32)
+    labels = np.asarray(boot.labels, np.int32)
+    fam = np.where(labels >= 0, np.asarray(boot.region_family)[np.maximum(labels, 0)], -1)
+    memory = Memory(
+        actions=jnp.asarray(actions),
+        latent=to_latent(latent_map, jnp.asarray(actions)),
+        effect=jnp.asarray(pad(boot.effects, 0.0, np.float32)),
+        valid=jnp.asarray(pad(boot.valid, False, bool)),
+        scored=jnp.zeros((m,), bool), correct=jnp.zeros((m,), bool),
+        region=jnp.asarray(pad(labels, -1, np.int32)), family=jnp.asarray(pad(fam, -1, np.int32)),
+        error=jnp.zeros((m,), jnp.float32) if config.peers else None,
+    )
+    k = len(boot.region_family)
+    regions = make_regions(boot.lo, boot.hi, boot.region_family, [np.flatnonzero(labels == r) for r in range(k)],
+                           config.max_regions, config.capacity, config.gamma_len, born=n)
+    zero = jnp.zeros((), jnp.int32)
+    state = LearnerState(
+        memory=memory, regions=regions, splits=empty_log(config.max_splits), latent_map=latent_map,
+        scaler=fm.FeatureScaler(mean=jnp.asarray(boot.feature_mean), std=jnp.asarray(boot.feature_std)),
+        params=params.resolve(config).as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
+        n_dropped=zero, peers={}, config=config,
+    )
+    if not config.peers:
+        return state
+    cap = competence_cap(*_bootstrap_errors(state, jnp.arange(k)))
+    return state.replace(peers={name: PEERS[name].init(peer_params[name], config, n, cap) for name in config.peers})
+
+
+@jax.jit
+def _bootstrap_errors(state: LearnerState, initial: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """((k, C) in-sample prediction errors, (k, C) mask) of the initial regions ``initial`` (k,): each
+    region's ridge model fitted on all the bootstrap interactions it owns (weight 1, whatever
+    ``boot_weight``), scored on those same interactions.  Their percentile is the peers' competence cap."""
+    def one(region):
+        rows, mask, target = region_data(state, region)
+        design = fm.design_matrix(state.memory.actions[rows], state.scaler)
+        model = fm.fit(design, target, mask.astype(jnp.float32), state.params.ridge)
+        return prediction_error(fm.predict(model, design), target, units(state)), mask
+    return jax.vmap(one)(initial)
+
