@@ -95,7 +95,8 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
     if len(boot.region_family) > config.max_regions:
         raise ValueError(f"learner config: max_regions={config.max_regions} < {len(boot.region_family)} initial regions")
     latent_map = LatentMap(matrix=jnp.asarray(boot.matrix), offset=jnp.asarray(boot.offset))
-    pad = lambda x, fill, dtype: np.concatenate([np.asarray(x, dtype), np.full((m - n,) + np.shape(x)[1:], fill, dtype)])
+    # jnp, not np: under jax.eval_shape (the checkpoint template, the memory estimate) nothing is allocated
+    pad = lambda x, fill, dtype: jnp.concatenate([jnp.asarray(x, dtype), jnp.full((m - n,) + np.shape(x)[1:], fill, dtype)])
     actions = pad(boot.actions, 0.0, np.float32)
     labels = np.asarray(boot.labels, np.int32)
     fam = np.where(labels >= 0, np.asarray(boot.region_family)[np.maximum(labels, 0)], -1)

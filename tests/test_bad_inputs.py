@@ -208,11 +208,14 @@ def test_every_rejected_input_is_one_line_before_anything_runs(case, expected, t
     (["--seeds", "1", "--interactions", "2000000000"], "GiB of memory"),
 ])
 def test_command_line_refusal_is_one_line_and_leaves_nothing(args, expected, tmp_path):
-    """As a user types it: a fresh process (JAX_LOG_COMPILES=1 would add a line for any compile)."""
+    """As a user types it: a fresh process, one line, nothing compiled (JAX_LOG_COMPILES=1 logs every compile;
+    it also logs the shape-only tracing of the memory estimate, ``jax.eval_shape``, which compiles nothing and
+    which a user, who does not set it, never sees)."""
     env = dict(os.environ, PYTHONPATH=str(ROOT), JAX_LOG_COMPILES="1")
     code, _, err = as_typed("experiments.sweep", ["--world", "toy", *args], cwd=tmp_path, env=env)
     assert code == 2, err
-    lines = err.strip().splitlines()
+    assert "Compiling" not in err and "XLA compilation" not in err, err
+    lines = [line for line in err.strip().splitlines() if not line.startswith("Finished tracing")]
     assert len(lines) == 1 and lines[0].startswith("error:") and expected in lines[0], err
     assert list(tmp_path.iterdir()) == []   # no runs/sweep-…/config.json
 

@@ -132,4 +132,6 @@ def test_the_graph_reader_sees_what_it_should():
     assert "experiments.options" in graph["experiments.sweep"]
     assert "lppa_jax.driver.build" in graph["experiments.sweep"]
     assert "lppa_jax.driver.config" in graph["lppa_jax.driver.codec"]
+    assert "lppa_jax.learner_models" in graph["lppa_jax.learner_state"]
+    assert "lppa_jax.learner_state" not in graph["lppa_jax.learner_models"]    # under TYPE_CHECKING only
     assert _cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]

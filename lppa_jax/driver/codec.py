@@ -17,7 +17,7 @@ import numpy as np
 from lppa_jax import learner
 from lppa_jax.bootstrap import BootstrapResult
 from lppa_jax.driver.config import ExperimentConfig
-from lppa_jax.driver.state import ExperimentState, make_state
+from lppa_jax.driver.state import ExperimentState, make_state, with_host_parts
 from lppa_jax.evaluation import TestSet
 from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.labels import Family
@@ -34,10 +34,8 @@ def to_saveable(state: ExperimentState) -> ExperimentState:
 def from_saveable(state: ExperimentState) -> ExperimentState:
     wrap = lambda x: jax.random.wrap_key_data(jnp.asarray(x))
     state = jax.tree.map(jnp.asarray, state)
-    rec = jax.tree.map(np.asarray, state.records)
-    return state.replace(learners=state.learners.replace(key=wrap(state.learners.key)), run_keys=wrap(state.run_keys),
-                         records=rec, test_error=np.asarray(state.test_error), t=np.asarray(state.t),
-                         hand_error=None if state.hand_error is None else np.asarray(state.hand_error))
+    return with_host_parts(state.replace(learners=state.learners.replace(key=wrap(state.learners.key)),
+                                         run_keys=wrap(state.run_keys)))
 
 
 PEER_FIELDS = {"riac", "alpgmm", "peers", "riac_history"}   # the peers' ExperimentConfig / LearnerConfig fields

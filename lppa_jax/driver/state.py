@@ -145,25 +145,26 @@ def make_state(cfg: ExperimentConfig, learners: LearnerState, run_keys: jax.Arra
 
     learners (R, …) and run_keys (R,) batched; test_hand (T_test, 60, 3) float32 and boot_hand
     (R, n_bootstrap, 60, 3) in ``cfg.hand_dtype`` (each run's seed's bootstrap trajectories), both None
-    with hand models off.  Traceable (``jax.eval_shape`` gives the checkpoint template): host-side arrays
-    (records, errors) are numpy, written between chunks.
+    with hand models off.  Traceable, and built of jax arrays only, so that ``jax.eval_shape`` gives the
+    checkpoint template (and the memory estimate) without allocating anything; the parts the host writes
+    between chunks (t, records, errors) become numpy in ``with_host_parts``.
     """
     R, N, n, n_steps = cfg.n_runs, cfg.n_interactions, cfg.n_bootstrap, cfg.n_interactions - cfg.n_bootstrap
     sch = schedule(cfg)
-    records = StepRecord(region=np.zeros((R, n_steps), np.int32), family=np.zeros((R, n_steps), np.int32),
-                         lp=np.zeros((R, n_steps, 2), np.float32), valid=np.zeros((R, n_steps), bool),
-                         lp_nonzero=np.zeros((R, n_steps), bool), lp_chosen=np.zeros((R, n_steps), np.float32))
+    records = StepRecord(region=jnp.zeros((R, n_steps), np.int32), family=jnp.zeros((R, n_steps), np.int32),
+                         lp=jnp.zeros((R, n_steps, 2), np.float32), valid=jnp.zeros((R, n_steps), bool),
+                         lp_nonzero=jnp.zeros((R, n_steps), bool), lp_chosen=jnp.zeros((R, n_steps), np.float32))
     hand = hand_params = hand_error = None
     if cfg.hand is not None:
         dtype = np.dtype(cfg.hand_dtype)
         hand = jnp.concatenate([jnp.asarray(boot_hand, dtype), jnp.full((R, N - n, 60, 3), np.nan, dtype)], axis=1)
         hand_params = hand_model.init_params(jax.random.fold_in(hand_key(cfg), 2**31 - 1), cfg.hand,
                                              (R, cfg.n_hand_slots))
-        hand_error = np.full((R, len(sch.hand_t), 2), np.nan, np.float32)
+        hand_error = jnp.full((R, len(sch.hand_t), 2), np.nan, np.float32)
         test_hand = jnp.asarray(test_hand, jnp.float32)
     return ExperimentState(
-        t=np.asarray(n, np.int32), learners=learners, run_keys=run_keys, records=records,
-        test_error=np.full((R, len(sch.eval_t)), np.nan, np.float32), test=test,
+        t=jnp.asarray(n, np.int32), learners=learners, run_keys=run_keys, records=records,
+        test_error=jnp.full((R, len(sch.eval_t)), np.nan, np.float32), test=test,
         test_hand=None if cfg.hand is None else test_hand, hand=hand, hand_params=hand_params,
         hand_error=hand_error)
 
@@ -175,5 +176,12 @@ def initial_state(cfg: ExperimentConfig, world) -> tuple[ExperimentState, list[B
         runs_hand = None
         if cfg.hand is not None:   # each run's seed's bootstrap rows, cast on the host
             runs_hand = np.stack([boot_hand[s] for s in cfg.run_index()[0]]).astype(cfg.hand_dtype)
-        state = jax.block_until_ready(make_state(cfg, learners, run_keys, test, test_hand, runs_hand))
+        state = with_host_parts(jax.block_until_ready(make_state(cfg, learners, run_keys, test, test_hand, runs_hand)))
     return state, boots
+
+
+def with_host_parts(state: ExperimentState) -> ExperimentState:
+    """The state with the parts the host writes between chunks as numpy: t, records, test and hand errors."""
+    return state.replace(records=jax.tree.map(np.asarray, state.records), test_error=np.asarray(state.test_error),
+                         t=np.asarray(state.t),
+                         hand_error=None if state.hand_error is None else np.asarray(state.hand_error))
