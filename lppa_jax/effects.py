@@ -27,12 +27,18 @@ import jax.numpy as jnp
 
 from lppa_jax.world.config import DEFAULT, WorldConfig
 
+__all__ = ["EffectUnits", "object_units", "UNITS", "rotate_z", "axis_tilt", "tilt_vector", "learner_effect", "scale",
+           "prediction_errors", "is_correct", "within_tolerance"]
+
 
 class EffectUnits(NamedTuple):
-    """Physical size of one scaled effect unit (static Python floats)."""
+    """Physical size of one scaled effect unit (static Python numbers), and the effect's layout: its
+    trailing ``n_rotation`` components are the rotation part (``tilt`` units, ``rot_tol``), the rest the
+    position part (``position`` units, ``pos_tol``).  A task's effect without a rotation part: 0."""
 
-    position: float  # m
-    tilt: float      # rad
+    position: float      # m
+    tilt: float          # rad
+    n_rotation: int = 3  # trailing components in the rotation part (the robot's tilt vector: 3)
 
 
 def object_units(world: WorldConfig = DEFAULT) -> EffectUnits:
@@ -88,25 +94,35 @@ def learner_effect(effect: jax.Array) -> jax.Array:
     return jnp.concatenate([effect[..., :3], tilt_vector(effect[..., 3:])], axis=-1)
 
 
+def _position_part(effect: jax.Array, n_rotation: int) -> int:
+    """How many leading components of ``effect`` (..., E) are its position part."""
+    return effect.shape[-1] - n_rotation
+
+
 def scale(effect: jax.Array, units: EffectUnits = UNITS) -> jax.Array:
-    """(..., 6) a learner effect (or a difference of two) in units: Δposition / position, tilt / tilt."""
-    return jnp.concatenate([effect[..., :3] / units.position, effect[..., 3:] / units.tilt], axis=-1)
+    """(..., E) a learner effect (or a difference of two) in units: Δposition / position, tilt / tilt."""
+    k = _position_part(effect, units.n_rotation)
+    return jnp.concatenate([effect[..., :k] / units.position, effect[..., k:] / units.tilt], axis=-1)
 
 
-def prediction_errors(predicted: jax.Array, effect: jax.Array) -> tuple[jax.Array, jax.Array]:
+def prediction_errors(predicted: jax.Array, effect: jax.Array,
+                      n_rotation: int = UNITS.n_rotation) -> tuple[jax.Array, jax.Array]:
     """(position error (m), tilt error (rad)), each (...,): Euclidean norms of the difference of two
-    learner effects (predicted and observed, both in ``learner_effect``'s representation)."""
+    learner effects (predicted and observed, both in ``learner_effect``'s representation), split by the
+    layout ``n_rotation`` (``EffectUnits``; 0: no rotation part, whose error is then 0)."""
     diff = predicted - effect
-    return jnp.linalg.norm(diff[..., :3], axis=-1), jnp.linalg.norm(diff[..., 3:], axis=-1)
+    k = _position_part(diff, n_rotation)
+    return jnp.linalg.norm(diff[..., :k], axis=-1), jnp.linalg.norm(diff[..., k:], axis=-1)
 
 
 def is_correct(
     predicted: jax.Array, effect: jax.Array,
     pos_tol: jax.Array | float = UNITS.position, tilt_tol: jax.Array | float = UNITS.tilt,
+    n_rotation: int = UNITS.n_rotation,
 ) -> jax.Array:
     """(...,) bool: position error < ``pos_tol`` (m) and tilt error < ``tilt_tol`` (rad)
     (docs/design/learner.md, "Prediction tolerance")."""
-    return within_tolerance(*prediction_errors(predicted, effect), pos_tol, tilt_tol)
+    return within_tolerance(*prediction_errors(predicted, effect, n_rotation), pos_tol, tilt_tol)
 
 
 def within_tolerance(pos_err: jax.Array, tilt_err: jax.Array, pos_tol: jax.Array | float = UNITS.position,

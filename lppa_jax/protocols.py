@@ -59,9 +59,10 @@ def as_world(world) -> JaxWorld | HostWorld:
 
 def typed_outcome(out) -> Outcome:
     """Any world's outcome (numpy or JAX fields, any dtypes) in the learner's dtypes, as JAX arrays."""
-    return Outcome(effect=jnp.asarray(out.effect, jnp.float32), hand=jnp.asarray(out.hand, jnp.float32),
-                   contact=jnp.asarray(out.contact, bool), contact_time=jnp.asarray(out.contact_time, jnp.int32),
-                   valid=jnp.asarray(out.valid, bool), lifted=jnp.asarray(out.lifted, jnp.float32))
+    cast = lambda x, dtype: None if x is None else jnp.asarray(x, dtype)     # a robot extra may be None
+    return Outcome(effect=jnp.asarray(out.effect, jnp.float32), hand=cast(out.hand, jnp.float32),
+                   contact=cast(out.contact, bool), contact_time=cast(out.contact_time, jnp.int32),
+                   valid=jnp.asarray(out.valid, bool), lifted=cast(out.lifted, jnp.float32))
 
 
 def pad_rows(x, total: int):
