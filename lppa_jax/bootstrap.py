@@ -2,20 +2,25 @@
 
 Runs once per run, on the host, with scikit-learn and numpy (off the hot path).  Its result is a plain
 ``BootstrapResult`` of numpy arrays that ``learner.init`` turns into the learner's pytree; the latent
-transform is a linear map ``latent = action_features(a) @ matrix + offset`` usable in JAX.
+transform is a linear map ``latent = task.action_features(a) @ matrix + offset`` usable in JAX.  What it
+knows of the world is the ``task.Task`` given as ``world`` (a ``WorldConfig``: the robot's reach); below,
+the reach's reading of each step.
 
 Steps:
-1. Interactions without contact (misses) and invalid ones are counted and left out (§6.1).
-2. Effects are taken in the learner's representation (Δposition, tilt: ``effects.learner_effect``), scaled
-   per component by the object-size units of ``effects.object_units`` (the prediction tolerances, so
-   1 unit = 1 tolerance) and spectrally clustered into 2 clusters (components standardised; the affinity
-   chosen by the Calinski–Harabasz index: ``cluster_effects``).
-3. The cluster whose mean raises the object (mean Δz above ``outcome.GRASP_LIFT_M``) is *grasp*.
+1. Interactions without contact (misses) and invalid ones are counted and left out (§6.1;
+   ``Task.categorize``: the interactions of category PUSH or GRASP are clustered).
+2. Effects are taken in the learner's representation (Δposition, tilt: ``Task.learner_effect``), scaled
+   per component by the object-size units of ``effects.object_units`` (``Task.units``: the prediction
+   tolerances, so 1 unit = 1 tolerance) and spectrally clustered into 2 clusters (components standardised;
+   the affinity chosen by the Calinski–Harabasz index: ``cluster_effects``).
+3. The cluster whose mean raises the object (mean Δz above ``outcome.GRASP_LIFT_M``) is *grasp*
+   (``Task.family_score`` and ``family_threshold``).
 4. Latent axis 1: Fisher's LDA discriminant of the two clusters on the standardised 6 action features
    (θ as cos/sin).  Latent axis 2 (2-class LDA has only one): the action direction along which the
    (scaled) effects change fastest *within* the clusters — the leading left singular vector of the
    within-cluster least-squares map from standardised features to scaled effects — made orthogonal to
-   axis 1.  Both axes are centred and scaled to unit variance over the contact interactions.
+   axis 1.  Both axes are centred and scaled to unit variance over the contact interactions.  (A latent
+   space of ``latent_dims`` L > 2: axes 3 … L are the next such directions, orthogonal to those before.)
 5. The initial regions are the latent bounding boxes of the two clusters (Fig. 8.1).
 
 Degenerate data is reported in ``note`` (and ``degenerate=True``), never hidden:
@@ -34,24 +39,27 @@ import numpy as np
 
 from lppa_jax import effects as fx
 from lppa_jax.labels import Category, Family
-from lppa_jax.outcome import GRASP_LIFT_M, categorize
+from lppa_jax.task import REACH, Task, as_task
+from lppa_jax.world.action import action_features_np
 from lppa_jax.world.config import DEFAULT, WorldConfig
+
+__all__ = ["BootstrapResult", "AFFINITIES", "bootstrap", "cluster_effects", "features_np", "scale_effects"]
 
 
 @dataclasses.dataclass
 class BootstrapResult:
-    actions: np.ndarray          # (N, 5) float32 bootstrap actions (memory rows 0..N−1)
-    effects: np.ndarray          # (N, 6) float32 the world's raw effects (outcome.py), 0 where invalid
+    actions: np.ndarray          # (N, A) float32 bootstrap actions (memory rows 0..N−1); the reach: A = 5
+    effects: np.ndarray          # (N, E) float32 the world's raw effects (outcome.py), 0 where invalid
     valid: np.ndarray            # (N,) bool
-    feature_mean: np.ndarray     # (6,) float32 standardisation of action features (valid interactions)
-    feature_std: np.ndarray      # (6,) float32
-    matrix: np.ndarray           # (6, 2) float32 latent = features @ matrix + offset
-    offset: np.ndarray           # (2,) float32
+    feature_mean: np.ndarray     # (F,) float32 standardisation of action features (valid interactions)
+    feature_std: np.ndarray      # (F,) float32
+    matrix: np.ndarray           # (F, L) float32 latent = features @ matrix + offset; the reach: (6, 2)
+    offset: np.ndarray           # (L,) float32
     labels: np.ndarray           # (N,) int32 initial region of each interaction, −1 excluded
     region_family: np.ndarray    # (k,) int32 Family.PUSH / Family.GRASP per initial region (k = 1 or 2)
-    lo: np.ndarray               # (k, 2) float32 latent boxes
-    hi: np.ndarray               # (k, 2) float32
-    categories: np.ndarray       # (N,) int32 physical categories (outcome.categorize)
+    lo: np.ndarray               # (k, L) float32 latent boxes
+    hi: np.ndarray               # (k, L) float32
+    categories: np.ndarray       # (N,) int32 categories (Task.categorize; the reach: outcome.categorize)
     cluster_sizes: dict          # {"grasp": n, "push": n} (contact interactions per named cluster)
     degenerate: bool = False
     note: str = ""
@@ -67,14 +75,12 @@ class BootstrapResult:
         }
 
 
-def scale_effects(effects: np.ndarray, units: fx.EffectUnits = fx.UNITS) -> np.ndarray:
-    """(N, 6) float64 world effects → learner effects in scaled units (the clustering's space)."""
-    return np.asarray(fx.scale(fx.learner_effect(np.asarray(effects, np.float32)), units), np.float64)
+def scale_effects(effects: np.ndarray, units: fx.EffectUnits = fx.UNITS, task: Task = REACH) -> np.ndarray:
+    """(N, E) float64 world effects → learner effects of ``task`` in scaled units (the clustering's space)."""
+    return np.asarray(fx.scale(task.learner_effect(np.asarray(effects, np.float32)), units), np.float64)
 
 
-def features_np(actions: np.ndarray) -> np.ndarray:
-    th = actions[:, 3:4]
-    return np.concatenate([actions[:, :3], np.cos(th), np.sin(th), actions[:, 4:5]], axis=1).astype(np.float64)
+features_np = action_features_np   # the reach's features on the host (ReachTask.bootstrap_features)
 
 
 # The affinities cluster_effects chooses among: k-nearest-neighbour graphs (k; "sqrt" = ⌈√N⌉) and Gaussian
@@ -125,45 +131,62 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _effect_directions(z: np.ndarray, y: np.ndarray, groups: np.ndarray) -> np.ndarray:
-    """(6, 6) feature-space directions ordered by how fast the effects change along them (within groups)."""
+    """(F, F) feature-space directions ordered by how fast the effects change along them (within groups)."""
     zc, yc = z.copy(), y.copy()
     for g in np.unique(groups):
         m = groups == g
         zc[m] -= zc[m].mean(0)
         yc[m] -= yc[m].mean(0)
-    b = np.linalg.solve(zc.T @ zc + 1e-3 * len(zc) * np.eye(z.shape[1]), zc.T @ yc)  # (6 feat, 6 effect)
+    b = np.linalg.solve(zc.T @ zc + 1e-3 * len(zc) * np.eye(z.shape[1]), zc.T @ yc)  # (F feat, E effect)
     u, _, _ = np.linalg.svd(b)
     return u.T
 
 
-def _second_axis(first: np.ndarray, directions: np.ndarray) -> np.ndarray:
+def _next_axis(axes: list[np.ndarray], directions: np.ndarray) -> np.ndarray:
+    """The first of ``directions`` with a part orthogonal to every axis of ``axes`` (Gram–Schmidt), unit."""
     for d in directions:
-        v = d - (d @ first) * first
+        v = d
+        for a in axes:
+            v = v - (v @ a) * a
         if np.linalg.norm(v) > 1e-3:
             return _sign(_unit(v))
-    return _sign(_unit(np.linalg.svd(np.eye(len(first)) - np.outer(first, first))[0][:, 0]))
+    return _sign(_unit(np.linalg.svd(np.eye(len(axes[0])) - sum(np.outer(a, a) for a in axes))[0][:, 0]))
+
+
+def _axes(first: np.ndarray, directions: np.ndarray, count: int) -> list[np.ndarray]:
+    """``count`` latent axes: ``first``, then each next one from ``directions`` (``_next_axis``)."""
+    axes = [first]
+    while len(axes) < count:
+        axes.append(_next_axis(axes, directions))
+    return axes
 
 
 def _sign(v: np.ndarray) -> np.ndarray:
     return v if v[np.argmax(np.abs(v))] >= 0 else -v
 
 
-def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: WorldConfig = DEFAULT) -> BootstrapResult:
-    """Bootstrap from N uniform interactions: ``actions`` (N, 5), ``outcome`` an Outcome (numpy or jax);
-    ``world`` gives the effect units (the object's size, ``effects.object_units``)."""
+def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: Task | WorldConfig = DEFAULT,
+              latent_dims: int = 2) -> BootstrapResult:
+    """Bootstrap from N uniform interactions: ``actions`` (N, A), ``outcome`` an Outcome (numpy or jax);
+    ``world`` the task (features, effects, units, family rule; a ``WorldConfig``: the robot's reach, its
+    units the object's size, ``effects.object_units``); ``latent_dims``: L, the latent space's dimension."""
+    task = as_task(world)
     actions = np.asarray(actions, np.float32)
-    categories = np.asarray(categorize(outcome))
+    categories = task.categorize(outcome)
     valid = np.asarray(outcome.valid, bool)
     effects = np.where(valid[:, None], np.nan_to_num(np.asarray(outcome.effect, np.float32)), 0.0).astype(np.float32)
     n = len(actions)
     if n < 2 or not valid.any():
         raise ValueError(f"bootstrap: {int(valid.sum())} valid interactions of {n}; need at least 2")
-    feats = features_np(actions)
+    feats = task.bootstrap_features(actions)
+    if not 1 <= latent_dims <= feats.shape[1]:
+        raise ValueError(f"bootstrap: latent_dims={latent_dims} must be in [1, {feats.shape[1]}] (the action features)")
     mean = feats[valid].mean(0)
     std = np.maximum(feats[valid].std(0), 1e-6)
     z_all = (feats - mean) / std
-    units = fx.object_units(world)
-    scaled = scale_effects(effects, units)
+    units = task.units()
+    scaled = scale_effects(effects, units, task)
+    score = task.family_score(effects)
     contact = (categories == Category.PUSH) | (categories == Category.GRASP)
     notes, degenerate = [], False
 
@@ -181,17 +204,16 @@ def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: Wo
         member = contact if contact.sum() >= 2 else valid
         z, y = z_all[member], scaled[member]
         dirs = _effect_directions(z, y, np.zeros(len(z), int))
-        first = _sign(_unit(dirs[0]))
-        second = _second_axis(first, dirs[1:])
-        lifted = effects[member, 2].mean() > GRASP_LIFT_M
+        axes = _axes(_sign(_unit(dirs[0])), dirs[1:], latent_dims)
+        lifted = score[member].mean() > task.family_threshold
         region_family = np.asarray([Family.GRASP if lifted else Family.PUSH], np.int32)
         labels = np.where(member, 0, -1).astype(np.int32)
         notes.append(f"the single region is named {'grasp' if lifted else 'push'} by its mean lift")
     else:
-        lift = np.asarray([effects[contact][labels_c == c, 2].mean() for c in (0, 1)])
+        lift = np.asarray([score[contact][labels_c == c].mean() for c in (0, 1)])
         grasp_cluster = int(np.argmax(lift))
         family_of_cluster = np.where(np.arange(2) == grasp_cluster, Family.GRASP, Family.PUSH)
-        raises = lift > GRASP_LIFT_M
+        raises = lift > task.family_threshold
         if not raises.any():
             degenerate = True
             family_of_cluster[:] = Family.PUSH
@@ -211,10 +233,10 @@ def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: Wo
         zc = np.where((lab_region == 0)[:, None], z - m0, z - m1)
         sw = zc.T @ zc / len(z) + 1e-3 * np.eye(z.shape[1])
         first = _unit(np.linalg.solve(sw, m1 - m0))  # region 1 (grasp) on the positive side
-        second = _second_axis(first, _effect_directions(z, y, lab_region))
+        axes = _axes(first, _effect_directions(z, y, lab_region), latent_dims)
 
     member = labels >= 0
-    w = np.stack([first, second], axis=1)                    # (6, 2) in standardised space
+    w = np.stack(axes, axis=1)                               # (F, L) in standardised space
     proj = z_all[member] @ w
     centre, spread = proj.mean(0), np.maximum(proj.std(0), 1e-6)
     matrix = (w / std[:, None]) / spread[None, :]

@@ -2,8 +2,9 @@
 
 Each test interaction is predicted by the leaf whose box contains its latent image (the nearest leaf box
 where none does, ``regions.assign``), with that leaf's ridge model.  The error of one test point is the
-Euclidean norm of the prediction error of the learner effect (Δposition, tilt: ``effects.learner_effect``)
-in the object-size units of ``effects.object_units`` (as in bootstrapping and γ): 1.0 = the default tolerance
+Euclidean norm of the prediction error of the learner effect (the task's ``learner_effect``; the reach:
+Δposition, tilt) in the task's units (the reach: the object size, ``effects.object_units``; as in
+bootstrapping and γ): 1.0 = the default tolerance
 (a sweep with other ``--pos-tol`` / ``--rot-tol`` keeps these units, so its errors compare with the others).
 The run's error is the mean over the valid test points.
 """
@@ -18,21 +19,23 @@ from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax.learner import LearnerState, region_data, region_model, units
 from lppa_jax.regions import assign, to_latent
-from lppa_jax.world.action import sample_actions
+from lppa_jax.task import Task, as_task
 from lppa_jax.world.config import DEFAULT, WorldConfig
+
+__all__ = ["TestSet", "make_test_set", "test_error", "in_sample_errors", "in_sample_accuracy"]
 
 
 @struct.dataclass
 class TestSet:
-    actions: jax.Array  # (T, 5) float32
-    effect: jax.Array   # (T, 6) float32 the world's raw effect, 0 where invalid
+    actions: jax.Array  # (T, A) float32
+    effect: jax.Array   # (T, E) float32 the world's raw effect, 0 where invalid
     valid: jax.Array    # (T,) bool
 
 
-def make_test_set(key: jax.Array, n: int, execute, world: WorldConfig = DEFAULT) -> TestSet:
-    """n actions of ``world``'s action distribution (§7.2, the same the bootstrap draws) and their
-    outcomes; ``execute(actions) -> Outcome`` is any world (host or JAX)."""
-    actions = sample_actions(key, n, world)
+def make_test_set(key: jax.Array, n: int, execute, world: Task | WorldConfig = DEFAULT) -> TestSet:
+    """n actions of task ``world``'s action distribution (the reach: §7.2, the same the bootstrap draws) and
+    their outcomes; ``execute(actions) -> Outcome`` is any world (host or JAX)."""
+    actions = as_task(world).sample_actions(key, n)
     out = execute(actions)
     valid = jnp.asarray(np.asarray(out.valid), bool)
     effect = jnp.where(valid[:, None], jnp.nan_to_num(jnp.asarray(np.asarray(out.effect), jnp.float32)), 0.0)
@@ -42,11 +45,12 @@ def make_test_set(key: jax.Array, n: int, execute, world: WorldConfig = DEFAULT)
 def test_error(state: LearnerState, test: TestSet) -> jax.Array:
     """() mean scaled prediction error of one run on the test set."""
     slots = jnp.arange(state.regions.max_regions)
-    models = jax.vmap(lambda r: region_model(state, r))(slots)                 # (R, 7, 6)
-    leaf = jax.vmap(lambda z: assign(state.regions, z))(to_latent(state.latent_map, test.actions))
-    design = fm.design_matrix(test.actions, state.scaler)                      # (T, 7)
+    task = state.config.task
+    models = jax.vmap(lambda r: region_model(state, r))(slots)                 # (R, F + 1, E)
+    leaf = jax.vmap(lambda z: assign(state.regions, z))(to_latent(state.latent_map, test.actions, task))
+    design = fm.design_matrix(test.actions, state.scaler, task)                # (T, F + 1)
     pred = jnp.einsum("tf,tfe->te", design, models.weights[leaf])
-    err = jnp.linalg.norm(effects.scale(pred - effects.learner_effect(test.effect), units(state)), axis=-1)
+    err = jnp.linalg.norm(effects.scale(pred - task.learner_effect(test.effect), units(state)), axis=-1)
     return jnp.sum(jnp.where(test.valid, err, 0.0)) / jnp.maximum(jnp.sum(test.valid), 1)
 
 
@@ -54,8 +58,9 @@ def in_sample_errors(state: LearnerState, region: jax.Array) -> tuple[jax.Array,
     """(position error (C,) m, tilt error (C,) rad, mask (C,)) of ``region``'s model on the interactions it
     owns — the data it was fitted to (how §6.4 scores candidate regions; γ's informativeness check)."""
     rows, mask, target = region_data(state, region)
-    pred = fm.predict(region_model(state, region), fm.design_matrix(state.memory.actions[rows], state.scaler))
-    pos_err, tilt_err = effects.prediction_errors(pred, target)
+    design = fm.design_matrix(state.memory.actions[rows], state.scaler, state.config.task)
+    pos_err, tilt_err = effects.prediction_errors(fm.predict(region_model(state, region), design), target,
+                                                  units(state).n_rotation)
     return pos_err, tilt_err, mask
 
 

@@ -2,7 +2,7 @@
 
     state = init(key, config, bootstrap_result, params)
     action, region = ask(key, state)               # ε-greedy region by LP, an action sampled in its box
-    outcome = world(action)                        # any world: toy, MJX, C engine, a real robot
+    outcome = world(action)                        # any world: toy, MJX, C engine, a real robot, a task's own
     state = tell(state, action, region, outcome)   # predict-before-execute γ, learn, maybe split
 
 Key first, as evosax and optax order them (formerly named ``propose(state, key)`` / ``observe``).
@@ -11,6 +11,9 @@ axis (``vmap``), ``tell_runs`` with one batch-level ``lax.cond``: the split is c
 needs one.  The state is one pytree of fixed shapes.  Structural sizes are static (``LearnerConfig``,
 carried in the state's tree structure); numeric hyper-parameters are traced (``LearnerParams``) so that
 they, and the strategy, can differ between the rows of one vmapped batch.
+
+The world is ``LearnerConfig.world``'s ``task.Task`` (what is sampled, featurised, predicted and scored;
+a ``WorldConfig`` is the robot's reach), so every shape follows from the task's arrays.
 
 Interactions live in a global per-run memory (row = time: bootstrap rows 0..N−1, then one row per
 ``tell``); regions own interactions through index buffers (see ``regions``).
@@ -76,14 +79,14 @@ def choose_region(state: LearnerState, key: jax.Array) -> jax.Array:
 
 
 def ask(key: jax.Array, state: LearnerState) -> tuple[jax.Array, jax.Array]:
-    """(action (5,), region ()): the next interaction of this run (§6.3); for R-IAC and ALP-GMM runs their
+    """(action (A,), region ()): the next interaction of this run (§6.3); for R-IAC and ALP-GMM runs their
     own choice (``Peer.ask`` of ``peers.registry.PEERS``: their plan keys folded from ``key``, their uniform
     candidates those of ``key_action``), selected by the traced strategy.  The region is always a leaf:
     the one that predicts and owns the action."""
     key_region, key_action = jax.random.split(key)
     region = choose_region(state, key_region)
     action, _ = sample_in_box(key_action, state.regions.lo[region], state.regions.hi[region], state.latent_map,
-                              state.config.world, state.config.sample_attempts,
+                              state.config.task, state.config.sample_attempts,
                               latent_uniform=("sampling" in state.config.readings
                                               and state.params.sampling == LATENT_UNIFORM))
     for name, g in state.peers.items():     # static: only the peers this sweep includes
@@ -95,7 +98,7 @@ def ask(key: jax.Array, state: LearnerState) -> tuple[jax.Array, jax.Array]:
 
 
 def ask_runs(keys: jax.Array, states: LearnerState) -> tuple[jax.Array, jax.Array]:
-    """``ask`` over a leading run axis: keys (R,), states (R, …) -> (actions (R, 5), regions (R,))."""
+    """``ask`` over a leading run axis: keys (R,), states (R, …) -> (actions (R, A), regions (R,))."""
     return jax.vmap(ask)(keys, states)
 
 
@@ -106,13 +109,15 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
     """Score the region's prediction (made from the state before this outcome), store the interaction,
     and add it to the region when valid.  Returns the state and whether the region should now split."""
     i = state.t
+    task = state.config.task
     room = i < state.config.memory_size
     valid = jnp.asarray(outcome.valid, bool) & room & state.regions.leaf[region]
     effect = jnp.where(valid, jnp.asarray(outcome.effect, jnp.float32), 0.0)
     predicted = predict(state, action, region)
-    correct = effects.is_correct(predicted, effects.learner_effect(effect), state.params.pos_tol,
-                                 state.params.rot_tol) & valid
-    z = to_latent(state.latent_map, action)
+    observed = task.learner_effect(effect)
+    correct = effects.is_correct(predicted, observed, state.params.pos_tol, state.params.rot_tol,
+                                 units(state).n_rotation) & valid
+    z = to_latent(state.latent_map, action, task)
     fam = state.regions.family[region]
     mem = state.memory
     w = lambda arr, v: arr.at[i].set(v, mode="drop")
@@ -123,7 +128,7 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
     )
     peer_states = state.peers
     if mem.error is not None:           # static: a sweep with peers (their competence, and their records)
-        error = jnp.where(valid, prediction_error(predicted, effects.learner_effect(effect), units(state)), 0.0)
+        error = jnp.where(valid, prediction_error(predicted, observed, units(state)), 0.0)
         memory = memory.replace(error=w(mem.error, error))
         peer_states = {name: g if PEERS[name].record is None else PEERS[name].record(g, state, action, region, i,
                                                                                      error, valid)
@@ -146,12 +151,13 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
 
 
 def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """(dim, value, admissible) of the best of the 60 candidate cuts of ``region`` (one batched call)."""
+    """(dim, value, admissible) of the best of the L · n_cuts candidate cuts of ``region`` (the thesis's
+    2-D latent: 60; one batched call)."""
     rows, mask, target = region_data(state, region)
     key = jax.random.fold_in(state.key, state.t)
     dims, values = split_candidates(key, state.regions.lo[region], state.regions.hi[region], state.config.n_cuts)
     scores = score_candidates(dims, values, state.memory.latent[rows],
-                              fm.design_matrix(state.memory.actions[rows], state.scaler),
+                              fm.design_matrix(state.memory.actions[rows], state.scaler, state.config.task),
                               target, region_weights(state, rows, mask), state.params.pos_tol, state.params.rot_tol,
                               state.params.ridge, units(state))
     best, ok = choose_cut(scores, state.params.min_child, strategies.splits_by_variance(state.params.strategy))
@@ -234,6 +240,6 @@ def tell_runs(states: LearnerState, actions: jax.Array, regions: jax.Array, outc
 def current_leaf(state: LearnerState, action: jax.Array, region: jax.Array) -> jax.Array:
     """``region``, or where a split since the action was asked made it an inner node, the leaf of its
     subtree that now holds the action (how K actions asked from one state are told in order)."""
-    z = to_latent(state.latent_map, action[None])[0]
+    z = to_latent(state.latent_map, action[None], state.config.task)[0]
     now = assign(state.regions, z, subtree(state.regions, region))
     return jnp.where(state.regions.leaf[region], region, now)

@@ -1,6 +1,7 @@
 """The learner's configuration (thesis §6.2–§6.4): the static ``LearnerConfig`` (structural sizes; changing
 it recompiles) against the traced ``LearnerParams`` (numeric hyper-parameters, the strategy and the open
 readings, which may differ between the rows of one vmapped batch), each with its host-side ``validate``.
+``LearnerConfig.world`` is the world's ``task.Task`` (a ``WorldConfig``: the robot's reach in it).
 """
 from __future__ import annotations
 
@@ -11,12 +12,15 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax import progress, strategies
 from lppa_jax.names import PEER_STRATEGIES, THESIS_STRATEGIES
 from lppa_jax.splitting import N_CUTS
+from lppa_jax.task import Task, as_task
 from lppa_jax.world.config import DEFAULT, WorldConfig
+
+__all__ = ["VISIT_CLOCK", "INTERACTION_CLOCK", "ACTION_UNIFORM", "LATENT_UNIFORM", "TRACED_READINGS", "MIN_CHILD",
+           "SPLIT_THRESHOLD", "LearnerConfig", "LearnerParams"]
 
 # The γ clock (LearnerParams.gamma_clock) and the in-box sampling (LearnerParams.sampling): see
 # docs/design/learner.md, "Open readings".
@@ -24,8 +28,9 @@ VISIT_CLOCK, INTERACTION_CLOCK = 0, 1
 ACTION_UNIFORM, LATENT_UNIFORM = 0, 1
 TRACED_READINGS = {"gamma_clock": VISIT_CLOCK, "sampling": ACTION_UNIFORM}   # field: its default
 
-# Samples a child must own for its 7-parameter local linear fit to count (10 per parameter; see design).
-MIN_CHILD = 10 * fm.N_PARAMS
+# Samples a child must own for its local linear fit to count: 10 per parameter of the reach's fit (6 features
+# + bias; see design).  A task with another feature count F may set min_child = 10 (F + 1) in LearnerParams.
+MIN_CHILD = 10 * (6 + 1)
 # Split when more than this many interactions were sampled from a region (§6.4; see docs/design/learner.md).
 SPLIT_THRESHOLD = 4 * MIN_CHILD
 
@@ -40,7 +45,7 @@ class LearnerConfig:
     gamma_len: int = 64          # γ history per region (≥ τ + ω + 1)
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
-    world: WorldConfig = DEFAULT  # the action space
+    world: WorldConfig | Task = DEFAULT  # the world's task (lppa_jax.task); a WorldConfig: the robot's reach
     # Peer strategies whose state every run carries (PEER_STRATEGIES): () for a sweep of
     # the thesis's three, which then traces none of the peers' work.  ExperimentConfig sets it from its
     # strategies.
@@ -55,7 +60,13 @@ class LearnerConfig:
     def max_splits(self) -> int:
         return self.max_regions // 2
 
+    @property
+    def task(self) -> Task:
+        """What the learner needs from its world (``task.as_task`` of ``world``)."""
+        return as_task(self.world)
+
     def validate(self) -> "LearnerConfig":
+        self.task                       # TypeError unless world is a Task or a WorldConfig
         for name in ("memory_size", "max_regions", "capacity", "gamma_len", "sample_attempts", "n_cuts"):
             if getattr(self, name) < 1:
                 raise ValueError(f"learner config: {name}={getattr(self, name)} must be ≥ 1")
@@ -79,8 +90,8 @@ class LearnerParams:
     epsilon: jax.Array = 0.10                      # §6.3 ε-greedy
     tau: jax.Array = progress.TAU                  # §6.3
     omega: jax.Array = progress.OMEGA              # §6.3
-    pos_tol: jax.Array | None = None               # m; None: the object radius (effects.object_units)
-    rot_tol: jax.Array | None = None               # rad, tilt; None: effects.object_units(world).tilt
+    pos_tol: jax.Array | None = None               # m; None: the task's unit (the reach: the object radius)
+    rot_tol: jax.Array | None = None               # rad, tilt; None: the task's unit (effects.object_units)
     ridge: jax.Array = fm.RIDGE
     split_threshold: jax.Array = SPLIT_THRESHOLD   # split when interactions sampled from a region exceed this
     min_child: jax.Array = MIN_CHILD               # degenerate-child guard
@@ -97,8 +108,9 @@ class LearnerParams:
                                            # or LATENT_UNIFORM: the candidate nearest a uniform point of the box
 
     def resolve(self, config: LearnerConfig) -> "LearnerParams":
-        """The tolerances left None set by the object-size rule of ``config.world`` (effects.object_units)."""
-        units = effects.object_units(config.world)
+        """The tolerances left None set by ``config.task.units()`` (the reach: the object-size rule,
+        ``effects.object_units`` of ``config.world``)."""
+        units = config.task.units()
         return dataclasses.replace(self, pos_tol=units.position if self.pos_tol is None else self.pos_tol,
                                    rot_tol=units.tilt if self.rot_tol is None else self.rot_tol)
 

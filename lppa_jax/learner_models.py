@@ -17,17 +17,20 @@ from lppa_jax.learner_config import INTERACTION_CLOCK
 if TYPE_CHECKING:                    # the state's module imports this one (init fits the initial regions)
     from lppa_jax.learner_state import LearnerState
 
+__all__ = ["units", "region_data", "region_weights", "region_model", "predict", "gamma_histories", "region_lp",
+           "family_lp"]
+
 
 def units(state: LearnerState) -> effects.EffectUnits:
-    """The scaled-effect units of this run's world (static)."""
-    return effects.object_units(state.config.world)
+    """The scaled-effect units of this run's task (static; the reach: ``effects.object_units``)."""
+    return state.config.task.units()
 
 
 def region_data(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
-    """(memory rows (C,), mask (C,), learner effects (C, 6)) of the interactions ``region`` owns."""
+    """(memory rows (C,), mask (C,), learner effects (C, E)) of the interactions ``region`` owns."""
     idx = state.regions.members[region]
     rows = jnp.maximum(idx, 0)
-    return rows, idx >= 0, effects.learner_effect(state.memory.effect[rows])
+    return rows, idx >= 0, state.config.task.learner_effect(state.memory.effect[rows])
 
 
 def region_weights(state: LearnerState, rows: jax.Array, mask: jax.Array) -> jax.Array:
@@ -41,13 +44,13 @@ def region_model(state: LearnerState, region: jax.Array) -> fm.LinearModel:
     """Ridge model of one region, fitted on the interactions it owns (targets: learner effects), the
     bootstrap's weighted by ``params.boot_weight``."""
     rows, mask, target = region_data(state, region)
-    design = fm.design_matrix(state.memory.actions[rows], state.scaler)
+    design = fm.design_matrix(state.memory.actions[rows], state.scaler, state.config.task)
     return fm.fit(design, target, region_weights(state, rows, mask), state.params.ridge)
 
 
 def predict(state: LearnerState, action: jax.Array, region: jax.Array) -> jax.Array:
-    """(6,) the region's forward-model prediction of the learner effect of ``action`` (5,)."""
-    return fm.predict(region_model(state, region), fm.design_matrix(action, state.scaler))
+    """(E,) the region's forward-model prediction of the learner effect of ``action`` (A,)."""
+    return fm.predict(region_model(state, region), fm.design_matrix(action, state.scaler, state.config.task))
 
 
 def gamma_histories(state: LearnerState) -> tuple[jax.Array, jax.Array]:

@@ -19,14 +19,16 @@ from lppa_jax.peers.riac import RiacParams
 from lppa_jax.regions import LatentMap, Regions, make_regions, to_latent
 from lppa_jax.splitting import SplitLog, empty_log
 
+__all__ = ["Memory", "LearnerState", "init"]
+
 
 @struct.dataclass
 class Memory:
     """A run's interactions, row = time (bootstrap first)."""
 
-    actions: jax.Array   # (M, 5) float32
-    latent: jax.Array    # (M, 2) float32 latent image of the action
-    effect: jax.Array    # (M, 6) float32 the world's raw effect (Δpos m, rotation vector rad); 0 where invalid
+    actions: jax.Array   # (M, A) float32 (the reach: A = 5)
+    latent: jax.Array    # (M, L) float32 latent image of the action (L = 2 unless the bootstrap made another)
+    effect: jax.Array    # (M, E) float32 the world's raw effect (the reach: Δpos m, rotation vector rad), 0: invalid
     valid: jax.Array     # (M,) bool (False also for rows not written yet)
     scored: jax.Array    # (M,) bool: predicted before execution (loop interactions, not bootstrap)
     correct: jax.Array   # (M,) bool: that prediction was within tolerance
@@ -102,7 +104,7 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
     fam = np.where(labels >= 0, np.asarray(boot.region_family)[np.maximum(labels, 0)], -1)
     memory = Memory(
         actions=jnp.asarray(actions),
-        latent=to_latent(latent_map, jnp.asarray(actions)),
+        latent=to_latent(latent_map, jnp.asarray(actions), config.task),
         effect=jnp.asarray(pad(boot.effects, 0.0, np.float32)),
         valid=jnp.asarray(pad(boot.valid, False, bool)),
         scored=jnp.zeros((m,), bool), correct=jnp.zeros((m,), bool),
@@ -132,7 +134,7 @@ def _bootstrap_errors(state: LearnerState, initial: jax.Array) -> tuple[jax.Arra
     ``boot_weight``), scored on those same interactions.  Their percentile is the peers' competence cap."""
     def one(region):
         rows, mask, target = region_data(state, region)
-        design = fm.design_matrix(state.memory.actions[rows], state.scaler)
+        design = fm.design_matrix(state.memory.actions[rows], state.scaler, state.config.task)
         model = fm.fit(design, target, mask.astype(jnp.float32), state.params.ridge)
         return prediction_error(fm.predict(model, design), target, units(state)), mask
     return jax.vmap(one)(initial)

@@ -1,6 +1,7 @@
 """Regions of the latent action space (thesis §6.1.2, §6.4).
 
-A region is an axis-aligned box in the 2-D latent space made by bootstrapping.  All regions of a run live
+A region is an axis-aligned box in the latent space made by bootstrapping (2-D in the thesis; L-D: every
+shape follows from the bootstrap's boxes).  All regions of a run live
 in one fixed-shape pytree with a static number of slots R: a split turns its parent slot into an inner
 node and fills two fresh slots, so ``leaf`` marks the current partition and the rest is the split tree.
 
@@ -20,27 +21,30 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from lppa_jax.world.action import action_features, sample_actions
+from lppa_jax.task import REACH, Task, as_task
 from lppa_jax.world.config import WorldConfig
+
+__all__ = ["LatentMap", "to_latent", "Regions", "make_regions", "append_index", "keep_indices", "box_distance",
+           "in_box", "assign", "subtree", "sample_in_box"]
 
 
 @struct.dataclass
 class LatentMap:
-    """The bootstrap transform f: latent = action_features(a) @ matrix + offset (a linear map)."""
+    """The bootstrap transform f: latent = task.action_features(a) @ matrix + offset (a linear map)."""
 
-    matrix: jax.Array  # (6, 2) float32
-    offset: jax.Array  # (2,) float32
+    matrix: jax.Array  # (F, L) float32 (the reach: (6, 2))
+    offset: jax.Array  # (L,) float32
 
 
-def to_latent(latent_map: LatentMap, actions: jax.Array) -> jax.Array:
-    """(..., 2) latent image of actions (..., 5)."""
-    return action_features(actions) @ latent_map.matrix + latent_map.offset
+def to_latent(latent_map: LatentMap, actions: jax.Array, task: Task = REACH) -> jax.Array:
+    """(..., L) latent image of actions (..., A) of ``task``."""
+    return task.action_features(actions) @ latent_map.matrix + latent_map.offset
 
 
 @struct.dataclass
 class Regions:
-    lo: jax.Array        # (R, 2) float32 box lower corner (latent)
-    hi: jax.Array        # (R, 2) float32 box upper corner
+    lo: jax.Array        # (R, L) float32 box lower corner (latent)
+    hi: jax.Array        # (R, L) float32 box upper corner
     leaf: jax.Array      # (R,) bool: slot is a current leaf
     used: jax.Array      # (R,) bool: slot holds a node (leaf or split parent)
     family: jax.Array    # (R,) int32: labels.Family (inherited from the initial region), −1 unused
@@ -69,8 +73,8 @@ def make_regions(
     k = len(members)
     if k > max_regions:
         raise ValueError(f"regions: {k} initial regions exceed max_regions={max_regions}")
-    lo_a = np.zeros((max_regions, 2), np.float32)
-    hi_a = np.zeros((max_regions, 2), np.float32)
+    lo_a = np.zeros((max_regions, np.shape(lo)[-1]), np.float32)
+    hi_a = np.zeros((max_regions, np.shape(lo)[-1]), np.float32)
     lo_a[:k], hi_a[:k] = lo, hi
     mem = np.full((max_regions, capacity), -1, np.int32)
     n_owned = np.zeros(max_regions, np.int32)
@@ -108,7 +112,7 @@ def keep_indices(buffer: jax.Array, keep: jax.Array) -> jax.Array:
 # assignment
 
 def box_distance(z: jax.Array, lo: jax.Array, hi: jax.Array) -> jax.Array:
-    """Euclidean distance from latent point(s) z (..., 2) to box(es) (..., 2); 0 inside."""
+    """Euclidean distance from latent point(s) z (..., L) to box(es) (..., L); 0 inside."""
     gap = jnp.maximum(jnp.maximum(lo - z, z - hi), 0.0)
     return jnp.linalg.norm(gap, axis=-1)
 
@@ -118,7 +122,7 @@ def in_box(z: jax.Array, lo: jax.Array, hi: jax.Array) -> jax.Array:
 
 
 def assign(regions: Regions, z: jax.Array, among: jax.Array | None = None) -> jax.Array:
-    """Leaf slot (int32) for one latent point z (2,).
+    """Leaf slot (int32) for one latent point z (L,).
 
     A point inside one leaf goes there.  Leaves can overlap only where the two initial bounding boxes do;
     there the point goes to the leaf in which it is most central (smallest box-normalised L∞ distance to
@@ -152,11 +156,12 @@ def subtree(regions: Regions, node: jax.Array) -> jax.Array:
 # sampling
 
 def sample_in_box(
-    key: jax.Array, lo: jax.Array, hi: jax.Array, latent_map: LatentMap, world: WorldConfig, attempts: int,
+    key: jax.Array, lo: jax.Array, hi: jax.Array, latent_map: LatentMap, world: Task | WorldConfig, attempts: int,
     latent_uniform: jax.Array | bool = False,
 ) -> tuple[jax.Array, jax.Array]:
-    """One action (5,) drawn for the box [lo, hi] (§6.1.2 "direct parameter sampling from the desired
-    region"), from ``attempts`` candidates of the uniform action distribution drawn at once.
+    """One action (A,) of task ``world`` (a ``WorldConfig``: the robot's reach) drawn for the box [lo, hi]
+    (§6.1.2 "direct parameter sampling from the desired region"), from ``attempts`` candidates of the uniform
+    action distribution drawn at once.
 
     ``latent_uniform`` False (the default reading): the uniform action distribution conditioned on its
     latent image lying in the box — the first candidate inside is returned (rejection sampling).
@@ -167,8 +172,9 @@ def sample_in_box(
     returned instead and the second output is False: sampling never stalls, and the action still belongs
     to the region it was drawn for (the learner counts these fallbacks).
     """
-    candidates = sample_actions(key, attempts, world)
-    z = to_latent(latent_map, candidates)
+    task = as_task(world)
+    candidates = task.sample_actions(key, attempts)
+    z = to_latent(latent_map, candidates, task)
     dist = box_distance(z, lo[None], hi[None])
     inside = dist <= 0.0
     first = jnp.argmax(inside)

@@ -1,7 +1,8 @@
 """Region partitioning (thesis §6.4): 60 candidate cuts scored in one batched computation.
 
 When more interactions were sampled from a region than the split threshold (``Regions.n_sampled``), 30
-cut values are drawn uniformly inside its box in each of the 2 latent dimensions.  For each candidate the
+cut values are drawn uniformly inside its box in each of the 2 latent dimensions (each of the L, for a latent
+space of another dimension).  For each candidate the
 parent's interactions (all it owns, bootstrap and inherited ones included) are divided by the cut, one
 ridge model is fitted per child on its share, and the pair is scored by the accuracy over all the parent's
 interactions, each predicted by its own child's model (on the data it was fitted to, §6.4).
@@ -9,7 +10,7 @@ Ties in accuracy (it is a count) are broken by the lower mean squared scaled err
 strategy instead minimises the size-weighted variance of the children's scaled effects (IAC).
 
 A candidate is admissible only if both children own at least ``min_child`` interactions (a fit on fewer
-samples than that is degenerate: with 7 parameters it would trivially fit its own data).  If no candidate
+samples than that is degenerate: with the reach's 7 parameters it would trivially fit its own data).  If no candidate
 is admissible the region is not split now; it is tried again, with fresh cuts, at its next interaction.
 """
 from __future__ import annotations
@@ -22,6 +23,9 @@ from lppa_jax import effects
 from lppa_jax.linalg import spd_solve
 from lppa_jax.regions import Regions, keep_indices
 
+__all__ = ["N_CUTS", "SplitLog", "empty_log", "CandidateScores", "split_candidates", "score_candidates",
+           "score_candidate", "choose_cut", "apply_split"]
+
 N_CUTS = 30  # §8.1.3: 30 cut values per latent dimension → 60 candidates
 
 
@@ -31,7 +35,7 @@ class SplitLog:
 
     t: jax.Array         # (S,) int32 memory time of the interaction that triggered the split
     parent: jax.Array    # (S,) int32 parent slot
-    dim: jax.Array       # (S,) int32 latent dimension cut (0 or 1)
+    dim: jax.Array       # (S,) int32 latent dimension cut (0 … L − 1)
     value: jax.Array     # (S,) float32 cut value (latent units)
     family: jax.Array    # (S,) int32 family of the parent (labels.Family)
     children: jax.Array  # (S, 2) int32 slots of the low (< value) and high (≥ value) child
@@ -54,10 +58,12 @@ class CandidateScores:
 
 
 def split_candidates(key: jax.Array, lo: jax.Array, hi: jax.Array, n_cuts: int = N_CUTS) -> tuple[jax.Array, jax.Array]:
-    """(dims (2·n_cuts,), values (2·n_cuts,)): n_cuts values uniform in [lo_d, hi_d] for d = 0, then d = 1."""
-    u = jax.random.uniform(key, (2, n_cuts))
+    """(dims (L·n_cuts,), values (L·n_cuts,)): n_cuts values uniform in [lo_d, hi_d] for d = 0, then d = 1, …
+    (lo, hi (L,): the box; L = 2 in the thesis)."""
+    n_dims = lo.shape[-1]
+    u = jax.random.uniform(key, (n_dims, n_cuts))
     values = lo[:, None] + u * (hi - lo)[:, None]
-    dims = jnp.repeat(jnp.arange(2, dtype=jnp.int32), n_cuts)
+    dims = jnp.repeat(jnp.arange(n_dims, dtype=jnp.int32), n_cuts)
     return dims, values.reshape(-1)
 
 
@@ -65,11 +71,11 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
                      units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
     """Scores of all K candidate cuts in one batched computation.
 
-    dims, values (K,); latent (C, 2), design (C, 7), targets (C, 6), mask (C,) over the parent's rows: bool,
+    dims, values (K,); latent (C, L), design (C, F + 1), targets (C, E), mask (C,) over the parent's rows: bool,
     or non-negative weights (``learner.region_weights``: the fits and the accuracy are weighted, a row of
     weight > 0 counts once towards ``n_low`` / ``n_high``);
     targets are learner effects (``effects.learner_effect``), scored with ``effects.is_correct`` against
-    the tolerances pos_tol (m) and rot_tol (tilt, rad) and scaled by ``units``.
+    the tolerances pos_tol (m) and rot_tol (tilt, rad) and scaled by ``units`` (their layout too).
     The 2K children's Gram matrices are one matrix product of the (K·2, C) child weights with the C
     per-row outer products, the 2K solves are an unrolled Cholesky over the batch, and all predictions
     are one product of the design with the 2K weight matrices.
@@ -90,20 +96,20 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
     penalty = jnp.concatenate([jnp.full((n_par - 1,), 1.0), jnp.full((1,), 1e-4)]) * ridge
     gram = (weights @ xx).reshape(-1, n_par, n_par) + jnp.diag(penalty)
     rhs = (weights @ xy).reshape(-1, n_par, n_out)
-    coef = jax.vmap(spd_solve)(gram, rhs)                                # (2K, 7, 6)
-    pred_all = jnp.einsum("ci,bie->bce", x, coef)                        # (2K, C, 6)
+    coef = jax.vmap(spd_solve)(gram, rhs)                                # (2K, F + 1, E)
+    pred_all = jnp.einsum("ci,bie->bce", x, coef)                        # (2K, C, E)
     k = dims.shape[0]
-    pred = jnp.where(high[..., None], pred_all[k:], pred_all[:k])        # (K, C, 6)
+    pred = jnp.where(high[..., None], pred_all[k:], pred_all[:k])        # (K, C, E)
     total = jnp.sum(weight)
     n = jnp.where(total > 0, total, 1.0)
-    correct = effects.is_correct(pred, targets[None], pos_tol, rot_tol) & mask[None]
+    correct = effects.is_correct(pred, targets[None], pos_tol, rot_tol, units.n_rotation) & mask[None]
     sq_err = jnp.sum(effects.scale(pred - targets[None], units) ** 2, axis=-1)
-    scaled = effects.scale(y, units)                                     # (C, 6)
+    scaled = effects.scale(y, units)                                     # (C, E)
 
     def child_sse(w):                                                    # w (K, C) bool
         wf = jnp.where(w, weight[None], 0.0)
         cnt = jnp.maximum(jnp.sum(wf, -1), jnp.finfo(jnp.float32).tiny)
-        s1 = wf @ scaled                                                 # (K, 6)
+        s1 = wf @ scaled                                                 # (K, E)
         s2 = wf @ jnp.sum(scaled**2, -1)                                 # (K,)
         return s2 - jnp.sum(s1**2, -1) / cnt
 

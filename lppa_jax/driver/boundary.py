@@ -32,7 +32,8 @@ def hand_inputs(states: LearnerState, test: TestSet, test_hand: jax.Array, hand_
     drawn from (or clustered into) a region of its family; per leaf, the leaf's members (``owned_mask``).
     """
     def one(state):
-        leaf = jax.vmap(lambda z: assign(state.regions, z))(to_latent(state.latent_map, test.actions))
+        leaf = jax.vmap(lambda z: assign(state.regions, z))(to_latent(state.latent_map, test.actions,
+                                                                      state.config.task))
         family = state.regions.family[leaf]
         if hand_models == "family":
             owned = state.memory.valid[None, :] & (state.memory.family[None, :] == jnp.arange(len(Family))[:, None])

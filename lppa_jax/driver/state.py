@@ -27,7 +27,6 @@ from lppa_jax.learner import LearnerState
 from lppa_jax.outcome import Outcome
 from lppa_jax.strategies import strategy_id
 from lppa_jax.timing import phase
-from lppa_jax.world.action import sample_actions
 
 
 @struct.dataclass
@@ -102,7 +101,7 @@ def setup(cfg: ExperimentConfig, world):
 
     lcfg = cfg.resolved_learner()
     with phase("setup/test set"):
-        test = make_test_set(k_test, cfg.n_test, execute_test, lcfg.world)
+        test = make_test_set(k_test, cfg.n_test, execute_test, lcfg.task)
     test_hand = np.asarray(captured["outcome"].hand, np.float32)
     boots, states, run_keys, boot_hand = [], [], [], []
     for s in range(cfg.n_seeds):
@@ -128,11 +127,11 @@ def bootstrap_seed(cfg: ExperimentConfig, world, s: int) -> tuple[BootstrapResul
     k_actions = jax.random.split(seed_keys(cfg.seed, cfg.n_seeds)[s], 3)[0]
     lcfg = cfg.resolved_learner()
     with phase("setup/bootstrap world"):
-        actions = sample_actions(k_actions, cfg.n_bootstrap, lcfg.world)
+        actions = lcfg.task.sample_actions(k_actions, cfg.n_bootstrap)
         outcome = jax.tree.map(np.asarray, call_world(as_world(world), k_world, WorldCalls.of(cfg).bootstrap(s),
                                                       actions))
     with phase("setup/bootstrap clustering"):
-        boot = bootstrap(np.asarray(actions), outcome, seed=cfg.seed * 1000 + s, world=lcfg.world)
+        boot = bootstrap(np.asarray(actions), outcome, seed=cfg.seed * 1000 + s, world=lcfg.task)
     return boot, outcome
 
 

@@ -33,9 +33,11 @@ from lppa_jax.peers import alpgmm, riac
 from lppa_jax.peers.common import competence
 from lppa_jax.peers.plugin import Peer
 from lppa_jax.regions import assign, keep_indices, sample_in_box, subtree, to_latent
-from lppa_jax.world.action import sample_actions
+from lppa_jax.task import REACH, Task, dims
 
-N_FEATURES = 6          # ALP-GMM's parameter space: the standardised action features (no bias column)
+__all__ = ["RiacState", "AlpGmmState", "init_riac", "init_alpgmm", "features", "ask_riac", "record_riac",
+           "riac_cut", "inherit", "inherit_riac", "ask_alpgmm", "record_alpgmm", "refit_due", "refit", "RIAC", "ALPGMM"]
+
 ALPGMM_KEY = 0xA19      # folded into the learner's key for the refits (then with the memory time)
 
 
@@ -49,8 +51,8 @@ class RiacState:
 @struct.dataclass
 class AlpGmmState:
     params: alpgmm.AlpGmmParams   # random_share, reg_covar traced; fit window, k range, EM iterations static
-    history: alpgmm.History       # (H, 6) ring buffer of the scored loop interactions
-    mixture: alpgmm.Mixture       # (k_max, 7) components
+    history: alpgmm.History       # (H, F) ring buffer of the scored loop interactions (the reach: F = 6)
+    mixture: alpgmm.Mixture       # (k_max, F + 1) components
     start: jax.Array              # () int32 memory time at which the loop began (refits at start + N·j)
     fit_t: jax.Array              # () int32 memory time of the last refit, −1 none
     n_fits: jax.Array             # () int32 refits made
@@ -62,23 +64,25 @@ def init_riac(params: riac.RiacParams, slots: int, length: int, cap: float = 1.0
                      cap=jnp.asarray(cap, jnp.float32))
 
 
-def init_alpgmm(params: alpgmm.AlpGmmParams, length: int, start: int, cap: float = 1.0) -> AlpGmmState:
-    return AlpGmmState(params=params.as_arrays(), history=alpgmm.empty_history(length, N_FEATURES),
-                       mixture=alpgmm.empty_mixture(params.k_max, N_FEATURES),
+def init_alpgmm(params: alpgmm.AlpGmmParams, length: int, start: int, cap: float = 1.0,
+                n_features: int = 6) -> AlpGmmState:
+    """``n_features``: the task's F, ALP-GMM's parameter space (the reach's 6)."""
+    return AlpGmmState(params=params.as_arrays(), history=alpgmm.empty_history(length, n_features),
+                       mixture=alpgmm.empty_mixture(params.k_max, n_features),
                        start=jnp.asarray(start, jnp.int32), fit_t=jnp.asarray(-1, jnp.int32),
                        n_fits=jnp.zeros((), jnp.int32), cap=jnp.asarray(cap, jnp.float32))
 
 
-def features(actions: jax.Array, scaler: fm.FeatureScaler) -> jax.Array:
-    """(..., 6) ALP-GMM's parameters of actions (..., 5): the forward model's standardised features."""
-    return fm.design_matrix(actions, scaler)[..., :N_FEATURES]
+def features(actions: jax.Array, scaler: fm.FeatureScaler, task: Task = REACH) -> jax.Array:
+    """(..., F) ALP-GMM's parameters of actions (..., A): the forward model's standardised features (no bias)."""
+    return fm.design_matrix(actions, scaler, task)[..., :-1]
 
 
 # ---------------------------------------------------------------------------------------------------
 # R-IAC
 
 def ask_riac(g: RiacState, key: jax.Array, key_action: jax.Array, state) -> tuple[jax.Array, jax.Array]:
-    """(action (5,), leaf ()): R-IAC's choice.  Mode, node (∝ interest among all used nodes) and sampling
+    """(action (A,), leaf ()): R-IAC's choice.  Mode, node (∝ interest among all used nodes) and sampling
     box from ``riac.plan`` (``key``); the action is sampled in that box (unbounded in random mode) from the
     candidates of ``key_action`` and credited to the leaf that holds it, within the drawn node's subtree
     (the whole tree in random mode).
@@ -90,13 +94,13 @@ def ask_riac(g: RiacState, key: jax.Array, key_action: jax.Array, state) -> tupl
     hist = g.history
     mask = (hist >= 0) & reg.used[:, None]
     rows = jnp.maximum(hist, 0)
-    error, latent = mem.error[rows], mem.latent[rows]                       # (R, H), (R, H, 2)
+    error, latent = mem.error[rows], mem.latent[rows]                       # (R, H), (R, H, L)
     interests = jnp.where(reg.used, riac.interest(competence(error, g.cap), mask, p.window), 0.0)
     plan = riac.plan(key, p, interests, reg.used, reg.lo, reg.hi, latent, error, mask)
-    action, _ = sample_in_box(key_action, plan.lo, plan.hi, state.latent_map, state.config.world,
+    action, _ = sample_in_box(key_action, plan.lo, plan.hi, state.latent_map, state.config.task,
                               state.config.sample_attempts)
     among = jnp.where(plan.mode == riac.RANDOM, reg.used, subtree(reg, jnp.maximum(plan.region, 0)))
-    return action, assign(reg, to_latent(state.latent_map, action), among)
+    return action, assign(reg, to_latent(state.latent_map, action, state.config.task), among)
 
 
 def record_riac(g: RiacState, state, action, region, row, error, valid) -> RiacState:
@@ -132,21 +136,22 @@ def inherit_riac(g: RiacState, state, region, children, dim, value) -> RiacState
 # ALP-GMM
 
 def ask_alpgmm(g: AlpGmmState, key: jax.Array, key_candidates: jax.Array, state) -> tuple[jax.Array, jax.Array]:
-    """(action (5,), leaf ()): ALP-GMM's choice (``alpgmm.plan`` with ``key``) among the
+    """(action (A,), leaf ()): ALP-GMM's choice (``alpgmm.plan`` with ``key``) among the
     ``sample_attempts`` uniform candidates of ``key_candidates`` (the first one before the first fit and for
     the random share), credited to the leaf its latent image falls in.  ``learner.ask`` passes LPPA's
     candidate key, as for ``ask_riac``."""
-    candidates = sample_actions(key_candidates, state.config.sample_attempts, state.config.world)
-    plan = alpgmm.plan(key, g.params, g.mixture, features(candidates, state.scaler))
+    task = state.config.task
+    candidates = task.sample_actions(key_candidates, state.config.sample_attempts)
+    plan = alpgmm.plan(key, g.params, g.mixture, features(candidates, state.scaler, task))
     action = candidates[plan.index]
-    return action, assign(state.regions, to_latent(state.latent_map, action))
+    return action, assign(state.regions, to_latent(state.latent_map, action, task))
 
 
 def record_alpgmm(g: AlpGmmState, state, action, region, row, error, valid) -> AlpGmmState:
     """(features, competence of ``error``) appended with its ALP against the nearest earlier entry, when
     ``valid`` (scored)."""
-    return g.replace(history=alpgmm.append(g.history, features(action, state.scaler), competence(error, g.cap),
-                                           valid))
+    return g.replace(history=alpgmm.append(g.history, features(action, state.scaler, state.config.task),
+                                           competence(error, g.cap), valid))
 
 
 def refit_due(g: AlpGmmState, state) -> jax.Array:
@@ -177,5 +182,6 @@ RIAC = Peer(
 ALPGMM = Peer(
     name="alpgmm", params=alpgmm.AlpGmmParams, ask=ask_alpgmm, record=record_alpgmm, refit_due=refit_due,
     refit=refit,
-    init=lambda params, config, n, cap: init_alpgmm(params, config.memory_size - n, n, cap),
+    init=lambda params, config, n, cap: init_alpgmm(params, config.memory_size - n, n, cap,
+                                                    dims(config.task).features),
     validate=lambda params, config, n_loop: params.validate(n_loop))

@@ -200,15 +200,15 @@ class Plan:
 
     mode: jax.Array    # () int32 INTEREST / RANDOM / NEAR_ERROR
     region: jax.Array  # () int32 node drawn (−1 in RANDOM mode); may be a split parent
-    lo: jax.Array      # (2,) float32
-    hi: jax.Array      # (2,) float32
+    lo: jax.Array      # (L,) float32
+    hi: jax.Array      # (L,) float32
 
 
 def plan(key: jax.Array, params: RiacParams, interests: jax.Array, used: jax.Array, lo: jax.Array,
          hi: jax.Array, history_latent: jax.Array, history_error: jax.Array, history_mask: jax.Array) -> Plan:
     """One R-IAC choice (mode, node, sampling box).
 
-    interests (R,), used (R,), lo / hi (R, 2): the tree; history_* (R, H, 2) / (R, H) / (R, H): each
+    interests (R,), used (R,), lo / hi (R, L): the tree; history_* (R, H, L) / (R, H) / (R, H): each
     node's history gathered from memory (latent points, prediction errors, valid entries).
     """
     key_mode, key_region = jax.random.split(key)
@@ -216,7 +216,7 @@ def plan(key: jax.Array, params: RiacParams, interests: jax.Array, used: jax.Arr
     region = choose_region(key_region, interests, used)
     near_lo, near_hi = near_error_box(history_latent[region], history_error[region], history_mask[region],
                                       lo[region], hi[region], params.near_spread)
-    inf = jnp.full((2,), jnp.inf, jnp.float32)
+    inf = jnp.full(lo.shape[-1:], jnp.inf, jnp.float32)
     box_lo = jnp.where(mode == RANDOM, -inf, jnp.where(mode == NEAR_ERROR, near_lo, lo[region]))
     box_hi = jnp.where(mode == RANDOM, inf, jnp.where(mode == NEAR_ERROR, near_hi, hi[region]))
     return Plan(mode=mode, region=jnp.where(mode == RANDOM, -1, region).astype(jnp.int32), lo=box_lo, hi=box_hi)

@@ -75,6 +75,12 @@ def action_features(action: jax.Array) -> jax.Array:
     return jnp.concatenate([action[..., :3], jnp.cos(theta), jnp.sin(theta), action[..., 4:5]], axis=-1)
 
 
+def action_features_np(actions: np.ndarray) -> np.ndarray:
+    """(N, 6) float64 ``action_features`` of host actions (N, 5), computed in numpy (the bootstrap's)."""
+    th = actions[:, 3:4]
+    return np.concatenate([actions[:, :3], np.cos(th), np.sin(th), actions[:, 4:5]], axis=1).astype(np.float64)
+
+
 def in_action_space(action: jax.Array, config: WorldConfig = DEFAULT, tol: float = 1e-4, xp=jnp) -> jax.Array:
     """True where an action lies in the §7.2 sampling domain (radius, height band, θ and ϑ ranges).
     ``xp=np`` checks host arrays without a device round trip."""

@@ -1,0 +1,123 @@
+"""What the learner needs from a world: its ``Task`` (thesis §6.1–§6.4 read for any world; the robot's
+reach, §7, is one instance, ``ReachTask``).
+
+The learner core (bootstrap, regions, forward models, γ, splits, evaluation, the peers) touches a world only
+through these members, so it is generic over the action dimension A, the feature dimension F, the effect
+dimension E (and, at the bootstrap, the latent dimension L); every shape inside follows from the arrays:
+
+* ``sample_actions(key, n)`` → (n, A) float32: the uniform action distribution (bootstrap, test set,
+  in-box rejection sampling);
+* ``action_features(actions)`` (..., A) → (..., F): the forward model's inputs and the latent map's domain
+  (default: the actions themselves); ``bootstrap_features``: the same on the host, float64 numpy;
+* ``learner_effect(effect)`` → (..., E): what is predicted and scored, from the world's raw effect
+  (default: the raw effect);
+* ``units()`` → ``effects.EffectUnits``: the scale of one tolerance unit and the effect's layout (its
+  trailing ``n_rotation`` components are scored against ``rot_tol``, the rest against ``pos_tol``);
+* ``categorize(outcome)`` → (N,) ``labels.Category``: which bootstrap interactions are clustered (PUSH or
+  GRASP; default: every valid one, as PUSH);
+* ``family_score(effects)`` (N, raw) → (N,) and ``family_threshold``: the bootstrap's family rule — of
+  the two clusters, the one of higher mean score is family 1 (``Family.GRASP``), the other family 0, and
+  a cluster whose mean does not exceed the threshold cannot be family 1 (the robot: Δz, 5 cm, §8.1.1).
+
+A task is static: a frozen (hashable) dataclass subclassing ``Task``, the value of ``LearnerConfig.world``.
+A ``WorldConfig`` there is the robot's task (``as_task``), so every robot, toy and control run is the
+program it was.
+"""
+from __future__ import annotations
+
+import dataclasses
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from lppa_jax import effects
+from lppa_jax.labels import Category
+from lppa_jax.outcome import GRASP_LIFT_M, categorize
+from lppa_jax.world import action as reach
+from lppa_jax.world.config import DEFAULT, WorldConfig
+
+__all__ = ["Task", "ReachTask", "REACH", "Dims", "as_task", "dims"]
+
+
+class Task:
+    """The learner's view of a world (the members above).  Subclass it as a frozen dataclass; only
+    ``sample_actions`` and ``family_score`` have no default."""
+
+    family_threshold: float = 0.0
+
+    def sample_actions(self, key: jax.Array, n: int) -> jax.Array:
+        raise NotImplementedError(f"{type(self).__name__}.sample_actions(key, n) -> (n, A) float32")
+
+    def action_features(self, actions: jax.Array) -> jax.Array:
+        return jnp.asarray(actions, jnp.float32)
+
+    def bootstrap_features(self, actions: np.ndarray) -> np.ndarray:
+        return np.asarray(self.action_features(jnp.asarray(actions, jnp.float32)), np.float64)
+
+    def learner_effect(self, effect: jax.Array) -> jax.Array:
+        return jnp.asarray(effect, jnp.float32)
+
+    def units(self) -> effects.EffectUnits:
+        return effects.EffectUnits(position=1.0, tilt=1.0, n_rotation=0)
+
+    def categorize(self, outcome) -> np.ndarray:
+        return np.where(np.asarray(outcome.valid, bool), Category.PUSH, Category.INVALID).astype(np.int32)
+
+    def family_score(self, effects: np.ndarray) -> np.ndarray:
+        raise NotImplementedError(f"{type(self).__name__}.family_score(effects) -> (N,): the bootstrap's family rule")
+
+
+@dataclasses.dataclass(frozen=True)
+class ReachTask(Task):
+    """The robot's reach (§7.1–§7.2): 5-D actions, 6 features (θ as cos, sin), effects (Δposition, tilt) in the
+    object's units; grasp = the cluster that lifts the object by more than ``outcome.GRASP_LIFT_M``."""
+
+    world: WorldConfig = DEFAULT
+    family_threshold = GRASP_LIFT_M
+
+    def sample_actions(self, key, n):
+        return reach.sample_actions(key, n, self.world)
+
+    def action_features(self, actions):
+        return reach.action_features(actions)
+
+    def bootstrap_features(self, actions):
+        return reach.action_features_np(actions)
+
+    def learner_effect(self, effect):
+        return effects.learner_effect(effect)
+
+    def units(self):
+        return effects.object_units(self.world)
+
+    def categorize(self, outcome):
+        return np.asarray(categorize(outcome))
+
+    def family_score(self, effects):
+        return effects[:, 2]
+
+
+REACH = ReachTask()  # the default world's reach
+
+
+def as_task(world: Task | WorldConfig) -> Task:
+    """``world`` itself if it is a ``Task``; a ``WorldConfig`` is the robot's reach in that world."""
+    if isinstance(world, Task):
+        return world
+    if isinstance(world, WorldConfig):
+        return ReachTask(world)
+    raise TypeError(f"learner world: {type(world).__name__} is neither a lppa_jax.task.Task nor a WorldConfig")
+
+
+class Dims(NamedTuple):
+    action: int     # A
+    features: int   # F (the forward model fits F + 1 parameters per effect component)
+
+
+def dims(task: Task) -> Dims:
+    """The task's action and feature dimensions, read from the shapes of its functions (nothing computed)."""
+    actions = jax.eval_shape(lambda: task.sample_actions(jax.random.key(0), 1))
+    features = jax.eval_shape(task.action_features, actions)
+    return Dims(action=actions.shape[-1], features=features.shape[-1])
