@@ -10,12 +10,12 @@ import argparse
 import dataclasses
 import json
 import os
-import re
 
 import numpy as np
 
 from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
 
+from lppa_jax.config_error import ConfigError
 from lppa_jax.driver import build
 from lppa_jax.driver.build import PEER_FIELDS, check_memory, experiment_config, machine_memory
 from lppa_jax.learner import LearnerParams
@@ -221,7 +221,8 @@ def load_config_file(path: str) -> dict:
     return out
 
 
-# ExperimentConfig field (as its ValueErrors name it, ``field=value``) → this command's option.
+# A configuration field, as a ``ConfigError`` names it, → this command's option (fields not here keep their
+# names: they have no flag).
 FIELD_OPTIONS = {
     "n_seeds": "seeds", "n_interactions": "interactions", "n_bootstrap": "bootstrap", "n_test": "test",
     "strategies": "strategies", "chunk": "chunk", "seed": "seed", "batch": "batch", "grid": "grid",
@@ -233,24 +234,21 @@ FIELD_OPTIONS = {
     **{name: name for name in PARAM_OPTIONS},
     **{f"{peer} params: {field}": name for name, (peer, field) in PEER_FIELDS.items()},
 }
-_FIELD_RE = re.compile(r"(?<![\w.\-])(" + "|".join(sorted(map(re.escape, FIELD_OPTIONS), key=len, reverse=True))
-                       + r")(?![\w])(\s?=\s?)?")
 
 
-def flag_message(message: str) -> str:
-    """A validation message in this command's words: ``n_interactions=100`` → ``--interactions 100``; a bare
-    field name is rewritten where it cannot be an English word (it has ``_`` or ``.``); a message about a
-    grid point keeps the point's own names."""
-    if message.startswith("grid"):
-        return "--grid" + message[len("grid"):]
+def flag_words(err: ValueError) -> str:
+    """A validation error in this command's words: each field a ``ConfigError`` names that has a flag becomes
+    the flag (``n_interactions=100`` → ``--interactions 100``, a bare ``min_child`` → ``--min-child``); a grid
+    point's own fields keep their names; any other error is its message."""
+    if not isinstance(err, ConfigError):
+        return str(err)
 
-    def one(match):
-        name, equals = match.group(1), match.group(2)
-        if not equals and "_" not in name and "." not in name:
-            return match.group(0)
-        return flag(FIELD_OPTIONS[name]) + (" " if equals else "")
+    def name(field, value):
+        if field not in FIELD_OPTIONS:
+            return field if value is ConfigError.BARE else f"{field}={value}"
+        return flag(FIELD_OPTIONS[field]) + ("" if value is ConfigError.BARE else f" {value}")
 
-    return _FIELD_RE.sub(one, message)
+    return err.render(name)
 
 
 def validate(args) -> list[str]:
@@ -273,7 +271,7 @@ def validate(args) -> list[str]:
     try:
         check_memory(experiment_config(args, strategies).validate(), machine_memory())
     except ValueError as err:
-        raise UsageError(flag_message(str(err))) from None
+        raise UsageError(flag_words(err)) from None
     return strategies
 
 

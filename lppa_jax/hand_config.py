@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from lppa_jax.outcome import N_WAYPOINTS
+from lppa_jax.config_error import ConfigError
 
 N_OBSERVED = 20                          # §8.3: "Given the initial 20 steps of the trajectory"
 N_PREDICTED = N_WAYPOINTS - N_OBSERVED   # 40
@@ -39,7 +40,7 @@ class HandModelConfig:
         def check(name, ok, allowed):
             value = getattr(self, name)
             if not ok(value):
-                raise ValueError(f"HandModelConfig.{name} = {value!r}: must be {allowed}")
+                raise ConfigError(f"{{}}: must be {allowed}", (f"HandModelConfig.{name}", repr(value)))
 
         is_int = lambda v: isinstance(v, (int, np.integer)) and not isinstance(v, bool)
         is_pos_float = lambda v: isinstance(v, (int, float, np.floating)) and not isinstance(v, bool) \

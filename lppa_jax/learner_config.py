@@ -14,6 +14,7 @@ from flax import struct
 
 from lppa_jax import forward_model as fm
 from lppa_jax import progress, strategies
+from lppa_jax.config_error import ConfigError
 from lppa_jax.names import PEER_STRATEGIES, THESIS_STRATEGIES
 from lppa_jax.splitting import N_CUTS
 from lppa_jax.task import Task, as_task
@@ -69,17 +70,17 @@ class LearnerConfig:
         self.task                       # TypeError unless world is a Task or a WorldConfig
         for name in ("memory_size", "max_regions", "capacity", "gamma_len", "sample_attempts", "n_cuts"):
             if getattr(self, name) < 1:
-                raise ValueError(f"learner config: {name}={getattr(self, name)} must be ≥ 1")
+                raise ConfigError("learner config: {} must be ≥ 1", (name, getattr(self, name)))
         if self.max_regions < 2:
-            raise ValueError(f"learner config: max_regions={self.max_regions} must be ≥ 2")
+            raise ConfigError("learner config: {} must be ≥ 2", ("max_regions", self.max_regions))
         if not isinstance(self.peers, tuple) or any(p not in PEER_STRATEGIES for p in self.peers):
-            raise ValueError(f"learner config: peers={self.peers!r} must be a tuple of "
-                             f"{', '.join(PEER_STRATEGIES)}")
+            raise ConfigError(f"learner config: {{}} must be a tuple of {', '.join(PEER_STRATEGIES)}",
+                              ("peers", repr(self.peers)))
         if self.riac_history < 2:
-            raise ValueError(f"learner config: riac_history={self.riac_history} must be ≥ 2")
+            raise ConfigError("learner config: {} must be ≥ 2", ("riac_history", self.riac_history))
         if not isinstance(self.readings, tuple) or any(r not in TRACED_READINGS for r in self.readings):
-            raise ValueError(f"learner config: readings={self.readings!r} must be a tuple of "
-                             f"{', '.join(TRACED_READINGS)}")
+            raise ConfigError(f"learner config: {{}} must be a tuple of {', '.join(TRACED_READINGS)}",
+                              ("readings", repr(self.readings)))
         return self
 
 
@@ -149,9 +150,11 @@ class LearnerParams:
         ]
         for name, ok, allowed in checks:
             if not ok:
-                raise ValueError(f"learner params: {name}={v[name].tolist()!r} out of range; must be {allowed}")
+                raise ConfigError("learner params: {} out of range; must be " + allowed.replace("min_child", "{}"),
+                                  (name, repr(v[name].tolist())), *([("min_child", ConfigError.BARE)]
+                                                                     if "min_child" in allowed else []))
         for name in TRACED_READINGS:
             if name not in config.readings and np.any(v[name] != TRACED_READINGS[name]):
-                raise ValueError(f"learner params: {name}={v[name].tolist()!r} needs {name!r} in "
-                                 f"LearnerConfig.readings (the learner traces that reading only where asked)")
+                raise ConfigError(f"learner params: {{}} needs {name!r} in LearnerConfig.readings (the learner "
+                                  f"traces that reading only where asked)", (name, repr(v[name].tolist())))
         return self

@@ -10,6 +10,7 @@ import numpy as np
 from flax import struct
 
 from lppa_jax import forward_model as fm
+from lppa_jax.config_error import ConfigError
 from lppa_jax.learner_config import LearnerConfig, LearnerParams
 from lppa_jax.learner_models import region_data, units
 from lppa_jax.peers.alpgmm import AlpGmmParams
@@ -88,14 +89,15 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
     n = len(boot.actions)
     m = config.memory_size
     if n > m:
-        raise ValueError(f"learner config: memory_size={m} smaller than the {n} bootstrap interactions")
+        raise ConfigError(f"learner config: {{}} smaller than the {n} bootstrap interactions", ("memory_size", m))
     peer_params = {"riac": riac, "alpgmm": alpgmm, **(peer_params or {})}
     peer_params = {name: peer_params[name] if name in peer_params else PEERS[name].params() for name in config.peers}
     for name in config.peers:
         if PEERS[name].validate is not None:
             PEERS[name].validate(peer_params[name], config, m - n)
     if len(boot.region_family) > config.max_regions:
-        raise ValueError(f"learner config: max_regions={config.max_regions} < {len(boot.region_family)} initial regions")
+        raise ConfigError(f"learner config: {{}} < {len(boot.region_family)} initial regions",
+                          ("max_regions", config.max_regions))
     latent_map = LatentMap(matrix=jnp.asarray(boot.matrix), offset=jnp.asarray(boot.offset))
     # jnp, not np: under jax.eval_shape (the checkpoint template, the memory estimate) nothing is allocated
     pad = lambda x, fill, dtype: jnp.concatenate([jnp.asarray(x, dtype), jnp.full((m - n,) + np.shape(x)[1:], fill, dtype)])

@@ -15,6 +15,7 @@ from cli import as_typed, in_process
 from experiments import sweep
 from experiments import options
 from lppa_jax.driver import build
+from lppa_jax.learner import LearnerParams
 from lppa_jax.peers.alpgmm import AlpGmmParams
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -221,19 +222,37 @@ def test_command_line_refusal_is_one_line_and_leaves_nothing(args, expected, tmp
 
 
 def test_validate_names_fields_and_the_cli_names_flags():
+    """The library names its fields (``field=value``); the command line names the same fields as its flags, from
+    the fields the error carries (``ConfigError``), never by parsing the message."""
+    from lppa_jax.config_error import ConfigError
     from lppa_jax.experiment import ExperimentConfig
+    from lppa_jax.hand_model import HandModelConfig
 
-    with pytest.raises(ValueError, match=r"n_interactions=100 must exceed n_bootstrap=500"):
-        ExperimentConfig(n_interactions=100).validate()
-    with pytest.raises(ValueError, match=r"n_seeds=0 out of range"):
-        ExperimentConfig(n_seeds=0).validate()
-    assert options.flag_message("n_interactions=100 must exceed n_bootstrap=500") == \
-        "--interactions 100 must exceed --bootstrap 500"
-    assert options.flag_message("HandModelConfig.steps = 0: must be ≥ 1") == "--hand-steps 0: must be ≥ 1"
-    assert options.flag_message("split_threshold=1 must be ≥ 2 · min_child") == "--split-threshold 1 must be ≥ 2 · --min-child"
-    # bare short names are English words unless they carry a value
-    assert options.flag_message("per seed, batch=3 per chunk") == "per seed, --batch 3 per chunk"
-    assert options.flag_message("grid point epsilon 1.5: epsilon=1.5 bad") == "--grid point epsilon 1.5: epsilon=1.5 bad"
+    def refusal(make):
+        with pytest.raises(ConfigError) as info:
+            make()
+        return str(info.value), options.flag_words(info.value)
+
+    assert refusal(lambda: ExperimentConfig(n_interactions=100).validate()) == (
+        "n_interactions=100 must exceed n_bootstrap=500 (interactions count the bootstrap)",
+        "--interactions 100 must exceed --bootstrap 500 (interactions count the bootstrap)")
+    assert refusal(lambda: ExperimentConfig(n_seeds=0).validate())[1].startswith("--seeds 0 out of range")
+    assert refusal(lambda: HandModelConfig(steps=0)) == ("HandModelConfig.steps=0: must be an integer >= 1",
+                                                         "--hand-steps 0: must be an integer >= 1")
+    lib, cli = refusal(lambda: ExperimentConfig(params=LearnerParams(split_threshold=100, min_child=70)).validate())
+    assert lib == "learner params: split_threshold=100 out of range; must be ≥ 2 · min_child"
+    assert cli == "learner params: --split-threshold 100 out of range; must be ≥ 2 · --min-child"
+    lib, cli = refusal(lambda: ExperimentConfig(batch=3).validate())
+    assert lib.startswith("batch=3 must divide") and "from chunk=100, hand.retrain_interval=250, n_interactions=3000" in lib
+    assert cli.startswith("--batch 3 must divide") and "from --chunk 100, --hand-interval 250, --interactions 3000" in cli
+    # a grid point's fields keep their own names (they are the point's, not the command line's)
+    lib, cli = refusal(lambda: ExperimentConfig(grid=((("epsilon", 1.5),),)).validate())
+    assert lib == "grid point epsilon 1.5: learner params: epsilon=1.5 out of range; must be in [0, 1]"
+    assert cli == "--grid point epsilon 1.5: learner params: epsilon=1.5 out of range; must be in [0, 1]"
+    lib, cli = refusal(lambda: ExperimentConfig(strategies=("lppa", "alpgmm"), alpgmm=AlpGmmParams(k_min=5)).validate())
+    assert lib.startswith("strategies=lppa,alpgmm: alpgmm params: k_min=5 out of range")
+    assert cli.startswith("--strategies lppa,alpgmm: --alpgmm-k-min 5 out of range")
+    assert options.flag_words(ValueError("any other refusal")) == "any other refusal"
 
 
 @pytest.mark.parametrize("kw", [
@@ -319,3 +338,16 @@ def test_names_world_configs_and_verdicts_import_without_jax():
             "print(sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
+
+
+@pytest.mark.parametrize("kw", [dict(), dict(hand=None), dict(n_interactions=3001, chunk=7),
+                                dict(n_bootstrap=120, n_interactions=1000, chunk=1000)])
+def test_schedule_sizes_are_the_schedules_lengths(kw):
+    """The state's shapes come from arithmetic on the schedule (cheap for any size), equal to its lengths."""
+    from lppa_jax.driver.config import ExperimentConfig, schedule, schedule_sizes
+    from lppa_jax.hand_model import HandModelConfig
+
+    for hand in (HandModelConfig(), HandModelConfig(retrain_interval=333)):
+        cfg = ExperimentConfig(**{"hand": hand, **kw})
+        sch = schedule(cfg)
+        assert schedule_sizes(cfg) == (len(sch.eval_t), len(sch.hand_t)), kw

@@ -21,6 +21,7 @@ import json
 import os
 import types
 
+from lppa_jax.config_error import ConfigError
 from lppa_jax.learner import LearnerParams
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
@@ -223,7 +224,7 @@ def memory_estimate(cfg) -> dict[str, int]:
 
 
 def check_memory(cfg, memory_bytes: int | None) -> None:
-    """Refuse (ValueError, in ``field=value`` words) a valid configuration whose state and bootstrap
+    """Refuse (``ConfigError``) a valid configuration whose state and bootstrap
     workspace (``memory_estimate``) would not fit ``memory_bytes`` (None: unknown, nothing refused)."""
     if memory_bytes is None:
         return
@@ -234,11 +235,11 @@ def check_memory(cfg, memory_bytes: int | None) -> None:
             x = n / 2**30
             return f"{x:.2g} GiB" if x < 10 else f"{x:,.0f} GiB"
         top = ", ".join(f"{k} {gib(v)}" for k, v in sorted(parts.items(), key=lambda kv: -kv[1])[:3])
-        raise ValueError(
-            f"{cfg.n_runs} runs (n_seeds={cfg.n_seeds} × {len(cfg.points)} grid point(s) × "
-            f"{len(cfg.strategies)} strategies) of n_interactions={cfg.n_interactions} would need ≈ {gib(need)} "
-            f"of memory for their fixed-shape state ({top}, …), more than this machine's "
-            f"{gib(memory_bytes)}; use fewer seeds, strategies or interactions, or no hand models")
+        raise ConfigError(
+            f"{cfg.n_runs} runs ({{}} × {len(cfg.points)} grid point(s) × {len(cfg.strategies)} strategies) of {{}} "
+            f"would need ≈ {gib(need)} of memory for their fixed-shape state ({top}, …), more than this machine's "
+            f"{gib(memory_bytes)}; use fewer seeds, strategies or interactions, or no hand models",
+            ("n_seeds", cfg.n_seeds), ("n_interactions", cfg.n_interactions))
 
 
 def machine_memory() -> int | None:

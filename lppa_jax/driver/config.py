@@ -2,7 +2,7 @@
 
 * ``ExperimentConfig`` — sizes, strategies, learner config (static) and parameters (traced), hand models,
   the hyper-parameter grid and K interactions per loop step; ``validate()`` is the one check of its values
-  (the sweep CLI maps its field names to flags).
+  (a ``ConfigError``: the fields it names travel apart from its prose, so the sweep CLI names them as flags).
 * ``Schedule`` / ``schedule(cfg)`` — the chunk boundaries: test-error points ∪ hand-retraining points, and
   the boundaries at which checkpoints are written (chosen among them, so results never depend on the
   checkpoint interval or on a resume).
@@ -14,6 +14,7 @@ import dataclasses
 import numpy as np
 
 from lppa_jax import hand_model
+from lppa_jax.config_error import ConfigError
 from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.learner import TRACED_READINGS, LearnerConfig, LearnerParams
 from lppa_jax.peers.alpgmm import AlpGmmParams
@@ -54,8 +55,8 @@ class ExperimentConfig:
     def validate(self) -> "ExperimentConfig":
         """The one check of a configuration's values, host-side, before anything is compiled.
 
-        Raises ValueError naming the first bad field as ``field=value`` (the sweep CLI rewrites these
-        tokens to its flags: ``n_interactions=…`` → ``--interactions …``).  Sizes have upper bounds from
+        Raises ``ConfigError`` (a ValueError) naming the first bad field, ``field=value`` in its message and
+        the field apart (the sweep CLI renders it as its flag: ``n_interactions=…`` → ``--interactions …``).  Sizes have upper bounds from
         what the fixed-shape state needs: memory times and indices are int32, so every count is ≤ 2³¹ − 1;
         ``n_seeds`` ≤ 1000 and ``seed`` keep the bootstrap clustering seeds (seed · 1000 + s) distinct and
         within scikit-learn's 32-bit range.  Whether the state fits a machine's memory is
@@ -80,35 +81,35 @@ class ExperimentConfig:
         for name, low, high, why in bounds:
             value = getattr(self, name)
             if not is_int(value):
-                raise ValueError(f"{name}={value!r} must be an integer")
+                raise ConfigError("{} must be an integer", (name, repr(value)))
             if not low <= value <= high:
-                raise ValueError(f"{name}={value} out of range; must be in [{low}, {high}]"
-                                 + (f" ({why})" if value > high else ""))
+                raise ConfigError(f"{{}} out of range; must be in [{low}, {high}]" + (f" ({why})" if value > high else ""),
+                                  (name, value))
         if self.n_interactions <= self.n_bootstrap:
-            raise ValueError(f"n_interactions={self.n_interactions} must exceed n_bootstrap={self.n_bootstrap} "
-                             f"(interactions count the bootstrap)")
+            raise ConfigError("{} must exceed {} (interactions count the bootstrap)",
+                              ("n_interactions", self.n_interactions), ("n_bootstrap", self.n_bootstrap))
         names = self.strategies
         if isinstance(names, str) or not isinstance(names, (tuple, list)):
-            raise ValueError(f"strategies={names!r} must be a tuple of strategy names")
+            raise ConfigError("{} must be a tuple of strategy names", ("strategies", repr(names)))
         if not names:
-            raise ValueError(f"strategies=(none) must name at least one of {', '.join(STRATEGY_NAMES)}")
+            raise ConfigError(f"{{}} must name at least one of {', '.join(STRATEGY_NAMES)}", ("strategies", "(none)"))
         unknown = [s for s in names if s not in STRATEGY_NAMES]
         if unknown:
-            raise ValueError(f"strategies={','.join(map(str, names))}: unknown {', '.join(map(str, unknown))}; "
-                             f"choose from {', '.join(STRATEGY_NAMES)}")
+            raise ConfigError(f"{{}}: unknown {', '.join(map(str, unknown))}; choose from {', '.join(STRATEGY_NAMES)}",
+                              ("strategies", ",".join(map(str, names))))
         if len(set(names)) != len(names):
-            raise ValueError(f"strategies={','.join(names)} has duplicates")
+            raise ConfigError("{} has duplicates", ("strategies", ",".join(names)))
         if self.hand is not None:
             if not isinstance(self.hand, HandModelConfig):
-                raise ValueError(f"hand must be a HandModelConfig or None (got {type(self.hand).__name__})")
+                raise ConfigError(f"hand must be a HandModelConfig or None (got {type(self.hand).__name__})")
             for name in ("retrain_interval", "steps", "hidden_size", "batch_size", "warm_steps"):
                 if (getattr(self.hand, name) or 0) > int32_max:   # ≥ 1 is HandModelConfig's own check
-                    raise ValueError(f"hand.{name}={getattr(self.hand, name)} out of range; must be ≤ {int32_max} "
-                                     f"(int32 counters and sizes)")
+                    raise ConfigError(f"{{}} out of range; must be ≤ {int32_max} (int32 counters and sizes)",
+                                      (f"hand.{name}", getattr(self.hand, name)))
         if self.hand_models not in HAND_MODELS:
-            raise ValueError(f"hand_models={self.hand_models!r} must be one of {', '.join(HAND_MODELS)}")
+            raise ConfigError(f"{{}} must be one of {', '.join(HAND_MODELS)}", ("hand_models", repr(self.hand_models)))
         if self.hand_dtype not in ("float16", "float32"):
-            raise ValueError(f"hand_dtype={self.hand_dtype!r} must be float16 or float32")
+            raise ConfigError("{} must be float16 or float32", ("hand_dtype", repr(self.hand_dtype)))
         lcfg = self.resolved_learner()
         lcfg.validate()
         try:
@@ -116,28 +117,29 @@ class ExperimentConfig:
                 self.riac.validate(lcfg.riac_history)
             if "alpgmm" in lcfg.peers:
                 self.alpgmm.validate(self.n_interactions - self.n_bootstrap)
-        except ValueError as err:
-            raise ValueError(f"strategies={','.join(names)}: {err}") from None
+        except ConfigError as err:
+            raise err.within("{}: ", ("strategies", ",".join(names))) from None
         if self.batch > 1:
             bounds = schedule(self).bounds
             gaps = sorted({b - a for a, b in zip(bounds[:-1], bounds[1:])})
             if any(g % self.batch for g in gaps):
-                hand = "" if self.hand is None else f"hand.retrain_interval={self.hand.retrain_interval}, "
-                raise ValueError(f"batch={self.batch} must divide every stretch between evaluation and hand-"
-                                 f"retraining points (here {', '.join(map(str, gaps))} steps, from chunk={self.chunk}, "
-                                 f"{hand}n_interactions={self.n_interactions})")
+                hand = () if self.hand is None else (("hand.retrain_interval", self.hand.retrain_interval),)
+                raise ConfigError(f"{{}} must divide every stretch between evaluation and hand-retraining points "
+                                  f"(here {', '.join(map(str, gaps))} steps, from {{}}, " + "{}, " * len(hand) + "{})",
+                                  ("batch", self.batch), ("chunk", self.chunk), *hand,
+                                  ("n_interactions", self.n_interactions))
         self.params.validate(lcfg)
         fields = {f.name for f in dataclasses.fields(LearnerParams)} - {"strategy"}
         for point in self.grid:
-            where = "grid point " + ", ".join(f"{name} {value}" for name, value in point)
+            where = "{} point " + ", ".join(f"{name} {value}" for name, value in point).replace("{", "{{").replace("}", "}}")
             for name, _ in point:
                 if name not in fields:
-                    raise ValueError(f"grid: {name!r} is not a learner parameter; choose from "
-                                     f"{', '.join(sorted(fields))}")
+                    raise ConfigError(f"{{}}: {name!r} is not a learner parameter; choose from "
+                                      f"{', '.join(sorted(fields))}", ("grid", ConfigError.BARE))
             try:
                 self.point_params(point).validate(lcfg)
-            except ValueError as err:
-                raise ValueError(f"{where}: {err}") from None
+            except ConfigError as err:
+                raise err.within(where + ": ", ("grid", ConfigError.BARE), literal=True) from None
         return self
 
     def point_params(self, point: tuple[tuple[str, float], ...]) -> LearnerParams:
@@ -179,6 +181,17 @@ class Schedule:
     hand_t: tuple[int, ...]        # hand retraining points (empty when off)
     bounds: tuple[int, ...]        # chunk boundaries: eval_t ∪ hand_t (t0 first, t_end last)
     checkpoint_t: tuple[int, ...]  # boundaries at which a checkpoint is written
+
+
+def schedule_sizes(cfg: ExperimentConfig) -> tuple[int, int]:
+    """(len(schedule(cfg).eval_t), len(schedule(cfg).hand_t)) by arithmetic: what the state's shapes need,
+    cheap for any size (the memory estimate of a 2·10⁹-interaction request must not build its schedule)."""
+    t0, t_end = cfg.n_bootstrap, cfg.n_interactions
+    n_eval = len(range(t0, t_end, cfg.chunk)) + 1                 # t0, t0 + chunk, …, and always t_end
+    if cfg.hand is None:
+        return n_eval, 0
+    interval = cfg.hand.retrain_interval
+    return n_eval, len(range(t0, t_end + 1, interval)) + ((t_end - t0) % interval != 0)
 
 
 def schedule(cfg: ExperimentConfig) -> Schedule:

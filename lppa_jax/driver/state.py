@@ -19,7 +19,7 @@ from flax import struct
 
 from lppa_jax import hand_model, learner
 from lppa_jax.bootstrap import BootstrapResult, bootstrap
-from lppa_jax.driver.config import ExperimentConfig, schedule
+from lppa_jax.driver.config import ExperimentConfig, schedule_sizes
 from lppa_jax.driver.worlds import WorldCalls, call_world, hand_key, master_keys, seed_keys
 from lppa_jax.protocols import as_world
 from lppa_jax.evaluation import TestSet, make_test_set
@@ -149,7 +149,7 @@ def make_state(cfg: ExperimentConfig, learners: LearnerState, run_keys: jax.Arra
     between chunks (t, records, errors) become numpy in ``with_host_parts``.
     """
     R, N, n, n_steps = cfg.n_runs, cfg.n_interactions, cfg.n_bootstrap, cfg.n_interactions - cfg.n_bootstrap
-    sch = schedule(cfg)
+    n_eval, n_hand = schedule_sizes(cfg)
     records = StepRecord(region=jnp.zeros((R, n_steps), np.int32), family=jnp.zeros((R, n_steps), np.int32),
                          lp=jnp.zeros((R, n_steps, 2), np.float32), valid=jnp.zeros((R, n_steps), bool),
                          lp_nonzero=jnp.zeros((R, n_steps), bool), lp_chosen=jnp.zeros((R, n_steps), np.float32))
@@ -159,11 +159,11 @@ def make_state(cfg: ExperimentConfig, learners: LearnerState, run_keys: jax.Arra
         hand = jnp.concatenate([jnp.asarray(boot_hand, dtype), jnp.full((R, N - n, 60, 3), np.nan, dtype)], axis=1)
         hand_params = hand_model.init_params(jax.random.fold_in(hand_key(cfg), 2**31 - 1), cfg.hand,
                                              (R, cfg.n_hand_slots))
-        hand_error = jnp.full((R, len(sch.hand_t), 2), np.nan, np.float32)
+        hand_error = jnp.full((R, n_hand, 2), np.nan, np.float32)
         test_hand = jnp.asarray(test_hand, jnp.float32)
     return ExperimentState(
         t=jnp.asarray(n, np.int32), learners=learners, run_keys=run_keys, records=records,
-        test_error=jnp.full((R, len(sch.eval_t)), np.nan, np.float32), test=test,
+        test_error=jnp.full((R, n_eval), np.nan, np.float32), test=test,
         test_hand=None if cfg.hand is None else test_hand, hand=hand, hand_params=hand_params,
         hand_error=hand_error)
 

@@ -31,6 +31,7 @@ import numpy as np
 from flax import struct
 
 from lppa_jax.peers.common import proportional_choice
+from lppa_jax.config_error import ConfigError
 
 AIC, BIC = "aic", "bic"
 
@@ -67,7 +68,7 @@ class AlpGmmParams:
         ]
         for name, ok, allowed in checks:
             if not ok:
-                raise ValueError(f"alpgmm params: {name}={getattr(self, name)!r} out of range; must be {allowed}")
+                raise ConfigError(f"{{}} out of range; must be {allowed}", (f"alpgmm params: {name}", repr(getattr(self, name))))
         return self
 
 

@@ -30,6 +30,7 @@ from flax import struct
 
 from lppa_jax.peers.common import proportional_choice
 from lppa_jax.regions import append_index
+from lppa_jax.config_error import ConfigError
 
 INTEREST, RANDOM, NEAR_ERROR = 0, 1, 2  # action-selection modes ("mode 1, 2, 3" of the paper)
 MODE_NAMES = ("interest", "random", "near_error")
@@ -70,7 +71,7 @@ class RiacParams:
         ]
         for name, ok, allowed in checks:
             if not ok:
-                raise ValueError(f"riac params: {name}={v[name].tolist()!r} out of range; must be {allowed}")
+                raise ConfigError(f"{{}} out of range; must be {allowed}", (f"riac params: {name}", repr(v[name].tolist())))
         return self
 
 
