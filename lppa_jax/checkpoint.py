@@ -112,23 +112,30 @@ class CheckpointStore:
     def _files(self, step: int) -> dict[str, int]:
         root = os.path.join(self.directory, str(step))
         return {os.path.relpath(os.path.join(d, f), root): os.path.getsize(os.path.join(d, f))
-                for d, _, names in os.walk(root) for f in names if f != MANIFEST}
+                for d, _, names in os.walk(root) for f in names if f not in (MANIFEST, MANIFEST + ".tmp")}
 
     def _write_manifest(self, step: int) -> None:
         """Every file of the finished step with its size, beside them (``MANIFEST``), so that a truncated or
         missing file is found before orbax reads it (orbax's failed reads leave its I/O threads printing
         tracebacks long after the error is caught)."""
         root = os.path.join(self.directory, str(step))
-        if os.path.isdir(root):
-            with open(os.path.join(root, MANIFEST), "w") as f:
-                json.dump(self._files(step), f)
+        if os.path.isdir(root):      # written beside and renamed: a kill leaves the whole manifest or none
+            files, tmp = self._files(step), os.path.join(root, MANIFEST + ".tmp")
+            with open(tmp, "w") as f:
+                json.dump(files, f)
+            os.replace(tmp, os.path.join(root, MANIFEST))
 
     def _check_manifest(self, step: int) -> None:
         path = os.path.join(self.directory, str(step), MANIFEST)
-        if not os.path.isfile(path):        # written before manifests existed: orbax and the digest decide
+        if not os.path.isfile(path):        # not written (yet): orbax and the digest decide
             return
-        with open(path) as f:
-            written = json.load(f)
+        try:
+            with open(path) as f:
+                written = json.load(f)
+        except ValueError:                  # a manifest cut short by a kill (before it was written atomically):
+            return                          # the step is orbax's finished step; orbax and the digest decide
+        if not isinstance(written, dict):
+            return
         found = self._files(step)
         for name, size in written.items():
             if found.get(name) != size:

@@ -84,3 +84,18 @@ def test_flatten_unflatten_checks_shapes():
     flat["00000"] = np.zeros((2, 4), np.float32)
     with pytest.raises(ValueError, match="needs"):
         checkpoint.unflatten(tree, flat)
+
+
+def test_a_kill_while_the_manifest_is_written_leaves_the_step_usable(tmp_path):
+    """The manifest is written after orbax's step is final: it goes beside and is renamed, so a kill leaves
+    it whole or absent; one cut short (an empty file, as a SIGKILL left it before the rename) is ignored,
+    orbax and the digest decide, and the step restores."""
+    store = CheckpointStore(str(tmp_path), keep=2)
+    store.save(40, _payload(40), {"t": 40})
+    step_dir = tmp_path / "40"
+    assert (step_dir / checkpoint.MANIFEST).is_file() and not (step_dir / (checkpoint.MANIFEST + ".tmp")).exists()
+    (step_dir / checkpoint.MANIFEST).write_text("")                     # cut short
+    lines = []
+    step, arrays, meta = CheckpointStore(str(tmp_path)).restore_latest(report=lines.append)
+    assert step == 40 and meta["t"] == 40 and lines == []
+    assert np.array_equal(dict(checkpoint._walk(arrays))["state/00000"], _payload(40)["state"]["00000"])
