@@ -260,7 +260,7 @@ def validate(args) -> list[str]:
         raise UsageError(f"--hand-interval {args.hand_interval} must be ≥ 0 (0: no hand models)")
     if args.hand_warm_steps < 0:
         raise UsageError(f"--hand-warm-steps {args.hand_warm_steps} must be ≥ 0 (0: cold retraining)")
-    strategies = [s.strip() for s in args.strategies.split(",") if s.strip()]
+    strategies = list(build.strategies_of(args))
     for name, (peer, _) in PEER_FIELDS.items():
         if getattr(args, name, None) is not None and peer not in strategies:
             raise UsageError(f"{flag(name)} {getattr(args, name)} applies to --strategies {peer} only, which this "

@@ -6,8 +6,8 @@ downstream script) builds the same experiment from the same options.
     world, device, engine = build.world(options, cfg)   # the world, "platform:device kind", engine record
     result = experiment.run_experiment(cfg, world)
 
-``options`` is anything with the sweep's option names as attributes (an ``argparse.Namespace``, or
-``build.options(**config_json["args"])``): ``world``, ``backend``, ``seeds``, ``strategies`` (comma-separated),
+``options`` is anything with the sweep's option names as attributes (an ``argparse.Namespace``; a finished
+sweep's, as config.json's ``args`` hold them: ``experiments.options.resolve_args(["--resume", DIR])``): ``world``, ``backend``, ``seeds``, ``strategies`` (comma-separated),
 ``interactions``, ``bootstrap``, ``test``, ``chunk``, ``seed``, ``batch``, ``checkpoint_every``, ``grid`` (text,
 ``parse_grid``), the hand-model options, one per ``LearnerParams`` field (None: the learner's default) and one
 per peer parameter (``riac_window``, ``alpgmm_fit_window``, …; None: the paper's).  The command line's own table
@@ -19,7 +19,6 @@ import dataclasses
 import itertools
 import json
 import os
-import types
 
 from lppa_jax.config_error import ConfigError
 from lppa_jax.learner import LearnerParams
@@ -35,14 +34,8 @@ GRID_INTS = tuple(f.name for f in dataclasses.fields(LearnerParams) if f.name in
 GRID_FLOATS = tuple(name for name in GRID_NAMES if name not in GRID_INTS)
 
 
-def options(**values) -> types.SimpleNamespace:
-    """Options as attributes (e.g. ``options(**json.load(f)["args"])``); a missing learner or peer parameter is
-    None (its default)."""
-    base = {name: None for name in GRID_NAMES + tuple(PEER_FIELDS)}
-    return types.SimpleNamespace(**{**base, **values})
-
-
 def strategies_of(opts) -> tuple[str, ...]:
+    """The options' strategy names (comma-separated text, or a list), blanks dropped."""
     text = opts.strategies
     names = text.split(",") if isinstance(text, str) else list(text)
     return tuple(s.strip() for s in names if s.strip())
