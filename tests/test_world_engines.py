@@ -351,3 +351,64 @@ def test_an_interaction_ends_when_its_world_says():
         np.testing.assert_array_equal(rest[key], full[key], err_msg=key)
     with pytest.raises(ValueError, match="interaction_end"):
         dataclasses.replace(DEFAULT, interaction_end="never").validate()
+
+
+def test_each_world_of_a_warp_batch_reads_only_its_own_contacts():
+    """MJX Warp keeps one contact buffer for a whole vmapped batch (the first ``nacon`` rows filled, each
+    tagged with its world's batch index) and every world of the vmap sees all of it; the JAX backend keeps
+    each world's contacts in its own Data.  ``_contacts`` gives a world its own rows only, the rest at
+    dist = inf, so one world's touch never fires another's reflex (on Warp it did: the buffer was read
+    whole).  Checked under jit and vmap on a buffer laid out as Warp lays it out (measured on Warp 1.18 on
+    the CPU: 2 worlds × 3 contacts, worldid 0 0 0 1 1 1, then unused rows)."""
+    from types import SimpleNamespace
+
+    from lppa_jax.world import control
+    from lppa_jax.world.engine_mjx import _contacts
+
+    geom = jnp.asarray([[1, 2], [1, 3], [4, 5], [1, 2], [4, 5], [4, 5], [1, 2], [1, 2]], jnp.int32)
+    dist = jnp.asarray([-0.01, 0.02, -0.003, 0.01, -0.002, -0.001, -0.5, -0.5], jnp.float32)
+    worldid = jnp.asarray([0, 0, 0, 1, 1, 1, 0, 1], jnp.int32)     # the last two rows: stale, past nacon
+    warp = SimpleNamespace(_impl=SimpleNamespace(contact__geom=geom, contact__dist=dist,
+                                                 contact__worldid=worldid, nacon=jnp.asarray([6], jnp.int32)))
+    table = jnp.zeros((6, 6), bool).at[1, 2].set(True)             # the one pair that counts as a touch
+
+    def touch(world):
+        g, d = _contacts(warp, world)
+        return control.touching(jnp, table, g, d)
+
+    # world 0 touches (pair (1, 2) at −1 cm); world 1 has that pair only apart (+1 cm) and in stale rows
+    assert np.asarray(jax.jit(jax.vmap(touch))(jnp.arange(2))).tolist() == [True, False]
+    g, d = jax.jit(lambda world: _contacts(warp, world))(1)
+    assert np.isinf(np.asarray(d)[[0, 1, 2, 6, 7]]).all() and np.asarray(d)[3:6].tolist() == pytest.approx([0.01, -0.002, -0.001])
+    # The JAX backend: the world's own contacts, as they are.
+    own = SimpleNamespace(_impl=SimpleNamespace(contact=SimpleNamespace(geom=geom[:3], dist=dist[:3])))
+    g, d = _contacts(own, 5)
+    assert np.asarray(g).tolist() == np.asarray(geom[:3]).tolist() and np.asarray(d).tolist() == np.asarray(dist[:3]).tolist()
+
+
+def test_mjx_warp_and_c_engine_agree_where_warp_is_installed():
+    """MJX's Warp backend (the GPU path for wide batches; its kernels also run on a CPU) against the C
+    engine on two grasps, a push and the brief-contact reach, in one vmapped batch: the same category,
+    contact, reflex and first-contact period for each, grasp ends within 1 cm.  Measured on Warp 1.18 on
+    the 2-core CPU (2026-12-22): all four agree, grasp ends within 0.4 mm, solver iterations 5–7.  CI
+    installs no Warp (the ``[warp]`` extra is for GPU machines), so there this test is skipped."""
+    pytest.importorskip("warp")
+    from test_world_apparatus import BRIEF_CONTACT_ACTION
+
+    from lppa_jax.world.engine_mjx import batched_simulate
+    from lppa_jax.world.engine_mujoco import CEngine
+    from lppa_jax.world.execute import finalize, plan_batch
+
+    a = jnp.concatenate([aligned_actions([-1.5, 2.0]), aligned_actions([-1.5], aperture=5.0),
+                         jnp.asarray(BRIEF_CONTACT_ACTION, jnp.float32).reshape(1, 5)])
+    plans = plan_batch(a, DEFAULT)
+    raws = {"c": CEngine(DEFAULT).run(np.asarray(plans.arm), np.asarray(plans.fingers)),
+            "warp": jax.tree.map(np.asarray, batched_simulate(DEFAULT, "warp", a.shape[0])(plans.arm, plans.fingers))}
+    outs = {k: finalize(np, r, np.asarray(plans.reachable), DEFAULT) for k, r in raws.items()}
+    cats = {k: np.asarray(categorize(jax.tree.map(jnp.asarray, o))).tolist() for k, o in outs.items()}
+    assert cats["c"] == cats["warp"] == [Category.GRASP, Category.GRASP, Category.PUSH, Category.PUSH]
+    for field in ("contact", "reflex", "contact_time"):
+        np.testing.assert_array_equal(np.asarray(raws["c"][field]), np.asarray(raws["warp"][field]), err_msg=field)
+    ends = np.linalg.norm(outs["c"].effect[:2, :3] - outs["warp"].effect[:2, :3], axis=-1)
+    assert ends.max() < 0.01
+    assert (np.asarray(raws["warp"]["solver_niter"]) > 0).all()

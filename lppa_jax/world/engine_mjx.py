@@ -23,10 +23,21 @@ def warp_available() -> bool:
     return importlib.util.find_spec("warp") is not None and jax.default_backend() == "gpu"
 
 
-def _contacts(d):
+def _contacts(d, world):
+    """``(geom (n, 2), dist (n,))`` of world ``world``'s contacts, others' at ``dist = inf``.
+
+    The JAX backend keeps each world's contacts in its own Data.  Warp keeps one buffer for the whole
+    vmapped batch (``naconmax`` rows, the first ``nacon`` filled, each tagged with its ``worldid``, the
+    batch index), which every world of the vmap sees whole: a world reads the rows tagged with its index.
+    """
     impl = getattr(d, "_impl", None)
+    if hasattr(impl, "contact__worldid"):
+        rows = jnp.arange(impl.contact__worldid.shape[0])
+        mine = (rows < jnp.reshape(impl.nacon, (-1,))[0]) & (impl.contact__worldid == world)
+        return impl.contact__geom, jnp.where(mine, impl.contact__dist, jnp.inf)
     contact = getattr(impl, "contact", None) if impl is not None else None
-    return contact if contact is not None else d.contact
+    contact = contact if contact is not None else d.contact
+    return contact.geom, contact.dist
 
 
 def _solver_niter(d):
@@ -42,9 +53,11 @@ CONSTRAINTS_PER_WORLD = 140
 
 @functools.lru_cache(maxsize=16)
 def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
-    """Pure ``simulate(arm (60, 6), pre_shape (9,)) -> dict`` for one interaction on MJX.
+    """Pure ``simulate(arm (60, 6), pre_shape (9,), world=0) -> dict`` for one interaction on MJX.
 
     ``batch``: the vmapped width the function will run at (Warp sizes its contact buffer by it).
+    ``world``: the interaction's index in that batch; Warp tags each contact with it (``_contacts``), so a
+    vmapped call passes ``jnp.arange(batch)``; the JAX backend ignores it.
     The output's ``solver_niter`` is the most constraint-solver iterations any physics step used
     (compare with the model's iteration limit to see whether the solver hit it); −1 where the backend
     does not report it (MJX's JAX backend counts iterations internally but never writes them to Data).
@@ -65,7 +78,7 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
     n_wp, tool = config.n_waypoints, scene.tool_site
     params = control.control_params(config)
 
-    def simulate(arm: jax.Array, pre_shape: jax.Array) -> dict[str, jax.Array]:
+    def simulate(arm: jax.Array, pre_shape: jax.Array, world: jax.Array | int = 0) -> dict[str, jax.Array]:
         dtype = d0.qpos.dtype
         arm = arm.astype(dtype)
         pre_shape = pre_shape.astype(dtype)
@@ -73,9 +86,9 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
         d = d0.replace(ctrl=d0.ctrl.at[:6].set(arm[0]))
 
         def touches(d):
-            c = _contacts(d)
-            return (control.touching(jnp, grip_table, c.geom, c.dist),
-                    control.touching(jnp, robot_table, c.geom, c.dist))
+            geom, dist = _contacts(d, world)
+            return (control.touching(jnp, grip_table, geom, dist),
+                    control.touching(jnp, robot_table, geom, dist))
 
         def substep(_, carry):
             # The reflex sees every physics step: touches are or-ed over the period (as the C engine's
@@ -128,5 +141,12 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
 
 @functools.lru_cache(maxsize=16)
 def batched_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
-    """jit(vmap(simulate)) over a batch of ``batch`` plans."""
-    return jax.jit(jax.vmap(make_simulate(config, impl, batch)))
+    """jit(vmap(simulate)) over a batch of ``batch`` plans: ``(arm (b, 60, 6), pre_shape (b, 9)) -> dict``."""
+    return jax.jit(vmapped(make_simulate(config, impl, batch)))
+
+
+def vmapped(simulate):
+    """``simulate`` over a batch of plans, each told its index in the batch (``make_simulate``'s ``world``)."""
+    def run(arm: jax.Array, pre_shape: jax.Array) -> dict[str, jax.Array]:
+        return jax.vmap(simulate)(arm, pre_shape, jnp.arange(arm.shape[0], dtype=jnp.int32))
+    return run

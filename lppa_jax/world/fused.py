@@ -47,12 +47,12 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
     JAX, ``"warp"``).  Not jitted: jit it at the call site (the scan driver traces it into its chunk).  Cached
     per (config, width, impl), so every ``jax.jit`` of it shares one compiled executable per input shape
     (``jax.jit(f)`` caches on ``f``; a ``jax.jit`` of an already jitted function would compile anew)."""
-    from lppa_jax.world.engine_mjx import make_simulate
+    from lppa_jax.world.engine_mjx import make_simulate, vmapped
     from lppa_jax.world.execute import finalize, plan_width, planner_config
 
     if width < 1:
         raise ValueError(f"width={width} must be ≥ 1 (interactions per world call)")
-    simulate = jax.vmap(make_simulate(config, impl, width))
+    simulate = vmapped(make_simulate(config, impl, width))
     plan_one = jax.vmap(functools.partial(trajectory.plan_reach, config=planner_config(config)))
 
     def plan(actions):
