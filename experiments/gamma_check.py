@@ -1,7 +1,7 @@
 """Is γ informative?  The forward models' in-sample accuracy per family on the bootstrap's own data.
 
     python -m experiments.gamma_check [--world robot|toy|…] [--seeds 3] [--bootstrap 500] [--backend auto]
-        [--seed 0] [--pos-tol M] [--rot-tol RAD] [--json FILE]
+        [--seed 0] [--pos-tol M] [--tilt-tol RAD] [--json FILE]
 
 For every seed, the bootstrap is made exactly as a sweep makes it (``experiment.bootstrap_seed``: the
 sweep's world, its learner configuration and action space, the same keys), the learner is initialised
@@ -32,7 +32,8 @@ def parse(argv):
     p.add_argument("--bootstrap", type=int, default=OPTIONS["bootstrap"][0], help="interactions per bootstrap")
     p.add_argument("--seed", type=int, default=0, help="the sweep's master seed (default 0)")
     p.add_argument("--pos-tol", type=float, default=None, help="position tolerance in m (default: the rule's)")
-    p.add_argument("--rot-tol", type=float, default=None, help="tilt tolerance in rad (default: the rule's)")
+    p.add_argument("--tilt-tol", type=float, default=None, help="tilt tolerance in rad (default: the rule's)")
+    p.add_argument("--rot-tol", dest="tilt_tol", type=float, default=argparse.SUPPRESS, help=argparse.SUPPRESS)  # its name before format 2
     p.add_argument("--json", default=None, help="also write the numbers to this file")
     args = p.parse_args(argv)
     if args.seeds < 1 or args.bootstrap < 10:
@@ -67,7 +68,7 @@ def _shares(pos, tilt, params) -> dict:
 
     from lppa_jax import effects
 
-    pos_tol, tilt_tol = float(params.pos_tol), float(params.rot_tol)
+    pos_tol, tilt_tol = float(params.pos_tol), float(params.tilt_tol)
     ok = np.asarray(effects.within_tolerance(pos, tilt, pos_tol, tilt_tol))
     return {"n": int(len(pos)), "accuracy": float(ok.mean()), "position_ok": float(np.mean(pos < pos_tol)),
             "tilt_ok": float(np.mean(tilt < tilt_tol)), "median_position_error_m": float(np.median(pos)),
@@ -126,14 +127,14 @@ def run(args, sweep_args, report=print) -> dict:
     strategies = validate(sweep_args)
     cfg = build.experiment_config(sweep_args, strategies[:1])
     params = dataclasses.replace(cfg.params, **{k: v for k, v in (("pos_tol", args.pos_tol),
-                                                                     ("rot_tol", args.rot_tol)) if v is not None})
+                                                                     ("tilt_tol", args.tilt_tol)) if v is not None})
     cfg = dataclasses.replace(cfg, params=params)
     world, device, engine = build.world(sweep_args)
     backend = engine["backend"]
     lcfg = cfg.resolved_learner()
     resolved = params.resolve(lcfg)
     report(f"world {args.world} ({backend}, {device}); {cfg.n_seeds} bootstrap(s) of {cfg.n_bootstrap}; "
-           f"γ tolerance: position {float(resolved.pos_tol) * 100:.2f} cm, tilt {float(resolved.rot_tol):.3f} rad")
+           f"γ tolerance: position {float(resolved.pos_tol) * 100:.2f} cm, tilt {float(resolved.tilt_tol):.3f} rad")
     seeds = []
     for s in range(cfg.n_seeds):
         boot, _ = experiment.bootstrap_seed(cfg, world, s)
@@ -151,7 +152,7 @@ def run(args, sweep_args, report=print) -> dict:
            f"{'yes: ' + ', '.join(informative) if informative else 'NO'}; by physical category: "
            f"{'yes: ' + ', '.join(physical) if physical else 'NO'}")
     return {"world": args.world, "backend": backend, "device": device, "n_bootstrap": cfg.n_bootstrap,
-            "pos_tol": float(resolved.pos_tol), "rot_tol": float(resolved.rot_tol), "per_seed": seeds,
+            "pos_tol": float(resolved.pos_tol), "tilt_tol": float(resolved.tilt_tol), "per_seed": seeds,
             "families": summary, "categories": by_category, "informative": bool(informative)}
 
 

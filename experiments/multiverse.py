@@ -17,13 +17,13 @@ Writes OUT.md (the table, one section per world) and OUT.json (every number).
 """
 from __future__ import annotations
 
-import json
 import os
 import sys
 
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
+from lppa_jax import formats
 
 CONTROL_STEPS = 500        # "the first 500 loop steps" of the pre-registered control check
 
@@ -103,10 +103,7 @@ def judge_sweep(path: str) -> dict:
     from lppa_jax import verdicts as V
     from lppa_jax.learner import LearnerParams
 
-    with open(os.path.join(path, "config.json")) as f:
-        config = json.load(f)
-    with open(os.path.join(path, "summary.json")) as f:
-        summary = json.load(f)
+    config, summary = formats.read_config(path), formats.read_summary(path)
     with np.load(os.path.join(path, "runs.npz")) as z:
         arrays = {k: z[k] for k in z.files}
     defaults = {k: v for k, v in vars(LearnerParams()).items() if v is not None and k != "strategy"}

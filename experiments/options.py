@@ -15,6 +15,7 @@ import numpy as np
 
 from experiments.cli import OneLineParser as _Parser  # errors: one line, exit status 2
 
+from lppa_jax import formats
 from lppa_jax.config_error import ConfigError
 from lppa_jax.driver import build
 from lppa_jax.driver.build import PEER_FIELDS, check_memory, experiment_config, machine_memory
@@ -74,7 +75,7 @@ PARAM_HELP = {
     "tau": "τ, the learning-progress time window in a region's own interactions (§6.3, eq. 6.1)",
     "omega": "ω, the learning-progress smoothing window (§6.3, eq. 6.1: ω + 1 values per mean)",
     "pos_tol": "position tolerance of a correct prediction (γ, §6.3), m",
-    "rot_tol": "tilt tolerance of a correct prediction (γ, §6.3), rad",
+    "tilt_tol": "tilt tolerance of a correct prediction (γ, §6.3), rad",
     "ridge": "ridge penalty of the regions' local linear forward models (§6.2.1)",
     "split_threshold": "split a region when more interactions than this were sampled from it (§6.4)",
     "min_child": "interactions each child of a split must own (degenerate-child guard)",
@@ -176,6 +177,8 @@ def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
             kw["choices"] = CHOICES[name]
         kw["default"] = default if defaults else argparse.SUPPRESS
         p.add_argument(flag(name), dest=name, **kw)
+        for old in (old for old, new in formats.RENAMED.items() if new == name):   # its former name: read, not shown
+            p.add_argument(flag(old), dest=name, type=typ, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     p.add_argument("--no-figures", action="store_true", default=False if defaults else argparse.SUPPRESS,
                    help="do not draw OUT/figures/*.png and OUT/report.md at the end (redraw any time with "
                         "python -m experiments.plot OUT)")
@@ -214,7 +217,7 @@ def load_config_file(path: str) -> dict:
         raise UsageError(f"--config {path}: must hold a JSON object of option values")
     out = {}
     for key, value in data.items():
-        name = key.replace("-", "_")
+        name = formats.current_name(key.replace("-", "_"))
         if name not in OPTIONS:
             raise UsageError(f"--config {path}: unknown key {key!r} (known: {', '.join(OPTIONS)})")
         out[name] = _check_type(name, value, f"--config {path}")
@@ -293,14 +296,13 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
         if not os.path.isfile(path):
             raise UsageError(f"--resume {resume}: no config.json there (not a sweep output directory)")
         try:
-            with open(path) as f:
-                whole = json.load(f)
+            whole = formats.read_config(path)
             stored = whole["args"]
+            if not isinstance(stored, dict):
+                raise TypeError
         except (OSError, ValueError, KeyError, TypeError):
             raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry") from None
         for key, value in stored.items():
-            if key == "no_figures":        # stored by versions before 2026-12-17, which then refused to resume
-                continue
             if key not in OPTIONS:
                 raise UsageError(f"--resume {resume}: config.json has unknown option {key!r}")
             values[key] = _check_type(key, value, f"--resume {path}")

@@ -11,13 +11,13 @@ t-interval, and how many seeds the strategy was lower on.  Reads DIR/summary.jso
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_file, write_out_file
+from lppa_jax import formats
 
 
 def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float, float]:
@@ -70,7 +70,7 @@ def main(argv=None) -> int:
         path = Path(args.dir) / "summary.json"
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no such file")
-        text = table(json.loads(path.read_text()), args.against)
+        text = table(formats.read_summary(path), args.against)
         if args.out is not None:
             write_out_file(args.out, text)
     except (OSError, ValueError, KeyError) as err:

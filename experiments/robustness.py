@@ -63,7 +63,7 @@ def describe(run: dict, name: str) -> dict:
     return {
         "name": name, "world": args.get("world", "robot"), "batch": int(args.get("batch", 1)),
         "share": grasps / contacts if contacts else float("nan"), "share_ci": wilson(grasps, contacts),
-        "pos_tol": tol.get("pos_tol_m"), "rot_tol": tol.get("rot_tol_rad"),
+        "pos_tol": tol.get("pos_tol_m"), "tilt_tol": tol.get("tilt_tol_rad"),
         "correct_grasp": correct.get("grasp"), "correct_push": correct.get("push"),
         "lp_nonzero": gamma.get("lp_nonzero_share"),
     }
@@ -90,7 +90,7 @@ def table(runs: list[tuple[str, dict]]) -> str:
         ("world", [c["world"] for c in cols]),
         ("grasp share of contacts (bootstrap, 95 %)",
          [f"{c['share']:.3f} [{c['share_ci'][0]:.3f}, {c['share_ci'][1]:.3f}]" for c in cols]),
-        ("tolerance (cm, rad)", [f"{_fmt(c['pos_tol'] and c['pos_tol'] * 100, '.2f')}, {_fmt(c['rot_tol'], '.3f')}"
+        ("tolerance (cm, rad)", [f"{_fmt(c['pos_tol'] and c['pos_tol'] * 100, '.2f')}, {_fmt(c['tilt_tol'], '.3f')}"
                                  for c in cols]),
         ("--batch", [str(c["batch"]) for c in cols]),
         ("LPPA loop predictions correct: grasp / push",

@@ -33,6 +33,7 @@ import numpy as np
 # is experiments.options, shared with the commands that take the sweep's flags; the experiment it builds
 # is lppa_jax.driver.build's.
 from experiments.options import UsageError, resolve_args, validate
+from lppa_jax import formats
 from lppa_jax.driver import build
 
 
@@ -57,7 +58,6 @@ def check_out(out: str) -> None:
 def check_resume(resume: str, cfg) -> None:
     """``resume``'s checkpoint directory holds a checkpoint, written by ``cfg`` (its config digest)."""
     from lppa_jax.checkpoint import CheckpointStore
-    from lppa_jax.driver.codec import config_digest
 
     ckpt_dir = os.path.join(resume, "checkpoints")
     store = CheckpointStore(ckpt_dir) if os.path.isdir(ckpt_dir) else None
@@ -71,11 +71,11 @@ def check_resume(resume: str, cfg) -> None:
     for step in steps:
         try:
             meta = store.manager.restore(step, args=ocp.args.Composite(meta=ocp.args.JsonRestore()))["meta"]
-            digests.add(dict(meta).get("config"))
+            digests.add(formats.digest_matches(dict(meta), cfg))
         except Exception:  # noqa: BLE001 - a damaged step: run_experiment reports it and falls back
             digests.add(None)
     store.close()
-    if None not in digests and config_digest(cfg) not in digests:
+    if None not in digests and True not in digests:
         raise UsageError(f"--resume {resume}: its checkpoints were written by another configuration than "
                          f"{os.path.join(resume, 'config.json')} holds (edited or copied from another sweep?)")
 
@@ -234,8 +234,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
             check_out(out)
         stored = None
         if resume is not None:
-            with open(os.path.join(resume, "config.json")) as f:
-                stored = json.load(f).get("engine")
+            stored = formats.read_config(resume).get("engine")
         world, device, engine = build.world(args, cfg, stored)
         backend = engine["backend"]
         os.makedirs(out, exist_ok=True)   # the first thing written, after every check
@@ -259,7 +258,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
     ckpt_dir = os.path.join(out, "checkpoints")
     if resume is None:
         resolved = {
-            "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
+            "format": formats.FORMAT, "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
             "engine": engine, "device": device, "world_config": build.world_config(args),
             "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
             "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,

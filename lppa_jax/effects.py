@@ -33,7 +33,7 @@ __all__ = ["EffectUnits", "object_units", "UNITS", "rotate_z", "axis_tilt", "til
 
 class EffectUnits(NamedTuple):
     """Physical size of one scaled effect unit (static Python numbers), and the effect's layout: its
-    trailing ``n_rotation`` components are the rotation part (``tilt`` units, ``rot_tol``), the rest the
+    trailing ``n_rotation`` components are the rotation part (``tilt`` units, ``tilt_tol``), the rest the
     position part (``position`` units, ``pos_tol``).  A task's effect without a rotation part: 0."""
 
     position: float      # m

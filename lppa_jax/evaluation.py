@@ -5,7 +5,7 @@ where none does, ``regions.assign``), with that leaf's ridge model.  The error o
 Euclidean norm of the prediction error of the learner effect (the task's ``learner_effect``; the reach:
 Δposition, tilt) in the task's units (the reach: the object size, ``effects.object_units``; as in
 bootstrapping and γ): 1.0 = the default tolerance
-(a sweep with other ``--pos-tol`` / ``--rot-tol`` keeps these units, so its errors compare with the others).
+(a sweep with other ``--pos-tol`` / ``--tilt-tol`` keeps these units, so its errors compare with the others).
 The run's error is the mean over the valid test points.
 """
 from __future__ import annotations
@@ -68,6 +68,6 @@ def in_sample_accuracy(state: LearnerState) -> jax.Array:
     """(R,) share of each slot's owned interactions its own model predicts correctly (NaN: owns none)."""
     def one(region):
         pos_err, tilt_err, mask = in_sample_errors(state, region)
-        ok = effects.within_tolerance(pos_err, tilt_err, state.params.pos_tol, state.params.rot_tol) & mask
+        ok = effects.within_tolerance(pos_err, tilt_err, state.params.pos_tol, state.params.tilt_tol) & mask
         return jnp.sum(ok) / jnp.where(jnp.any(mask), jnp.sum(mask), jnp.nan)
     return jax.vmap(one)(jnp.arange(state.regions.max_regions))

@@ -115,7 +115,7 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
     effect = jnp.where(valid, jnp.asarray(outcome.effect, jnp.float32), 0.0)
     predicted = predict(state, action, region)
     observed = task.learner_effect(effect)
-    correct = effects.is_correct(predicted, observed, state.params.pos_tol, state.params.rot_tol,
+    correct = effects.is_correct(predicted, observed, state.params.pos_tol, state.params.tilt_tol,
                                  units(state).n_rotation) & valid
     z = to_latent(state.latent_map, action, task)
     fam = state.regions.family[region]
@@ -158,7 +158,7 @@ def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.A
     dims, values = split_candidates(key, state.regions.lo[region], state.regions.hi[region], state.config.n_cuts)
     scores = score_candidates(dims, values, state.memory.latent[rows],
                               fm.design_matrix(state.memory.actions[rows], state.scaler, state.config.task),
-                              target, region_weights(state, rows, mask), state.params.pos_tol, state.params.rot_tol,
+                              target, region_weights(state, rows, mask), state.params.pos_tol, state.params.tilt_tol,
                               state.params.ridge, units(state))
     best, ok = choose_cut(scores, state.params.min_child, strategies.splits_by_variance(state.params.strategy))
     for name, g in state.peers.items():     # static: a peer that cuts by its own rule (R-IAC: the interest gap)

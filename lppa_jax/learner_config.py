@@ -92,7 +92,7 @@ class LearnerParams:
     tau: jax.Array = progress.TAU                  # §6.3
     omega: jax.Array = progress.OMEGA              # §6.3
     pos_tol: jax.Array | None = None               # m; None: the task's unit (the reach: the object radius)
-    rot_tol: jax.Array | None = None               # rad, tilt; None: the task's unit (effects.object_units)
+    tilt_tol: jax.Array | None = None               # rad, tilt; None: the task's unit (effects.object_units)
     ridge: jax.Array = fm.RIDGE
     split_threshold: jax.Array = SPLIT_THRESHOLD   # split when interactions sampled from a region exceed this
     min_child: jax.Array = MIN_CHILD               # degenerate-child guard
@@ -113,7 +113,7 @@ class LearnerParams:
         ``effects.object_units`` of ``config.world``)."""
         units = config.task.units()
         return dataclasses.replace(self, pos_tol=units.position if self.pos_tol is None else self.pos_tol,
-                                   rot_tol=units.tilt if self.rot_tol is None else self.rot_tol)
+                                   tilt_tol=units.tilt if self.tilt_tol is None else self.tilt_tol)
 
     def as_arrays(self) -> "LearnerParams":
         ints = {"tau", "omega", "split_threshold", "min_child", "strategy", "gamma_clock", "lp_partial", "sampling"}
@@ -135,7 +135,7 @@ class LearnerParams:
             ("omega", np.all(v["omega"] >= 0), "≥ 0"),
             ("tau", np.all(v["tau"] + v["omega"] + 1 <= config.gamma_len), f"with ω: τ + ω + 1 ≤ gamma_len={config.gamma_len}"),
             ("pos_tol", np.all(np.isfinite(v["pos_tol"]) & (v["pos_tol"] > 0)), "finite and > 0 m"),
-            ("rot_tol", np.all(np.isfinite(v["rot_tol"]) & (v["rot_tol"] > 0)), "finite and > 0 rad"),
+            ("tilt_tol", np.all(np.isfinite(v["tilt_tol"]) & (v["tilt_tol"] > 0)), "finite and > 0 rad"),
             ("ridge", np.all(np.isfinite(v["ridge"]) & (v["ridge"] > 0)), "finite and > 0"),
             ("min_child", np.all(v["min_child"] >= 1), "≥ 1"),
             ("split_threshold", np.all(v["split_threshold"] >= 2 * v["min_child"]), "≥ 2 · min_child"),

@@ -2,8 +2,9 @@
 options of config.json (``python -m experiments.compare``, ``experiments.robustness``). Reads files only."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
+
+from lppa_jax import formats
 
 
 def _read(run_dir: Path, name: str) -> dict:
@@ -11,13 +12,8 @@ def _read(run_dir: Path, name: str) -> dict:
     if not path.is_file():
         hint = " (draw it with python -m experiments.plot DIR)" if name == "verdicts.json" else ""
         raise FileNotFoundError(f"{path}: no such file{hint}")
-    try:
-        data = json.loads(path.read_text())
-    except ValueError as err:
-        raise ValueError(f"{path}: not valid JSON ({str(err).splitlines()[0]})") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"{path}: not a sweep's {name} (a JSON object expected)")
-    return data
+    read = {"config.json": formats.read_config, "summary.json": formats.read_summary}.get(name, formats.read_json)
+    return read(path)
 
 
 def load(run_dir: str) -> dict:

@@ -67,7 +67,7 @@ def split_candidates(key: jax.Array, lo: jax.Array, hi: jax.Array, n_cuts: int =
     return dims, values.reshape(-1)
 
 
-def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_tol, ridge,
+def score_candidates(dims, values, latent, design, targets, mask, pos_tol, tilt_tol, ridge,
                      units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
     """Scores of all K candidate cuts in one batched computation.
 
@@ -75,7 +75,7 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
     or non-negative weights (``learner.region_weights``: the fits and the accuracy are weighted, a row of
     weight > 0 counts once towards ``n_low`` / ``n_high``);
     targets are learner effects (``effects.learner_effect``), scored with ``effects.is_correct`` against
-    the tolerances pos_tol (m) and rot_tol (tilt, rad) and scaled by ``units`` (their layout too).
+    the tolerances pos_tol (m) and tilt_tol (tilt, rad) and scaled by ``units`` (their layout too).
     The 2K children's Gram matrices are one matrix product of the (K·2, C) child weights with the C
     per-row outer products, the 2K solves are an unrolled Cholesky over the batch, and all predictions
     are one product of the design with the 2K weight matrices.
@@ -102,7 +102,7 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
     pred = jnp.where(high[..., None], pred_all[k:], pred_all[:k])        # (K, C, E)
     total = jnp.sum(weight)
     n = jnp.where(total > 0, total, 1.0)
-    correct = effects.is_correct(pred, targets[None], pos_tol, rot_tol, units.n_rotation) & mask[None]
+    correct = effects.is_correct(pred, targets[None], pos_tol, tilt_tol, units.n_rotation) & mask[None]
     sq_err = jnp.sum(effects.scale(pred - targets[None], units) ** 2, axis=-1)
     scaled = effects.scale(y, units)                                     # (C, E)
 
@@ -122,11 +122,11 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, rot_t
     )
 
 
-def score_candidate(dim, value, latent, design, targets, mask, pos_tol, rot_tol, ridge,
+def score_candidate(dim, value, latent, design, targets, mask, pos_tol, tilt_tol, ridge,
                     units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
     """Scores of one cut (the batched computation with K = 1; scalar fields)."""
     out = score_candidates(jnp.asarray(dim)[None], jnp.asarray(value)[None], latent, design, targets, mask,
-                           pos_tol, rot_tol, ridge, units)
+                           pos_tol, tilt_tol, ridge, units)
     return jax.tree.map(lambda a: a[0], out)
 
 

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import jax
 import numpy as np
 
-from lppa_jax import hand_model
+from lppa_jax import formats, hand_model
 from lppa_jax.labels import FAMILY_NAMES, Family
 from lppa_jax.strategies import strategy_id
 
@@ -70,7 +70,7 @@ def gamma_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
                               "negative": float((chosen < 0).mean())} if chosen.size else None)
     params = result.states.params
     out["tolerance"] = {"pos_tol_m": float(np.asarray(params.pos_tol)[rows[0]]),
-                        "rot_tol_rad": float(np.asarray(params.rot_tol)[rows[0]])}
+                        "tilt_tol_rad": float(np.asarray(params.tilt_tol)[rows[0]])}
     return out
 
 
@@ -93,7 +93,7 @@ def summarize(result: ExperimentResult) -> dict:
         "push_mean": float(np.mean([b.cluster_sizes["push"] for b in result.boots])),
     }
     boot["notes"] = [b.note for b in result.boots]
-    out = {"bootstrap": boot, "strategies": {}}
+    out = {"format": formats.FORMAT, "bootstrap": boot, "strategies": {}}
     rec = result.records
     point = result.run_point
     if cfg.grid:

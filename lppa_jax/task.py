@@ -12,7 +12,7 @@ dimension E (and, at the bootstrap, the latent dimension L); every shape inside 
 * ``learner_effect(effect)`` → (..., E): what is predicted and scored, from the world's raw effect
   (default: the raw effect);
 * ``units()`` → ``effects.EffectUnits``: the scale of one tolerance unit and the effect's layout (its
-  trailing ``n_rotation`` components are scored against ``rot_tol``, the rest against ``pos_tol``);
+  trailing ``n_rotation`` components are scored against ``tilt_tol``, the rest against ``pos_tol``);
 * ``categorize(outcome)`` → (N,) ``labels.Category``: which bootstrap interactions are clustered (PUSH or
   GRASP; default: every valid one, as PUSH);
 * ``family_score(effects)`` (N, raw) → (N,) and ``family_threshold``: the bootstrap's family rule — of

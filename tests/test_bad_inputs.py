@@ -90,7 +90,7 @@ TABLE = [
     ("tau-beyond-history", ["--tau", "60"], "gamma_len"),
     ("omega-negative", ["--omega", "-1"], "--omega -1"),
     ("pos-tol-zero", ["--pos-tol", "0"], "--pos-tol 0.0"),
-    ("rot-tol-negative", ["--rot-tol", "-1"], "--rot-tol -1.0"),
+    ("tilt-tol-negative", ["--tilt-tol", "-1"], "--tilt-tol -1.0"),
     ("ridge-infinite", ["--ridge", "inf"], "--ridge inf"),
     ("split-threshold-small", ["--split-threshold", "1"], "--split-threshold 1 out of range"),
     ("split-threshold-beyond-capacity", ["--split-threshold", "100000"], "capacity"),
@@ -288,7 +288,7 @@ def test_every_learner_parameter_has_a_flag_that_reaches_the_config():
     from lppa_jax.driver.build import GRID_FLOATS, GRID_INTS
     assert set(GRID_INTS) | set(GRID_FLOATS) == set(fields)
     help_text = options.build_parser().format_help()
-    values = {"epsilon": "0.2", "tau": "7", "omega": "20", "pos_tol": "0.05", "rot_tol": "0.4", "ridge": "2.0",
+    values = {"epsilon": "0.2", "tau": "7", "omega": "20", "pos_tol": "0.05", "tilt_tol": "0.4", "ridge": "2.0",
               "split_threshold": "200", "min_child": "60"}
     argv = ["--world", "toy"]
     for name in fields:

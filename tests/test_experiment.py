@@ -187,5 +187,5 @@ def test_gamma_summary_is_the_loop_predictions_correctness(scan_result):
     nonzero = np.asarray(scan_result.records.lp_nonzero)[rows]
     assert g["lp_nonzero_share"] == nonzero.mean() and len(g["lp_nonzero_per_seed"]) == CFG.n_seeds
     assert g["tolerance"] == {"pos_tol_m": np.float32(effects.UNITS.position).item(),
-                              "rot_tol_rad": np.float32(effects.UNITS.tilt).item()}
+                              "tilt_tol_rad": np.float32(effects.UNITS.tilt).item()}
     json.dumps(g, allow_nan=False)                       # nulls, never NaN

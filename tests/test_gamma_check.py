@@ -15,7 +15,7 @@ def test_in_sample_accuracy_jit_vmap_and_rule():
     acc_np, used = np.asarray(acc), np.asarray(s0.regions.used)
     assert np.all(np.isnan(acc_np[~used])) and np.all((acc_np[used] >= 0) & (acc_np[used] <= 1))
     pos, tilt, mask = evaluation.in_sample_errors(s0, jnp.asarray(0))
-    ok = np.asarray(effects.within_tolerance(pos, tilt, s0.params.pos_tol, s0.params.rot_tol)) & np.asarray(mask)
+    ok = np.asarray(effects.within_tolerance(pos, tilt, s0.params.pos_tol, s0.params.tilt_tol)) & np.asarray(mask)
     np.testing.assert_allclose(acc[0], ok.sum() / np.asarray(mask).sum(), rtol=1e-6)
     batched = jax.jit(jax.vmap(evaluation.in_sample_accuracy))(jax.tree.map(lambda *x: jnp.stack(x), s0, s1))
     np.testing.assert_allclose(batched[1], evaluation.in_sample_accuracy(s1), rtol=1e-6, equal_nan=True)

@@ -92,7 +92,7 @@ def test_shapes_follow_the_task(states):
     assert s.scaler.mean.shape == (F,) and s.regions.lo.shape == (CONFIG.max_regions, L)
     assert learner.region_model(s, jnp.int32(0)).weights.shape == (F + 1, E)
     assert learner.predict(s, jnp.zeros(A), jnp.int32(0)).shape == (E,)
-    assert float(s.params.pos_tol) == pytest.approx(0.05) and float(s.params.rot_tol) == pytest.approx(0.1)
+    assert float(s.params.pos_tol) == pytest.approx(0.05) and float(s.params.tilt_tol) == pytest.approx(0.1)
     with pytest.raises(ValueError, match="latent_dims"):
         bootstrap.bootstrap(b.actions, world(jax.random.key(0), b.actions), world=PLANE, latent_dims=F + 1)
 

@@ -42,7 +42,7 @@ def test_ask_samples_inside_its_region_and_tell_records():
         np.linalg.norm(pred[3:] - seen[3:]) < effects.UNITS.tilt
     assert bool(s2.memory.correct[N_BOOT]) == bool(ok)
     np.testing.assert_allclose(s2.params.pos_tol, effects.UNITS.position)   # the object-size rule
-    np.testing.assert_allclose(s2.params.rot_tol, effects.UNITS.tilt)
+    np.testing.assert_allclose(s2.params.tilt_tol, effects.UNITS.tilt)
 
 
 def test_invalid_outcomes_are_counted_never_learned():

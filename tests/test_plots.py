@@ -76,7 +76,7 @@ def test_gamma_figure_is_drawn_from_summary_json(tmp_path):
     gamma = {"t": [600, 700, 800], "grasp": [0.2, 0.4, 0.5], "push": [None, 0.05, 0.1],
              "grasp_std": [0.1, 0.1, 0.05], "push_std": [None, 0.0, 0.02],
              "correct_share": {"grasp": 0.41, "push": 0.07}, "lp_nonzero_share": 0.7,
-             "tolerance": {"pos_tol_m": 0.035, "rot_tol_rad": 0.51}}
+             "tolerance": {"pos_tol_m": 0.035, "tilt_tol_rad": 0.51}}
     (tmp_path / "config.json").write_text(json.dumps({"world": "toy"}))
     np.savez(tmp_path / "runs.npz")                                  # no arrays at all
     (tmp_path / "summary.json").write_text(json.dumps({"strategies": {"lppa": {"gamma": gamma}}}))

@@ -91,14 +91,14 @@ def test_weighted_split_scores_equal_an_explicit_weighted_fit(looped):
     design = fm.design_matrix(s.memory.actions[rows], s.scaler)
     latent = s.memory.latent[rows]
     dims, values = jnp.asarray([0]), jnp.median(latent[mask][:, 0])[None]
-    sc = score_candidates(dims, values, latent, design, target, weights, s.params.pos_tol, s.params.rot_tol,
+    sc = score_candidates(dims, values, latent, design, target, weights, s.params.pos_tol, s.params.tilt_tol,
                           s.params.ridge, effects.object_units(lf.CONFIG.world))
     high = latent[:, 0] >= values[0]
     pred = jnp.zeros_like(target)
     for side in (~high, high):
         model = fm.fit(design, target, jnp.where(side, weights, 0.0), s.params.ridge)
         pred = jnp.where(side[:, None], fm.predict(model, design), pred)
-    ok = effects.is_correct(pred, target, s.params.pos_tol, s.params.rot_tol) & mask
+    ok = effects.is_correct(pred, target, s.params.pos_tol, s.params.tilt_tol) & mask
     np.testing.assert_allclose(float(sc.accuracy[0]), float(jnp.sum(jnp.where(ok, weights, 0.0)) / jnp.sum(weights)),
                                rtol=1e-5)
     assert int(sc.n_low[0] + sc.n_high[0]) == int(mask.sum())

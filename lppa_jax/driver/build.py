@@ -20,6 +20,7 @@ import itertools
 import json
 import os
 
+from lppa_jax import formats
 from lppa_jax.config_error import ConfigError
 from lppa_jax.learner import LearnerParams
 from lppa_jax.peers.alpgmm import AlpGmmParams
@@ -67,6 +68,7 @@ def _grid_product(text: str) -> list:
         name, sep, values = part.partition("=")
         if not sep or not values:
             raise ValueError(f"grid: {part!r} is not name=value[,value…]")
+        name = formats.current_name(name)
         if name not in GRID_NAMES:
             raise ValueError(f"grid: unknown parameter {name!r}; choose from {', '.join(GRID_INTS + GRID_FLOATS)}")
         if name in (a[0] for a in axes):

@@ -7,19 +7,17 @@ or compiling anything.  The store itself (orbax, atomic steps, digests) is ``lpp
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 from typing import Callable
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax import learner
+from lppa_jax import formats, learner
 from lppa_jax.bootstrap import BootstrapResult
 from lppa_jax.driver.config import ExperimentConfig
 from lppa_jax.driver.state import ExperimentState, make_state, with_host_parts
 from lppa_jax.evaluation import TestSet
-from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.labels import Family
 
 BOOT_ARRAYS = tuple(f.name for f in dataclasses.fields(BootstrapResult)
@@ -38,33 +36,10 @@ def from_saveable(state: ExperimentState) -> ExperimentState:
                                          run_keys=wrap(state.run_keys)))
 
 
-PEER_FIELDS = {"riac", "alpgmm", "peers", "riac_history"}   # the peers' ExperimentConfig / LearnerConfig fields
-
-
-def _repr_without(obj, skip: set[str]) -> str:
-    """``repr(obj)`` of a dataclass as ``dataclasses`` writes it, leaving out the fields ``skip`` (also in a
-    nested ``LearnerConfig``) and a nested ``HandModelConfig``'s ``warm_steps`` while it is None (the field
-    came after checkpoints that must still resume; None with the warm start off is the old behaviour)."""
-    def value(v):
-        if isinstance(v, learner.LearnerConfig):
-            return _repr_without(v, skip)
-        if isinstance(v, HandModelConfig) and v.warm_steps is None:
-            return _repr_without(v, {"warm_steps"})
-        return repr(v)
-    return f"{type(obj).__qualname__}(" + ", ".join(
-        f"{f.name}={value(getattr(obj, f.name))}" for f in dataclasses.fields(obj) if f.repr and f.name not in skip) + ")"
-
-
 def config_digest(cfg: ExperimentConfig) -> str:
-    """What a checkpoint must have been written by (the configuration, whatever its checkpoint interval).
-    A sweep without peer strategies digests as it did before they were added (its state is the same), so
-    its older checkpoints still resume; likewise a sweep that traces no alternative reading
-    (``LearnerConfig.readings`` empty) digests without that field."""
-    cfg = dataclasses.replace(cfg, checkpoint_every=0)
-    resolved = cfg.resolved_learner()
-    skip = (set() if resolved.peers else PEER_FIELDS) | (set() if resolved.readings else {"readings"})
-    text = _repr_without(cfg, skip)
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
+    """What a checkpoint must have been written by (the configuration, whatever its checkpoint interval;
+    ``formats.config_digest`` in the current format)."""
+    return formats.config_digest(cfg)
 
 
 def state_template(cfg: ExperimentConfig) -> ExperimentState:
@@ -93,7 +68,7 @@ def save_checkpoint(store, cfg: ExperimentConfig, state: ExperimentState, boots:
     from lppa_jax import checkpoint
     arrays = {"state": checkpoint.flatten(to_saveable(state)),
               "boot": {str(s): {f: np.asarray(getattr(b, f)) for f in BOOT_ARRAYS} for s, b in enumerate(boots)}}
-    meta = {"t": int(state.t), "config": config_digest(cfg),
+    meta = {"t": int(state.t), "format": formats.FORMAT, "config": formats.config_digest(cfg, formats.FORMAT),
             "boot": [{"cluster_sizes": {k: int(v) for k, v in b.cluster_sizes.items()},
                       "degenerate": bool(b.degenerate), "note": b.note} for b in boots]}
     store.save(int(state.t), arrays, meta)
@@ -105,7 +80,7 @@ def load_checkpoint(store, cfg: ExperimentConfig, report: Callable[[str], None] 
     template = state_template(cfg)
 
     def decode(arrays, meta):
-        if meta.get("config") != config_digest(cfg):
+        if not formats.digest_matches(meta, cfg):
             raise ValueError("written by a different configuration")
         state = checkpoint.unflatten(template, arrays["state"])
         boots = []

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import dataclasses
-import json
 from pathlib import Path
 
 import matplotlib
@@ -11,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from lppa_jax import formats  # noqa: E402
 from lppa_jax.labels import Family  # noqa: E402
 from lppa_jax.verdicts import strategy_rows  # noqa: E402,F401
 
@@ -65,8 +65,7 @@ def load_run(path) -> Run:
         raise FileNotFoundError(f"{path} is not a sweep directory: missing {', '.join(missing)}")
     with np.load(files["runs.npz"], allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
-    return Run(path, json.loads(files["config.json"].read_text()), json.loads(files["summary.json"].read_text()),
-               arrays)
+    return Run(path, formats.read_config(files["config.json"]), formats.read_summary(files["summary.json"]), arrays)
 
 
 def save(fig, path, caption: str | None = None) -> None:

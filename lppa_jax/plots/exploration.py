@@ -109,7 +109,7 @@ def fig_gamma(run: Run, path) -> str:
     chosen = (f"chosen region's LP > 0 / = 0 / < 0 at {sign['positive']:.0%} / {sign['zero']:.0%} / "
               f"{sign['negative']:.0%} of selections" if sign else
               f"some leaf's LP ≠ 0 at {lp_share:.1%} of selections" if lp_share is not None else "")
-    note = (f"tolerance {tol['pos_tol_m'] * 100:.1f} cm, {tol['rot_tol_rad']:.2f} rad tilt; " if tol else "") + chosen
+    note = (f"tolerance {tol['pos_tol_m'] * 100:.1f} cm, {tol['tilt_tol_rad']:.2f} rad tilt; " if tol else "") + chosen
     if note:
         ax.text(0.01, 0.99, note, transform=ax.transAxes, fontsize=6.5, va="top")
     save(fig, path)
