@@ -5,8 +5,9 @@ states and LSTM parameters) against ``tests/data/driver_fingerprint.json``.
 
 The fingerprints were recorded before the split of ``experiment.py`` (one step function, driver
 modules, the learner's ask / tell), under this suite's XLA flags (``tests/conftest.py``).  Bit-identity
-holds for one jax / jaxlib version on one platform with the same XLA flags; elsewhere the test skips.  ``LPPA_RECORD_FINGERPRINT=1`` rewrites the file (only for a change that is
-meant to change the numbers, with the reason in the commit).
+holds for one jax / jaxlib version on one platform with the same XLA flags; elsewhere the test skips.  ``LPPA_RECORD_FINGERPRINT=1`` adds this machine's recording (for a CPU kind not yet
+recorded, from code known to be right; a change meant to change the numbers replaces them all, with the reason
+in the commit).
 """
 import dataclasses
 import hashlib
@@ -20,7 +21,7 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, PARAMS
-from lppa_jax import experiment as ex, toy_world
+from lppa_jax import experiment as ex, formats, toy_world
 from lppa_jax.hand_model import HandModelConfig
 
 PATH = os.path.join(os.path.dirname(__file__), "data", "driver_fingerprint.json")
@@ -83,23 +84,51 @@ def _environment() -> dict:
             "backend": jax.default_backend(), "xla_flags": os.environ.get("XLA_FLAGS", "")}
 
 
+def _cpu() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            info = f.read()
+    except OSError:
+        return platform.processor() or "unknown"
+    model = next((line.split(":", 1)[1].strip() for line in info.splitlines() if line.startswith("model name")), "?")
+    flags = set(next((line.split(":", 1)[1].split() for line in info.splitlines() if line.startswith("flags")), []))
+    return f"{model}, {'AVX-512' if 'avx512f' in flags else 'AVX2' if 'avx2' in flags else 'no AVX2'}"
+
+
 @pytest.fixture(scope="module")
 def recorded():
     if RECORD:
         return None
     with open(PATH) as f:
-        return json.load(f)
+        return json.load(f)["recordings"]
+
+
+def _mismatches(got: dict, cases: dict) -> list[str]:
+    out = []
+    for name, want in cases.items():
+        # recorded under format 1's names (lppa_jax/formats.py: rot_tol is tilt_tol since format 2)
+        want = {".".join(map(formats.current_name, key.split("."))): d for key, d in want.items()}
+        if not (set(got[name]) - set(want) <= ADDED_SINCE_RECORDING and set(want) <= set(got[name])):
+            out.append(f"{name}: arrays {sorted(set(got[name]) ^ set(want))}")
+        out += [f"{name}: {key}" for key, d in want.items() if key in got[name] and got[name][key] != d]
+    return out
 
 
 def test_record_or_compare(recorded, tmp_path_factory):
+    """Every array equals one recording made on a CPU of some kind (XLA compiles for the host's vector
+    units: on an AVX-512 Xeon the LSTMs' parameters, the latent projection and the test errors differ from
+    the first recording in their last bits, everything else is equal; each kind has its own recording)."""
     got = {name: _run(*case, tmp_path_factory.mktemp("ckpt")) for name, case in CASES.items()}
     if RECORD:
+        with open(PATH) as f:
+            doc = json.load(f)
+        doc["recordings"].append({"cpu": _cpu(), "environment": _environment(), "cases": got})
         with open(PATH, "w") as f:
-            json.dump({"environment": _environment(), "cases": got}, f, indent=1, sort_keys=True)
-        pytest.skip(f"recorded {PATH}")
-    if recorded["environment"] != _environment():
-        pytest.skip(f"fingerprints recorded under {recorded['environment']}, not this environment")
-    for name, want in recorded["cases"].items():
-        assert set(got[name]) - set(want) <= ADDED_SINCE_RECORDING and set(want) <= set(got[name]), name
-        for key, d in want.items():
-            assert got[name][key] == d, f"{name}: {key}"
+            json.dump(doc, f, indent=1, sort_keys=True)
+        pytest.skip(f"added a recording to {PATH}")
+    here = [r for r in recorded if r["environment"] == _environment()]
+    if not here:
+        pytest.skip(f"fingerprints recorded under {[r['environment'] for r in recorded]}, not this environment")
+    misses = [(r["cpu"], _mismatches(got, r["cases"])) for r in here]
+    assert any(not m for _, m in misses), "equal to no recording: " + "; ".join(
+        f"{cpu}: {len(m)} differ, first {m[:3]}" for cpu, m in misses) + f" (this CPU: {_cpu()})"

@@ -117,7 +117,8 @@ def test_no_figures_is_this_invocations_choice_and_never_blocks_a_resume(sweeps,
     assert args.no_figures is False
     old = tmp_path / "old"
     old.mkdir()
-    config["args"]["no_figures"] = True
+    config["args"]["no_figures"] = True          # as format 1 wrote it (lppa_jax/formats.py)
+    del config["format"]
     (old / "config.json").write_text(json.dumps(config))
     args, _ = options.resolve_args(["--resume", str(old)])
     assert args.no_figures is False and args.seeds == config["args"]["seeds"]
