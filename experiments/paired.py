@@ -18,41 +18,35 @@ import numpy as np
 
 from experiments.cli import OneLineParser, check_out_file, write_out_file
 from lppa_jax import formats
+from lppa_jax.verdicts.stats import t_interval
 
 
-def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float, float]:
-    """(mean, low, high): Student-t interval of the mean over the values (NaN half-width for one value)."""
-    from scipy import stats
-
-    v = np.asarray(values, float)
-    mean = float(v.mean())
-    if v.size < 2:
-        return mean, float("nan"), float("nan")
-    half = float(stats.t.ppf(0.5 + level / 2, v.size - 1) * v.std(ddof=1) / np.sqrt(v.size))
-    return mean, mean - half, mean + half
-
-
-def _errors(summary: dict, name: str) -> tuple[np.ndarray, np.ndarray]:
-    per_seed = np.asarray(summary["strategies"][name]["test_error"]["per_seed"], float)   # (S, E)
+def _errors(summary: dict, name: str, seeds: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    per_seed = np.asarray(summary["strategies"][name]["test_error"]["per_seed"], float)[:seeds]   # (S, E)
     return per_seed[:, -1], per_seed.mean(1)
 
 
-def table(summary: dict, against: str = "lppa") -> str:
+def _cell(values) -> str:
+    m, ci, _ = t_interval(values)
+    return f"{m:.3f} [n/a]" if ci is None else f"{m:.3f} [{ci[0]:.3f}, {ci[1]:.3f}]"
+
+
+def table(summary: dict, against: str = "lppa", seeds: int | None = None) -> str:
+    """The paired table; ``seeds``: the first that many seeds only (all: None)."""
     if against not in summary["strategies"]:
         raise ValueError(f"--against {against}: not a strategy of this sweep ({', '.join(summary['strategies'])})")
-    ref_final, ref_mean = _errors(summary, against)
-    fmt = lambda m, lo, hi: f"{m:.3f} [{lo:.3f}, {hi:.3f}]"
+    ref_final, ref_mean = _errors(summary, against, seeds)
     lines = [f"Paired by seed ({ref_final.size} seeds), strategy − {against}; 95 % t-intervals over seeds; "
              f"test error in scaled units (1 = the object radius and its rim tilt, the default tolerance).", "",
              f"| strategy | final error | Δ final vs {against} | lower on | mean error over the loop | "
              f"Δ mean vs {against} | lower on |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for name in summary["strategies"]:
-        final, mean = _errors(summary, name)
-        cells = [name, fmt(*t_interval(final))]
-        cells += ["—", "—"] if name == against else [fmt(*t_interval(final - ref_final)),
+        final, mean = _errors(summary, name, seeds)
+        cells = [name, _cell(final)]
+        cells += ["—", "—"] if name == against else [_cell(final - ref_final),
                                                      f"{int(np.sum(final < ref_final))} / {final.size}"]
-        cells.append(fmt(*t_interval(mean)))
-        cells += ["—", "—"] if name == against else [fmt(*t_interval(mean - ref_mean)),
+        cells.append(_cell(mean))
+        cells += ["—", "—"] if name == against else [_cell(mean - ref_mean),
                                                      f"{int(np.sum(mean < ref_mean))} / {mean.size}"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
@@ -64,13 +58,17 @@ def main(argv=None) -> int:
     p.add_argument("dir", help="a sweep directory (with summary.json)")
     p.add_argument("--against", default="lppa", help="the reference strategy (default: lppa)")
     p.add_argument("--out", type=Path, default=None, help="also write the table to this markdown file")
+    p.add_argument("--first-seeds", type=int, default=None, metavar="N",
+                   help="pair the first N seeds only (e.g. seeds 0–9 of a 30-seed sweep beside a 10-seed one)")
     args = p.parse_args(sys.argv[1:] if argv is None else argv)
     try:
         check_out_file(args.out)
         path = Path(args.dir) / "summary.json"
         if not path.is_file():
             raise FileNotFoundError(f"{path}: no such file")
-        text = table(formats.read_summary(path), args.against)
+        if args.first_seeds is not None and args.first_seeds < 2:
+            raise ValueError(f"--first-seeds {args.first_seeds}: at least 2 seeds are needed for an interval")
+        text = table(formats.read_summary(path), args.against, args.first_seeds)
         if args.out is not None:
             write_out_file(args.out, text)
     except (OSError, ValueError, KeyError) as err:

@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from lppa_jax.names import STRATEGY_IDS
-from lppa_jax.verdicts.runs import EARLY_FRAC, NOT_PER_RUN, strategy_rows, windows
+from lppa_jax.verdicts.runs import NOT_PER_RUN, contrast, late_error  # noqa: F401 (late_error: public here too)
 from lppa_jax.verdicts.stats import t_interval
 
 # learner arrays of runs.npz compared by ``same_runs`` (those of the sweep's hand models excluded: they are
@@ -57,23 +57,6 @@ def same_runs(a: dict, b: dict) -> dict:
                 break
         out[key] = {"equal": first is None, "runs": len(common), "first": first}
     return out
-
-
-def late_error(arrays: dict, name: str) -> tuple[np.ndarray, np.ndarray]:
-    """(seeds, per-seed mean test error over evaluations at t ≥ b + 0.4 L) of strategy ``name``."""
-    rows = strategy_rows(arrays, name)
-    w = windows(arrays)
-    sel = np.asarray(arrays["eval_t"]) >= w["b"] + EARLY_FRAC * w["L"]
-    err = np.asarray(arrays["test_error"], np.float64)[rows][:, sel]
-    return np.asarray(arrays["run_seed"])[rows], err.mean(axis=1)
-
-
-def contrast(arrays: dict, other: str, against: str) -> tuple[np.ndarray, np.ndarray]:
-    """(seeds, per seed ``late_error`` of ``other`` − ``against``) on the seeds both strategies ran."""
-    so, eo = late_error(arrays, other)
-    sa, ea = late_error(arrays, against)
-    common = np.intersect1d(so, sa)
-    return common, eo[np.searchsorted(so, common)] - ea[np.searchsorted(sa, common)]
 
 
 def _paired(xa: tuple[np.ndarray, np.ndarray], xb: tuple[np.ndarray, np.ndarray]) -> dict:

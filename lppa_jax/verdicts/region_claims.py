@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from lppa_jax.labels import Family
-from lppa_jax.verdicts.runs import (EARLY_FRAC, _families_present, _lppa_rows_with_both_families, _missing,
+from lppa_jax.verdicts.runs import (EARLY_FRAC, _families_present, _lppa_rows_with_both_families, _missing, contrast, late_error,
                                     strategy_rows, timeline, windows)
 from lppa_jax.verdicts.stats import (INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, SHARE, _r, clopper_pearson, combine,
                                      decide, t_interval)
@@ -172,21 +172,16 @@ def lppa_below_variance(summary: dict, arrays: dict) -> Verdict:
     need = _missing(arrays, ["eval_t", "test_error", "run_strategy", "run_seed", "step_t"])
     if need:
         return _inconclusive("8.8", f"runs.npz lacks {need}", RULE_ERROR_BELOW)
-    sl, el = _errors(arrays, "lppa")
-    sv, ev = _errors(arrays, "variance")
-    if sl.size == 0 or sv.size == 0:
+    if strategy_rows(arrays, "lppa").size == 0 or strategy_rows(arrays, "variance").size == 0:
         return _inconclusive("8.8", "the sweep lacks the lppa or the variance strategy", RULE_ERROR_BELOW)
-    common = np.intersect1d(sl, sv)
-    el = el[np.searchsorted(sl, common)]
-    ev = ev[np.searchsorted(sv, common)]
     w = windows(arrays)
-    sel = np.asarray(arrays["eval_t"]) >= w["b"] + EARLY_FRAC * w["L"]
-    if not sel.any():
+    if not (np.asarray(arrays["eval_t"]) >= w["b"] + EARLY_FRAC * w["L"]).any():
         return _inconclusive("8.8", "no evaluation after b + 0.4 L", RULE_ERROR_BELOW)
-    diff = (ev[:, sel] - el[:, sel]).mean(axis=1)
+    common, diff = contrast(arrays, "variance", "lppa")
+    late = {name: dict(zip(*late_error(arrays, name))) for name in ("lppa", "variance")}
     m, ci, n = t_interval(diff)
-    nums = {"variance_minus_lppa": _r(m, 4), "lppa_error": _r(float(el[:, sel].mean()), 4),
-            "variance_error": _r(float(ev[:, sel].mean()), 4), "seeds": n,
+    nums = {"variance_minus_lppa": _r(m, 4), "lppa_error": _r(float(np.mean([late["lppa"][s] for s in common])), 4),
+            "variance_error": _r(float(np.mean([late["variance"][s] for s in common])), 4), "seeds": n,
             "from_t": int(w["b"] + EARLY_FRAC * w["L"])}
     return Verdict("8.8", decide(ci, 0.0), nums, _r(ci, 4),
                    f"after t={nums['from_t']} variance − LPPA test error = {m:+.4f} scaled units (mean of {n} paired seeds)",

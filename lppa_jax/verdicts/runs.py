@@ -78,3 +78,21 @@ def _lppa_rows_with_both_families(arrays, claim, keys, rule):
     if rows.size < 2:
         return _inconclusive(claim, "fewer than 2 LPPA runs have both a grasp and a push region", rule)
     return rows
+
+
+def late_error(arrays: dict, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """(seeds, per-seed mean test error over evaluations at t ≥ b + 0.4 L) of strategy ``name``: the window
+    of Fig. 8.8's verdict (``lppa_below_variance``)."""
+    rows = strategy_rows(arrays, name)
+    w = windows(arrays)
+    sel = np.asarray(arrays["eval_t"]) >= w["b"] + EARLY_FRAC * w["L"]
+    err = np.asarray(arrays["test_error"], np.float64)[rows][:, sel]
+    return np.asarray(arrays["run_seed"])[rows], err.mean(axis=1)
+
+
+def contrast(arrays: dict, other: str, against: str) -> tuple[np.ndarray, np.ndarray]:
+    """(seeds, per seed ``late_error`` of ``other`` − ``against``) on the seeds both strategies ran."""
+    so, eo = late_error(arrays, other)
+    sa, ea = late_error(arrays, against)
+    common = np.intersect1d(so, sa)
+    return common, eo[np.searchsorted(so, common)] - ea[np.searchsorted(sa, common)]
