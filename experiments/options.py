@@ -248,7 +248,7 @@ def flag_words(err: ValueError) -> str:
 
     def name(field, value):
         if field not in FIELD_OPTIONS:
-            return field if value is ConfigError.BARE else f"{field}={value}"
+            return ConfigError.plain(field, value)
         return flag(FIELD_OPTIONS[field]) + ("" if value is ConfigError.BARE else f" {value}")
 
     return err.render(name)

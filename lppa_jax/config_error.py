@@ -24,11 +24,15 @@ class ConfigError(ValueError):
         self.template, self.fields, self.literal = template, tuple((str(f), v) for f, v in fields), tuple(literal)
         super().__init__(self.render())
 
+    @staticmethod
+    def plain(field: str, value) -> str:
+        """A field as the library names it: ``field=value``, or ``field`` alone for a ``BARE`` one."""
+        return field if value is ConfigError.BARE else f"{field}={value}"
+
     def render(self, name=None) -> str:
         """The message, each field rendered by ``name(field, value)`` (default and for literal fields:
-        ``field=value``, or ``field`` for a ``BARE`` one)."""
-        plain = lambda field, value: field if value is ConfigError.BARE else f"{field}={value}"
-        return self.template.format(*((plain if i in self.literal or name is None else name)(f, v)
+        ``plain``)."""
+        return self.template.format(*((ConfigError.plain if i in self.literal or name is None else name)(f, v)
                                       for i, (f, v) in enumerate(self.fields)))
 
     def within(self, template: str, *fields: tuple[str, object], literal: bool = False) -> "ConfigError":
