@@ -19,6 +19,10 @@ dimension E (and, at the bootstrap, the latent dimension L); every shape inside 
   the two clusters, the one of higher mean score is family 1 (``Family.GRASP``), the other family 0, and
   a cluster whose mean does not exceed the threshold cannot be family 1 (the robot: Δz, 5 cm, §8.1.1).
 
+and, for the experiment driver's checkpoints and memory estimate (shapes without running the world):
+
+* ``effect_size``: the world's raw effect dimension (``Outcome.effect``'s last axis; the reach: 6).
+
 A task is static: a frozen (hashable) dataclass subclassing ``Task``, the value of ``LearnerConfig.world``.
 A ``WorldConfig`` there is the robot's task (``as_task``), so every robot, toy and control run is the
 program it was.
@@ -46,6 +50,7 @@ class Task:
     ``sample_actions`` and ``family_score`` have no default."""
 
     family_threshold: float = 0.0
+    effect_size: int | None = None
 
     def sample_actions(self, key: jax.Array, n: int) -> jax.Array:
         raise NotImplementedError(f"{type(self).__name__}.sample_actions(key, n) -> (n, A) float32")
@@ -76,6 +81,7 @@ class ReachTask(Task):
 
     world: WorldConfig = DEFAULT
     family_threshold = GRASP_LIFT_M
+    effect_size = 6
 
     def sample_actions(self, key, n):
         return reach.sample_actions(key, n, self.world)
@@ -114,10 +120,12 @@ def as_task(world: Task | WorldConfig) -> Task:
 class Dims(NamedTuple):
     action: int     # A
     features: int   # F (the forward model fits F + 1 parameters per effect component)
+    effect: int | None = None   # the raw effect's E (``Task.effect_size``; None where the task does not say)
 
 
 def dims(task: Task) -> Dims:
-    """The task's action and feature dimensions, read from the shapes of its functions (nothing computed)."""
+    """The task's action and feature dimensions, read from the shapes of its functions (nothing computed),
+    and its declared raw effect size."""
     actions = jax.eval_shape(lambda: task.sample_actions(jax.random.key(0), 1))
     features = jax.eval_shape(task.action_features, actions)
-    return Dims(action=actions.shape[-1], features=features.shape[-1])
+    return Dims(action=actions.shape[-1], features=features.shape[-1], effect=task.effect_size)

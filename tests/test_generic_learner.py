@@ -31,6 +31,7 @@ class Plane(task.Task):
     last component lifts by ≈ 1 where a₀ ≥ 0 (family 1)."""
 
     family_threshold = 0.5
+    effect_size = E
 
     def sample_actions(self, key, n):
         return jax.random.uniform(key, (n, A), minval=-1.0)
@@ -177,3 +178,45 @@ def test_the_robot_is_the_default_task():
     np.testing.assert_array_equal(to_latent(latent_map, actions), to_latent(latent_map, actions, task.REACH))
     scaler = fm.FeatureScaler(mean=jnp.zeros(6), std=jnp.ones(6))
     assert fm.design_matrix(actions, scaler).shape == (16, 7)
+
+
+def test_the_experiment_driver_runs_any_task_and_resumes_it(tmp_path):
+    """``run_experiment`` over the plane world (no hand, no robot fields in its outcomes): three strategies
+    × two seeds in one vmapped scan; killed after a checkpoint and resumed, it ends with the arrays of the
+    uninterrupted sweep; the checkpoint's shapes and the memory estimate follow the task's dimensions
+    (``Task.effect_size``), and a task that declares none is refused in one line when they are needed."""
+    from lppa_jax import experiment as ex
+    from lppa_jax.driver.build import memory_estimate
+
+    cfg = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random", "variance"), n_interactions=N_BOOT + 40,
+                              n_bootstrap=N_BOOT, n_test=50, chunk=10, hand=None, checkpoint_every=10,
+                              learner=CONFIG, params=PARAMS)
+    whole = ex.run_experiment(dataclasses.replace(cfg, checkpoint_every=0), ex.JaxWorld(world))
+    assert np.asarray(whole.test_error).shape == (6, 5) and np.isfinite(np.asarray(whole.test_error)).all()
+
+    class Killed(Exception):
+        pass
+
+    def kill(done):
+        if done >= 20:
+            raise Killed
+
+    with pytest.raises(Killed):
+        ex.run_experiment(cfg, ex.JaxWorld(world), progress=kill, checkpoint_dir=str(tmp_path))
+    resumed = ex.run_experiment(cfg, ex.JaxWorld(world), checkpoint_dir=str(tmp_path), resume=True,
+                                report=lambda line: None)
+    assert N_BOOT < resumed.resumed_from < cfg.n_interactions
+    np.testing.assert_array_equal(np.asarray(resumed.test_error), np.asarray(whole.test_error))
+    for a, b in zip(jax.tree.leaves(ex.run_arrays(resumed)), jax.tree.leaves(ex.run_arrays(whole))):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    sizes = memory_estimate(cfg)
+    assert sizes["test set and errors"] > 50 * (A + E) * 4
+
+    @dataclasses.dataclass(frozen=True)
+    class Undeclared(Plane):
+        effect_size = None
+
+    silent = dataclasses.replace(cfg, learner=dataclasses.replace(cfg.learner, world=Undeclared()))
+    with pytest.raises(ValueError, match="Undeclared declares no effect_size"):
+        memory_estimate(silent)
+

@@ -19,6 +19,7 @@ from lppa_jax.driver.config import ExperimentConfig
 from lppa_jax.driver.state import ExperimentState, make_state, with_host_parts
 from lppa_jax.evaluation import TestSet
 from lppa_jax.labels import Family
+from lppa_jax.task import dims
 
 BOOT_ARRAYS = tuple(f.name for f in dataclasses.fields(BootstrapResult)
                     if f.name not in ("cluster_sizes", "degenerate", "note"))
@@ -46,17 +47,22 @@ def state_template(cfg: ExperimentConfig) -> ExperimentState:
     """Shapes / dtypes / tree structure of the saveable state: ``eval_shape`` of ``make_state`` (host, cheap)."""
     lcfg = cfg.resolved_learner()
     n, R, T = cfg.n_bootstrap, cfg.n_runs, cfg.n_test
+    A, F, E = dims(lcfg.task)
+    if E is None:
+        raise ValueError(f"{type(lcfg.task).__name__} declares no effect_size (the raw Outcome.effect's last axis): "
+                         f"a checkpoint's shapes, and the memory estimate, need it")
+    L = 2                                      # the driver's bootstrap: the 2-D latent space of §6.1
     dummy = BootstrapResult(
-        actions=np.zeros((n, 5), np.float32), effects=np.zeros((n, 6), np.float32), valid=np.ones(n, bool),
-        feature_mean=np.zeros(6, np.float32), feature_std=np.ones(6, np.float32),
-        matrix=np.zeros((6, 2), np.float32), offset=np.zeros(2, np.float32), labels=np.full(n, -1, np.int32),
-        region_family=np.asarray([Family.GRASP, Family.PUSH], np.int32), lo=np.zeros((2, 2), np.float32),
-        hi=np.ones((2, 2), np.float32), categories=np.zeros(n, np.int32), cluster_sizes={})
+        actions=np.zeros((n, A), np.float32), effects=np.zeros((n, E), np.float32), valid=np.ones(n, bool),
+        feature_mean=np.zeros(F, np.float32), feature_std=np.ones(F, np.float32),
+        matrix=np.zeros((F, L), np.float32), offset=np.zeros(L, np.float32), labels=np.full(n, -1, np.int32),
+        region_family=np.asarray([Family.GRASP, Family.PUSH], np.int32), lo=np.zeros((2, L), np.float32),
+        hi=np.ones((2, L), np.float32), categories=np.zeros(n, np.int32), cluster_sizes={})
     abstract_key = jax.eval_shape(jax.random.key, 0)      # shapes only: nothing is compiled or run
     one = jax.eval_shape(lambda key: learner.init(key, lcfg, dummy, cfg.params, cfg.riac, cfg.alpgmm), abstract_key)
     runs = lambda tree: jax.tree.map(lambda x: jax.ShapeDtypeStruct((R,) + x.shape, x.dtype), tree)
     sds = jax.ShapeDtypeStruct
-    test = TestSet(actions=sds((T, 5), np.float32), effect=sds((T, 6), np.float32), valid=sds((T,), bool))
+    test = TestSet(actions=sds((T, A), np.float32), effect=sds((T, E), np.float32), valid=sds((T,), bool))
     hand = cfg.hand is not None
     return jax.eval_shape(lambda *args: to_saveable(make_state(cfg, *args)), runs(one),
                           runs(abstract_key), test,

@@ -51,8 +51,9 @@ def ask_group(states: LearnerState, run_keys: jax.Array, t: jax.Array, k: int):
     return jax.vmap(at, out_axes=1)(t + jnp.arange(k, dtype=jnp.int32))
 
 
-def store_hand(hand: jax.Array | None, t: jax.Array, outcome_hand: jax.Array) -> jax.Array | None:
-    """Write every run's hand trajectory of interaction t into memory row t (the row ``tell`` writes)."""
+def store_hand(hand: jax.Array | None, t: jax.Array, outcome_hand: jax.Array | None) -> jax.Array | None:
+    """Write every run's hand trajectory of interaction t into memory row t (the row ``tell`` writes);
+    nothing with hand models off (``hand`` None: a world need not report a hand at all)."""
     if hand is None:
         return None
     return hand.at[:, t].set(outcome_hand.astype(hand.dtype), mode="drop")
@@ -65,7 +66,7 @@ def tell_group(states: LearnerState, hand, t: jax.Array, actions: jax.Array, reg
     if k == 1:
         first = lambda x: x[:, 0]
         return (learner.tell_runs(states, first(actions), first(regions), jax.tree.map(first, outcome)),
-                store_hand(hand, t, outcome.hand[:, 0]))
+                store_hand(hand, t, None if hand is None else outcome.hand[:, 0]))
 
     def one(carry, j):
         states, hand = carry
