@@ -259,7 +259,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
     if resume is None:
         resolved = {
             "format": formats.FORMAT, "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
-            "engine": engine, "device": device, "world_config": build.world_config(args),
+            "engine": engine, "device": device, "host_cpu": build.machine_cpu(), "world_config": build.world_config(args),
             "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
             "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,
             "batch": cfg.batch,

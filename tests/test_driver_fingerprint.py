@@ -22,6 +22,7 @@ import pytest
 
 from learner_fixtures import CONFIG, PARAMS
 from lppa_jax import experiment as ex, formats, toy_world
+from lppa_jax.driver.build import machine_cpu
 from lppa_jax.hand_model import HandModelConfig
 
 PATH = os.path.join(os.path.dirname(__file__), "data", "driver_fingerprint.json")
@@ -84,17 +85,6 @@ def _environment() -> dict:
             "backend": jax.default_backend(), "xla_flags": os.environ.get("XLA_FLAGS", "")}
 
 
-def _cpu() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            info = f.read()
-    except OSError:
-        return platform.processor() or "unknown"
-    model = next((line.split(":", 1)[1].strip() for line in info.splitlines() if line.startswith("model name")), "?")
-    flags = set(next((line.split(":", 1)[1].split() for line in info.splitlines() if line.startswith("flags")), []))
-    return f"{model}, {'AVX-512' if 'avx512f' in flags else 'AVX2' if 'avx2' in flags else 'no AVX2'}"
-
-
 @pytest.fixture(scope="module")
 def recorded():
     if RECORD:
@@ -122,7 +112,7 @@ def test_record_or_compare(recorded, tmp_path_factory):
     if RECORD:
         with open(PATH) as f:
             doc = json.load(f)
-        doc["recordings"].append({"cpu": _cpu(), "environment": _environment(), "cases": got})
+        doc["recordings"].append({"cpu": machine_cpu(), "environment": _environment(), "cases": got})
         with open(PATH, "w") as f:
             json.dump(doc, f, indent=1, sort_keys=True)
         pytest.skip(f"added a recording to {PATH}")
@@ -131,4 +121,4 @@ def test_record_or_compare(recorded, tmp_path_factory):
         pytest.skip(f"fingerprints recorded under {[r['environment'] for r in recorded]}, not this environment")
     misses = [(r["cpu"], _mismatches(got, r["cases"])) for r in here]
     assert any(not m for _, m in misses), "equal to no recording: " + "; ".join(
-        f"{cpu}: {len(m)} differ, first {m[:3]}" for cpu, m in misses) + f" (this CPU: {_cpu()})"
+        f"{cpu}: {len(m)} differ, first {m[:3]}" for cpu, m in misses) + f" (this CPU: {machine_cpu()})"
