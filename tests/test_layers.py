@@ -4,6 +4,8 @@ function; not those under ``if TYPE_CHECKING:``, which only annotations see): th
 import each other round a cycle, and no library module is longer than 400 lines.
 
     python -m pytest tests/test_layers.py      # the import graph is ``import_graph()`` below
+    python tests/test_layers.py [ROOT]          # the same measures of any checkout, as a markdown summary
+                                                # (docs/design/layout.md: before and after the restructuring)
 """
 from __future__ import annotations
 
@@ -15,13 +17,13 @@ SUPPORT = {"experiments.cli", "experiments.options"}
 MAX_LINES = 400
 
 
-def _modules() -> dict[str, Path]:
+def _modules(root: Path = ROOT) -> dict[str, Path]:
     out = {}
     for base in ("lppa_jax", "experiments"):
-        for path in (ROOT / base).rglob("*.py"):
+        for path in (root / base).rglob("*.py"):
             if "__pycache__" in path.parts:
                 continue
-            parts = list(path.relative_to(ROOT).with_suffix("").parts)
+            parts = list(path.relative_to(root).with_suffix("").parts)
             if parts[-1] == "__init__":
                 parts = parts[:-1]
             out[".".join(parts)] = path
@@ -42,10 +44,10 @@ def _runtime_nodes(tree):
             todo.append(child)
 
 
-def import_graph() -> dict[str, set[str]]:
+def import_graph(root: Path = ROOT) -> dict[str, set[str]]:
     """module → the project modules it imports (``from a import b`` is an arrow to ``a.b`` when that is a
     module, else to ``a``)."""
-    modules = _modules()
+    modules = _modules(root)
     graph = {}
     for name, path in modules.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
@@ -135,3 +137,60 @@ def test_the_graph_reader_sees_what_it_should():
     assert "lppa_jax.learner_models" in graph["lppa_jax.learner_state"]
     assert "lppa_jax.learner_state" not in graph["lppa_jax.learner_models"]    # under TYPE_CHECKING only
     assert _cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]
+
+
+def test_the_world_and_the_worlds_never_import_the_driver():
+    """The worlds sit below the driver (its protocols are in ``lppa_jax.protocols``): nothing under
+    ``lppa_jax.world`` nor the toy and control worlds imports ``lppa_jax.driver``."""
+    graph = import_graph()
+    worlds = [a for a in graph if a.startswith("lppa_jax.world") or a in ("lppa_jax.toy_world", "lppa_jax.control_world")]
+    assert len(worlds) > 5
+    assert [(a, b) for a in worlds for b in graph[a] if b.startswith("lppa_jax.driver")] == []
+
+
+def _layer(module: str, path: Path, root: Path) -> str:
+    """A module's layer: ``experiments``, a subpackage of the library, or its top-level modules."""
+    parts = path.relative_to(root).parts
+    if parts[0] == "experiments":
+        return "experiments"
+    return f"lppa_jax.{parts[1]}" if len(parts) > 2 else "lppa_jax (top)"
+
+
+def summary(root: Path = ROOT) -> str:
+    """The measures of this file's tests, for the checkout at ``root``, as markdown."""
+    graph, modules = import_graph(root), _modules(root)
+    library = {a: {b for b in arrows if b.startswith("lppa_jax")} for a, arrows in graph.items() if a.startswith("lppa_jax")}
+    up = sorted((a, b) for a, arrows in graph.items() if a.startswith("lppa_jax") for b in arrows if b.startswith("experiments"))
+    across = sorted((a, b) for a, arrows in graph.items() if a.startswith("experiments.") for b in arrows
+                    if b.startswith("experiments.") and b not in SUPPORT and a not in SUPPORT)
+    world_up = sorted((a, b) for a, arrows in graph.items()
+                      if a.startswith("lppa_jax.world") or a in ("lppa_jax.toy_world", "lppa_jax.control_world")
+                      for b in arrows if b.startswith("lppa_jax.driver") or b == "lppa_jax.experiment")
+    long = sorted(((n, name) for name, path in modules.items() if name.startswith("lppa_jax")
+                   and (n := len(path.read_text().splitlines())) > MAX_LINES), reverse=True)
+    fmt = lambda pairs: ", ".join(f"`{a}` → `{b}`" for a, b in pairs) or "none"
+    layer = {m: _layer(m, path, root) for m, path in modules.items()}
+    layers = sorted(set(layer.values()))
+    edges = {(x, y): 0 for x in layers for y in layers}
+    for a, arrows in graph.items():
+        for b in arrows:
+            if layer[a] != layer[b]:
+                edges[(layer[a], layer[b])] += 1
+    lines = [f"- modules: {sum(m.startswith('lppa_jax') for m in modules)} in `lppa_jax/`, "
+             f"{sum(m.startswith('experiments') for m in modules)} in `experiments/`",
+             f"- library → command imports: {fmt(up)}",
+             f"- command → command imports: {fmt(across)}",
+             f"- worlds → driver imports: {fmt(world_up)}",
+             f"- import cycles in the library: {', '.join(' ↔ '.join(f'`{m}`' for m in c) for c in _cycles(library)) or 'none'}",
+             f"- library modules over {MAX_LINES} lines: {', '.join(f'`{m}` ({n})' for n, m in long) or 'none'}",
+             "", "Imports between layers (row imports column; number of module pairs):", "",
+             "| | " + " | ".join(f"`{y}`" for y in layers) + " |", "| --- |" + " --- |" * len(layers)]
+    lines += ["| `" + x + "` | " + " | ".join(str(edges[(x, y)] or "") for y in layers) + " |" for x in layers]
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import sys
+
+    print(summary(Path(sys.argv[1]).resolve() if len(sys.argv) > 1 else ROOT))
+
