@@ -81,7 +81,7 @@ def step(state, key):
 
 
 def test_shapes_follow_the_task(states):
-    assert task.dims(PLANE) == (A, F)
+    assert task.dims(PLANE) == (A, F, E)
     b = make_boot(0)
     assert not b.degenerate and sorted(b.region_family) == [Family.PUSH, Family.GRASP]
     assert b.actions.shape == (N_BOOT, A) and b.effects.shape == (N_BOOT, E)
