@@ -41,10 +41,6 @@ def current_name(name: str) -> str:
     return RENAMED.get(name, name)
 
 
-def _renamed(mapping: dict) -> dict:
-    return {RENAMED.get(k, k): v for k, v in mapping.items()}
-
-
 def _grid_text(text):
     """A ``--grid`` text with format 1's axis names renamed (``rot_tol=0.5,1`` → ``tilt_tol=0.5,1``)."""
     if not isinstance(text, str):
@@ -69,9 +65,9 @@ def migrate_config(config: dict) -> dict:
         return config
     out = dict(config)
     if isinstance(out.get("params"), dict):
-        out["params"] = _renamed(out["params"])
+        out["params"] = _rename_keys(out["params"], RENAMED)
     if isinstance(out.get("args"), dict):
-        args = _renamed({k: v for k, v in out["args"].items() if k != "no_figures"})
+        args = _rename_keys({k: v for k, v in out["args"].items() if k != "no_figures"}, RENAMED)
         if "grid" in args:
             args["grid"] = _grid_text(args["grid"])
         out["args"] = args

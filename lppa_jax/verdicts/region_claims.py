@@ -8,7 +8,7 @@ import math
 import numpy as np
 
 from lppa_jax.labels import Family
-from lppa_jax.verdicts.runs import (EARLY_FRAC, _families_present, _lppa_rows_with_both_families, _missing, contrast, late_error,
+from lppa_jax.verdicts.runs import (EARLY_FRAC, _families_present, _lppa_rows_with_both_families, _missing, late_errors_paired,
                                     strategy_rows, timeline, windows)
 from lppa_jax.verdicts.stats import (INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, SHARE, _r, clopper_pearson, combine,
                                      decide, t_interval)
@@ -177,11 +177,10 @@ def lppa_below_variance(summary: dict, arrays: dict) -> Verdict:
     w = windows(arrays)
     if not (np.asarray(arrays["eval_t"]) >= w["b"] + EARLY_FRAC * w["L"]).any():
         return _inconclusive("8.8", "no evaluation after b + 0.4 L", RULE_ERROR_BELOW)
-    common, diff = contrast(arrays, "variance", "lppa")
-    late = {name: dict(zip(*late_error(arrays, name))) for name in ("lppa", "variance")}
-    m, ci, n = t_interval(diff)
-    nums = {"variance_minus_lppa": _r(m, 4), "lppa_error": _r(float(np.mean([late["lppa"][s] for s in common])), 4),
-            "variance_error": _r(float(np.mean([late["variance"][s] for s in common])), 4), "seeds": n,
+    _, ev, el = late_errors_paired(arrays, "variance", "lppa")     # contrast()'s two halves, once
+    m, ci, n = t_interval(ev - el)
+    nums = {"variance_minus_lppa": _r(m, 4), "lppa_error": _r(float(el.mean()), 4),
+            "variance_error": _r(float(ev.mean()), 4), "seeds": n,
             "from_t": int(w["b"] + EARLY_FRAC * w["L"])}
     return Verdict("8.8", decide(ci, 0.0), nums, _r(ci, 4),
                    f"after t={nums['from_t']} variance − LPPA test error = {m:+.4f} scaled units (mean of {n} paired seeds)",

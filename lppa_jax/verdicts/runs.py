@@ -90,9 +90,15 @@ def late_error(arrays: dict, name: str) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(arrays["run_seed"])[rows], err.mean(axis=1)
 
 
-def contrast(arrays: dict, other: str, against: str) -> tuple[np.ndarray, np.ndarray]:
-    """(seeds, per seed ``late_error`` of ``other`` − ``against``) on the seeds both strategies ran."""
+def late_errors_paired(arrays: dict, other: str, against: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(seeds both strategies ran, ``late_error`` of ``other`` on them, of ``against`` on them)."""
     so, eo = late_error(arrays, other)
     sa, ea = late_error(arrays, against)
     common = np.intersect1d(so, sa)
-    return common, eo[np.searchsorted(so, common)] - ea[np.searchsorted(sa, common)]
+    return common, eo[np.searchsorted(so, common)], ea[np.searchsorted(sa, common)]
+
+
+def contrast(arrays: dict, other: str, against: str) -> tuple[np.ndarray, np.ndarray]:
+    """(seeds, per seed ``late_error`` of ``other`` − ``against``) on the seeds both strategies ran."""
+    common, eo, ea = late_errors_paired(arrays, other, against)
+    return common, eo - ea
