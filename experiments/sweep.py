@@ -125,6 +125,14 @@ def _interrupt(signum, frame):
     raise Interrupted(signum)
 
 
+def _quiet_stop(unraisable) -> None:
+    """``sys.unraisablehook`` during a sweep: a stop that lands inside a callback (jax's GC hook) is recorded in
+    ``_STOPPED`` and acted on at the next chunk boundary, so Python's "Exception ignored in …" report of it
+    is noise on the one line a stopped sweep prints; anything else is reported as usual."""
+    if not isinstance(unraisable.exc_value, Interrupted):
+        sys.__unraisablehook__(unraisable)
+
+
 def _check_stopped() -> None:
     if _STOPPED:
         raise Interrupted(_STOPPED[0])
@@ -191,6 +199,7 @@ def main(argv: list[str] | None = None) -> int:
     _STOPPED.clear()
     if threading_main():
         handlers = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    hook, sys.unraisablehook = sys.unraisablehook, _quiet_stop
     try:
         return _main(argv, where)
     except Exception as err:        # a stop raised inside an import or a C extension arrives wrapped in
@@ -201,6 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         return _stopped(where, signal.SIGINT)
     finally:
+        sys.unraisablehook = hook
         for s, h in handlers.items():
             signal.signal(s, h)
 

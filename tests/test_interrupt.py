@@ -75,3 +75,43 @@ def test_a_stop_wrapped_by_an_import_is_still_the_stop(monkeypatch, capsys):
     monkeypatch.setattr(sweep, "_main", broken)
     with pytest.raises(ImportError, match="a real one"):
         sweep.main([])
+
+
+def test_a_stop_inside_a_callback_is_quiet_and_still_stops(monkeypatch, capsys):
+    """A signal handled while Python runs a callback (jax's GC hook) raises there, where Python can only report
+    it ("Exception ignored in …" and a traceback on stderr): during a sweep that report is silenced for the
+    stop alone, the stop is still acted on, and any other exception raised in a callback is reported as usual."""
+    import gc
+
+    from experiments import sweep
+
+    def stopped_inside_a_gc_callback(argv, where):
+        def hook(phase, info):
+            sweep._interrupt(signal.SIGTERM, None)
+        gc.callbacks.append(hook)
+        try:
+            gc.collect()
+        finally:
+            gc.callbacks.remove(hook)
+        sweep._check_stopped()          # the next chunk boundary
+        return 0
+
+    monkeypatch.setattr(sweep, "_main", stopped_inside_a_gc_callback)
+    assert sweep.main([]) == 143
+    err = capsys.readouterr().err
+    assert err.strip().splitlines() == [sweep.interrupted_line(None, signal.SIGTERM, None)]
+    assert sys.unraisablehook is not sweep._quiet_stop          # put back after the sweep
+
+    def broken_inside_a_gc_callback(argv, where):
+        def hook(phase, info):
+            raise RuntimeError("a real one")
+        gc.callbacks.append(hook)
+        try:
+            gc.collect()
+        finally:
+            gc.callbacks.remove(hook)
+        return 0
+
+    monkeypatch.setattr(sweep, "_main", broken_inside_a_gc_callback)
+    assert sweep.main([]) == 0
+    assert "a real one" in capsys.readouterr().err
