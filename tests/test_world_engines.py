@@ -353,6 +353,18 @@ def test_an_interaction_ends_when_its_world_says():
         dataclasses.replace(DEFAULT, interaction_end="never").validate()
 
 
+def test_warp_refuses_an_interaction_that_ends_early():
+    """Holding a finished interaction selects old against new over the whole Data, and Warp's contact buffer
+    is one for the batch: the withdrawn early ends are refused on Warp before any model is built."""
+    import dataclasses
+
+    from lppa_jax.world.engine_mjx import make_simulate
+
+    for end in ("settle", "rest"):
+        with pytest.raises(ValueError, match=f"interaction_end='{end}' is not supported on MJX's Warp backend"):
+            make_simulate(dataclasses.replace(DEFAULT, interaction_end=end), "warp", 4)
+
+
 def test_each_world_of_a_warp_batch_reads_only_its_own_contacts():
     """MJX Warp keeps one contact buffer for a whole vmapped batch (the first ``nacon`` rows filled, each
     tagged with its world's batch index) and every world of the vmap sees all of it; the JAX backend keeps

@@ -62,6 +62,11 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
     (compare with the model's iteration limit to see whether the solver hit it); −1 where the backend
     does not report it (MJX's JAX backend counts iterations internally but never writes them to Data).
     """
+    if impl == "warp" and config.interaction_end != "fixed":
+        # Holding a finished interaction selects old against new over the whole Data; Warp's contact buffer is
+        # one for the batch, so the selection would give every world its own copy of it (wrong and large).
+        raise ValueError(f"interaction_end={config.interaction_end!r} is not supported on MJX's Warp backend "
+                         "(only 'fixed', the reference engine's)")
     scene = build_scene(config)
     # Every robot–object pair is capsule–cylinder: MJX's JAX backend gets the exact collider (collide.py).
     use_exact_capsule_cylinder()
