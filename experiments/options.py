@@ -297,11 +297,11 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
             raise UsageError(f"--resume {resume}: no config.json there (not a sweep output directory)")
         try:
             whole = formats.read_config(path)
-            stored = whole["args"]
-            if not isinstance(stored, dict):
-                raise TypeError
-        except (OSError, ValueError, KeyError, TypeError):
-            raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry") from None
+        except (OSError, ValueError, KeyError, TypeError):     # unreadable, or a migration that cannot read it
+            whole = None
+        stored = whole.get("args") if isinstance(whole, dict) else None
+        if not isinstance(stored, dict):
+            raise UsageError(f"--resume {resume}: config.json has no readable 'args' entry")
         for key, value in stored.items():
             if key not in OPTIONS:
                 raise UsageError(f"--resume {resume}: config.json has unknown option {key!r}")
