@@ -176,11 +176,11 @@ def gpu_physics(args) -> dict:
     import numpy as np
 
     from lppa_jax.world import DEFAULT
-    from lppa_jax.world.engine_mjx import warp_available
+    from lppa_jax.world.execute import mjx_backend
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.timing import plans_for, time_c_engine, time_mjx
 
-    impl = "warp" if warp_available() else "jax"
+    impl = mjx_backend()
     plans = plans_for(args.t3_batch)
     engine = CEngine(DEFAULT)
     c_row, c_cat = time_c_engine(engine, plans)

@@ -93,13 +93,13 @@ def main(argv=None) -> int:
 
     from lppa_jax.labels import CATEGORY_NAMES
     from lppa_jax.world import DEFAULT
-    from lppa_jax.world.engine_mjx import warp_available
+    from lppa_jax.world.execute import mjx_backend
     from lppa_jax.world.engine_mujoco import CEngine
     from lppa_jax.world.execute import CALIBRATION_FILE, machine_key
     from lppa_jax.world.timing import plans_for, time_c_engine, time_mjx
 
     gpu = jax.default_backend() != "cpu"
-    impl = {"auto": "warp" if warp_available() else "jax"}.get(args.impl, args.impl)
+    impl = {"auto": mjx_backend()}.get(args.impl, args.impl)
     mjx_sizes = args.sizes if args.sizes is not None else (
         [1, 30, 1024, 4096] if gpu else ([1, 4] if args.mjx_cpu else []))
     c_sizes = args.c_sizes if args.c_sizes is not None else ([1, 30, 256, 1024] if gpu else [1, 30, 256])

@@ -17,7 +17,6 @@ Writes OUT.md and OUT.json.
 """
 from __future__ import annotations
 
-import json
 import os
 import sys
 

@@ -1,6 +1,5 @@
 """Tests of lppa_jax.preliminary (thesis ch. 5) and experiments.preliminary, at tiny sizes on CPU."""
 
-import os
 
 import jax
 import jax.numpy as jnp

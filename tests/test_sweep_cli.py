@@ -189,10 +189,21 @@ def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps)
     args, _ = options.resolve_args(["--world", "robot", "--seeds", "1"])
     assert build.world_config(args)["interaction_end"] == "fixed"
     _, _, engine = build.world(args)
-    assert engine == {"backend": "auto", "engine": {"mjx_from_width": None, "below": "mujoco"}, "plans_on": "cpu"}
-    _, _, kept = build.world(args, None, {"backend": "auto", "engine": {"mjx_from_width": 64, "below": "mujoco"},
-                                               "plans_on": "gpu"})
+    assert engine == {"backend": "auto", "engine": {"mjx_from_width": None, "below": "mujoco", "mjx": "jax"},
+                      "plans_on": "cpu"}
+    _, _, kept = build.world(args, None, {"backend": "auto", "engine": {"mjx_from_width": 64, "below": "mujoco",
+                                                                        "mjx": "jax"}, "plans_on": "gpu"})
     assert kept["engine"]["mjx_from_width"] == 64
+    # Warp's physics is not the JAX backend's: a sweep whose MJX ran on Warp does not continue on JAX
+    with pytest.raises(RuntimeError, match="ran MJX's warp backend and this machine has jax"):
+        build.world(args, None, {"backend": "auto", "engine": {"mjx_from_width": 64, "below": "mujoco", "mjx": "warp"},
+                                 "plans_on": "gpu"})
+    build.world(args, None, {"backend": "auto", "engine": {"mjx_from_width": None, "below": "mujoco", "mjx": "warp"},
+                             "plans_on": "gpu"})            # MJX never ran there: nothing changes
+    mjx, _ = options.resolve_args(["--world", "robot", "--seeds", "1", "--backend", "mjx"])
+    assert build.world(mjx)[2]["engine"] == "mjx (jax)"
+    with pytest.raises(RuntimeError, match="ran MJX's warp backend"):
+        build.world(mjx, None, {"backend": "mjx", "engine": "mjx (warp)", "plans_on": "gpu"})
     args, _ = options.resolve_args(["--world", "robot", "--seeds", "1", "--backend", "mujoco"])
     assert build.world(args)[2] == {"backend": "mujoco", "engine": "mujoco", "plans_on": "cpu"}
 

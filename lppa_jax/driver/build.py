@@ -144,22 +144,42 @@ def world(opts, cfg=None, engine: dict | None = None):
     except ImportError as err:
         raise RuntimeError(f"--world {opts.world} is not available ({err}); use --world toy") from None
     from lppa_jax.world import auto_mjx_from
+    from lppa_jax.world.execute import mjx_backend
 
     backend, config = opts.backend, WORLDS[opts.world]
+    mjx_impl = mjx_backend()      # wherever MJX runs: Warp's physics is not the JAX backend's (docs/PERFORMANCE.md)
     if backend == "mjx-fused":
-        from lppa_jax.world.fused import default_impl, robot_world
+        from lppa_jax.world.fused import robot_world
 
-        impl = default_impl()
-        fused = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, impl)
-        return fused, device, {"backend": f"mjx-fused ({impl or 'jax'})", "engine": f"mjx ({impl or 'jax'})",
-                               "plans_on": platform}
+        record = {"backend": f"mjx-fused ({mjx_impl})", "engine": f"mjx ({mjx_impl})", "plans_on": platform}
+        _same_mjx(engine, record, True)
+        fused = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, None if mjx_impl == "jax" else "warp")
+        return fused, device, record
     if backend == "auto":
         mjx_from = engine["engine"]["mjx_from_width"] if engine and isinstance(engine.get("engine"), dict) \
             else auto_mjx_from()
-        record = {"backend": "auto", "engine": {"mjx_from_width": mjx_from, "below": "mujoco"}, "plans_on": platform}
+        record = {"backend": "auto", "engine": {"mjx_from_width": mjx_from, "below": "mujoco", "mjx": mjx_impl},
+                  "plans_on": platform}
     else:
-        mjx_from, record = None, {"backend": backend, "engine": backend, "plans_on": platform}
+        mjx_from = None
+        record = {"backend": backend, "engine": f"mjx ({mjx_impl})" if backend == "mjx" else backend,
+                  "plans_on": platform}
+    _same_mjx(engine, record, backend == "mjx" or mjx_from is not None)
     return (lambda actions: execute(actions, backend=backend, config=config, mjx_from=mjx_from)), device, record
+
+
+def _same_mjx(stored: dict | None, record: dict, mjx_runs: bool) -> None:
+    """A resumed sweep whose MJX ran on one backend (Warp, JAX) continues on the same one, or not at all."""
+    def impl(r):
+        e = r.get("engine") if isinstance(r, dict) else None
+        if isinstance(e, dict):
+            return e.get("mjx")
+        return e[len("mjx ("):-1] if isinstance(e, str) and e.startswith("mjx (") else None
+
+    was, now = impl(stored), impl(record)
+    if mjx_runs and was is not None and was != now:
+        raise RuntimeError(f"this sweep ran MJX's {was} backend and this machine has {now}: its physics would change "
+                           f"mid-run; resume it where {was} is available")
 
 
 def world_config(opts) -> dict:

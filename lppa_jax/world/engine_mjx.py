@@ -6,7 +6,6 @@ and jitting is left to the caller (``execute`` does it; a fused sweep can call i
 from __future__ import annotations
 
 import functools
-import importlib.util
 
 import jax
 import jax.numpy as jnp
@@ -17,10 +16,6 @@ from lppa_jax.world import control
 from lppa_jax.world.collide import use_exact_capsule_cylinder
 from lppa_jax.world.config import WorldConfig
 from lppa_jax.world.scene import REFLEX_GEOMS, ROBOT_GEOMS, build_scene
-
-
-def warp_available() -> bool:
-    return importlib.util.find_spec("warp") is not None and jax.default_backend() == "gpu"
 
 
 def _contacts(d, world):

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib.util
 import json
 import os
 from pathlib import Path
@@ -95,11 +96,15 @@ def machine_key() -> str:
     return f"{dev.platform}:{getattr(dev, 'device_kind', '?')}:cpus={os.cpu_count()}"
 
 
+def mjx_backend() -> str:
+    """MJX's backend on this machine, as every MJX path picks it: ``"warp"`` where warp-lang is installed and
+    JAX runs on a GPU, else ``"jax"`` (config.json records it: Warp's physics is not the JAX backend's)."""
+    return "warp" if importlib.util.find_spec("warp") is not None and jax.default_backend() == "gpu" else "jax"
+
+
 def mjx_crossover() -> int:
     """Smallest batch width at which MJX is faster than the C engine on this machine."""
-    from lppa_jax.world.engine_mjx import warp_available
-
-    impl = "warp" if warp_available() else "jax"
+    impl = mjx_backend()
     try:
         table = json.loads(CALIBRATION_FILE.read_text())
         return int(table[machine_key()][impl])
@@ -180,9 +185,10 @@ def execute_with_plans(actions, backend: str = "auto", config: WorldConfig = DEF
             raw = _c_engine(config).run(np.asarray(plans.arm), np.asarray(plans.fingers))
             out = finalize(np, raw, np.asarray(plans.reachable), config)
         else:
-            from lppa_jax.world.engine_mjx import batched_simulate, warp_available
+            from lppa_jax.world.engine_mjx import batched_simulate
 
-            raw = batched_simulate(config, "warp" if warp_available() else None, a.shape[0])(plans.arm, plans.fingers)
+            impl = None if mjx_backend() == "jax" else "warp"
+            raw = batched_simulate(config, impl, a.shape[0])(plans.arm, plans.fingers)
             out = jax.block_until_ready(finalize(jnp, raw, plans.reachable, config))
     return typed_outcome(out), plans
 

@@ -87,9 +87,9 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
 
 def default_impl() -> str | None:
     """MJX's backend as the host MJX path chooses it: Warp where it is installed and JAX runs on a GPU."""
-    from lppa_jax.world.engine_mjx import warp_available
+    from lppa_jax.world.execute import mjx_backend
 
-    return "warp" if warp_available() else None
+    return None if mjx_backend() == "jax" else "warp"
 
 
 def robot_world(config: WorldConfig = DEFAULT, width: int = 1, impl: str | None = "auto"):
