@@ -24,7 +24,8 @@ BACKENDS = ("auto", "mjx", "mujoco")
 # Where `python -m experiments.bench world --calibrate` stores the measured MJX/C-engine crossover.
 CALIBRATION_FILE = Path(os.environ.get("LPPA_CACHE", Path.home() / ".cache" / "lppa_jax")) / "engine_crossover.json"
 # Used when no calibration exists for this machine: the batch width from which MJX beats the host's C
-# engine.  Warp: ≈ 1024 (a pre-project measurement on an H100 host).  JAX backend: never up to 4096 on an
+# engine.  Warp: 1024, where it ran at 1.75 × the host's 16-thread C engine on an H100 host (0.08 × at 30;
+# docs/results/gpu/2026-12-22-warp-h100; the crossover between is not located).  JAX backend: never up to 4096 on an
 # H100 with 16 host cores (0.65 M against 0.94 M env-steps/s at 4096 with this scene's solver settings;
 # docs/results/gpu/).
 DEFAULT_CROSSOVER = {"warp": 1024, "jax": 1 << 30}
