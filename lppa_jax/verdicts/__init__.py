@@ -35,8 +35,8 @@ from __future__ import annotations
 
 from lppa_jax.names import STRATEGY_IDS  # every strategy, peers included
 from lppa_jax.verdicts.hand_claims import (DEFAULT_OBJECT_XY, FAR_SIDE_RATIO, MEET_REL_GAP, RULE_FAR, RULE_HAND,
-                                           RULE_HAND_LPPA, far_side_die_out, far_side_share, hand_error_order,
-                                           hand_order_is_lppas)
+                                           RULE_HAND_LPPA, far_side_die_out, far_side_share, far_side_shares,
+                                           hand_error_order, hand_order_is_lppas)
 from lppa_jax.verdicts.judgement import (CALIBRATED, CALIBRATED_CLAIMS, CLAIMS, MIN_SEEDS, THESIS_TIMES,
                                          TOO_FEW_SEEDS, TOO_SHORT, all_verdicts, calibration_label, judged,
                                          judgement_label, needed_end, seed_count)
@@ -64,7 +64,7 @@ __all__ = [
     "lp_crossover", "lppa_below_variance", "error_falls",
     # hand_claims
     "MEET_REL_GAP", "FAR_SIDE_RATIO", "DEFAULT_OBJECT_XY", "RULE_HAND", "RULE_HAND_LPPA", "RULE_FAR",
-    "hand_error_order", "hand_order_is_lppas", "far_side_share", "far_side_die_out",
+    "hand_error_order", "hand_order_is_lppas", "far_side_share", "far_side_shares", "far_side_die_out",
     # judgement
     "CLAIMS", "CALIBRATED", "CALIBRATED_CLAIMS", "calibration_label", "TOO_SHORT", "TOO_FEW_SEEDS", "MIN_SEEDS",
     "THESIS_TIMES", "needed_end", "seed_count", "judgement_label", "judged", "all_verdicts",

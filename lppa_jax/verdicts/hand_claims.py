@@ -117,6 +117,18 @@ def far_side_share(actions: np.ndarray, object_xy=DEFAULT_OBJECT_XY) -> np.ndarr
     return (np.asarray(actions)[..., :2] @ u) < 0
 
 
+def far_side_shares(arrays: dict, rows: np.ndarray, object_xy=DEFAULT_OBJECT_XY):
+    """Per run row of ``rows``: (far-side share in the bootstrap, late, late / bootstrap), as the 9.4 rule
+    reads them (late: t ≥ b + 0.8 L)."""
+    w = windows(arrays)
+    far = far_side_share(np.asarray(arrays["memory_actions"])[rows], object_xy)   # (seeds, M)
+    idx = np.arange(far.shape[1])
+    boot = far[:, idx < w["b"]].mean(axis=1)
+    late = far[:, (idx >= w["late"][0]) & (idx < w["b"] + w["L"])].mean(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return boot, late, late / boot
+
+
 def far_side_die_out(summary: dict, arrays: dict, object_xy=DEFAULT_OBJECT_XY) -> Verdict:
     """§9.4: approaches from the far side of the object die out."""
     need = _missing(arrays, ["memory_actions", "step_t", "run_strategy", "run_seed"])
@@ -125,14 +137,7 @@ def far_side_die_out(summary: dict, arrays: dict, object_xy=DEFAULT_OBJECT_XY) -
     rows = strategy_rows(arrays, "lppa")
     if rows.size == 0:
         return _inconclusive("9.4", "no LPPA runs in this sweep", RULE_FAR)
-    w = windows(arrays)
-    far = far_side_share(np.asarray(arrays["memory_actions"])[rows], object_xy)   # (seeds, M)
-    idx = np.arange(far.shape[1])
-    boot = far[:, idx < w["b"]].mean(axis=1)
-    late_sel = (idx >= w["late"][0]) & (idx < w["b"] + w["L"])
-    late = far[:, late_sel].mean(axis=1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = late / boot
+    boot, late, ratio = far_side_shares(arrays, rows, object_xy)
     m, ci, n = t_interval(ratio, (0.0, math.inf))
     nums = {"far_share_bootstrap": _r(float(boot.mean()), 3), "far_share_late": _r(float(late.mean()), 3),
             "late_over_bootstrap": _r(m, 3), "seeds": n}
