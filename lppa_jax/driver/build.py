@@ -149,11 +149,11 @@ def world(opts, cfg=None, engine: dict | None = None):
     backend, config = opts.backend, WORLDS[opts.world]
     mjx_impl = mjx_backend()      # wherever MJX runs: Warp's physics is not the JAX backend's (docs/PERFORMANCE.md)
     if backend == "mjx-fused":
-        from lppa_jax.world.fused import robot_world
+        from lppa_jax.world.fused import default_impl, robot_world
 
         record = {"backend": f"mjx-fused ({mjx_impl})", "engine": f"mjx ({mjx_impl})", "plans_on": platform}
         _same_mjx(engine, record, True)
-        fused = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, None if mjx_impl == "jax" else "warp")
+        fused = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, default_impl())
         return fused, device, record
     if backend == "auto":
         mjx_from = engine["engine"]["mjx_from_width"] if engine and isinstance(engine.get("engine"), dict) \
