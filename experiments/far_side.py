@@ -16,8 +16,8 @@ the object from the robot's base, the verdict 9.4's definition):
 * **L4** LP-based sampling then avoids the far side: far-side share late / in the bootstrap (the verdict 9.4's
   numbers), LPPA and random.
 
-Each link is judged by the rule written before it was computed (the PREREGISTRATION's table).  Writes OUT.md
-and OUT.json.
+Each link is judged by the rule written before it was computed (the PREREGISTRATION's table).  Writes OUT.md,
+OUT.json and OUT.png (L1 and L2 by side, per world).
 """
 from __future__ import annotations
 
@@ -195,6 +195,33 @@ def markdown(result: dict, n: int, seed: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+def figure(result: dict, path: str) -> None:
+    """OUT.png: L1 and L2 side by side per world, far against near (the two links the text's reason rests on)."""
+    from lppa_jax.plots.common import plt, save
+
+    names = list(result)
+    x = np.arange(len(names))
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
+    panels = [("L1: first contact before the approach position", lambda r, side: r["L1"]["sides"][side]["en_route_contact"]),
+              ("L2: correct loop predictions, random choice", lambda r, side: r["L2"]["random"][f"correct_{side}"]),
+              ("L2: correct loop predictions, LPPA", lambda r, side: r["L2"]["lppa"][f"correct_{side}"])]
+    for ax, (title, get) in zip(axes, panels):
+        for k, (side, colour) in enumerate((("far", "tab:purple"), ("near", "tab:olive"))):
+            values = [get(result[w][1], side) or 0.0 for w in names]
+            ax.bar(x + (k - 0.5) * 0.38, values, 0.38, color=colour, label=f"{side} side")
+        ax.set_xticks(x, [w.removeprefix("robot-") if w != "robot" else "robot (ref.)" for w in names], fontsize=7)
+        ax.set_title(title, fontsize=8)
+        ax.set_ylabel("share", fontsize=7)
+        ax.tick_params(labelsize=7)
+    near = [result[w][1]["L1"]["sides"]["near"]["en_route_contact"] or 0.0 for w in names]
+    axes[0].hlines([v + L1_MARGIN for v in near], x - 0.4, x + 0.4, colors="k", linestyles="--", linewidth=0.8,
+                   label="near + 0.10 (L1 holds above)")
+    axes[0].set_ylim(0, max(near) + L1_MARGIN + 0.12)
+    axes[0].legend(fontsize=7, loc="upper right")
+    save(fig, path, "§9.4: far-side reaches are said to hit the object on the way and so be unpredictable; "
+                    "python -m experiments.far_side (docs/results/far-side/PREREGISTRATION.md)")
+
+
 def main(argv=None) -> int:
     parser = OneLineParser(prog="python -m experiments.far_side",
                            description="§9.4's explanation of why far-side approaches die out, tested link by link "
@@ -203,7 +230,7 @@ def main(argv=None) -> int:
     parser.add_argument("--n", type=int, default=2000, help="reaches for L1 (default %(default)s)")
     parser.add_argument("--seed", type=int, default=11, help="PRNG seed of L1's actions (default %(default)s)")
     parser.add_argument("--out", default="docs/results/far-side/links",
-                        help="output path without extension: OUT.md and OUT.json (default %(default)s)")
+                        help="output path without extension: OUT.md, OUT.json, OUT.png (default %(default)s)")
     args = parser.parse_args(argv)
     from lppa_jax.world.config import WORLDS           # jax-free: bad input is refused before jax loads
 
@@ -231,6 +258,8 @@ def main(argv=None) -> int:
         result[name] = (path, world_links(WORLDS[name], arrays, args.n, args.seed))
     numbers = {name: {"dir": path, **r, "first_link_that_fails": first_broken(r)} for name, (path, r) in result.items()}
     write_md_and_json(args.out, markdown(result, args.n, args.seed), numbers)
+    figure(result, args.out + ".png")
+    print(f"wrote {args.out}.png")
     return 0
 
 

@@ -78,3 +78,12 @@ def test_bad_input_is_one_line(tmp_path, capsys):
     assert far_side.main(["robot=docs/results/robot-seeds10", "--out", "/nonexistent/dir/x"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 4 and all(line.startswith("error: ") for line in err)
+
+
+def test_the_figure_is_drawn_from_the_links(tmp_path):
+    a = _sweep()
+    side = {"n": 10, "en_route_contact": 0.1, "grasp": 0.3, "push": 0.7, "miss": 0.0}
+    links = {"L1": {"sides": {"far": side, "near": dict(side, en_route_contact=0.0)}},
+             "L2": {s: far_side.predictability(a, XY, s) for s in ("random", "lppa")}}
+    far_side.figure({"robot": ("dir", links), "robot-literal": ("dir", links)}, str(tmp_path / "links.png"))
+    assert (tmp_path / "links.png").stat().st_size > 10_000
