@@ -1,5 +1,5 @@
 <!--
-  lppa_jax world (SPEC §1): table plane, cylinder, UR10 (published DH kinematics) and a 3-finger
+  lppa_jax world (thesis §7; docs/WORLD.md): table plane, cylinder, UR10 (published DH kinematics) and a 3-finger
   adaptive gripper in basic mode (two fingers facing one).  Primitive geoms only, so that MJX's JAX
   backend handles every contact pair; all default collisions are off and only the pairs that can touch
   are listed in <contact>.
