@@ -101,15 +101,15 @@ def hand_errors(sa: dict, sb: dict) -> list[str]:
             *rows]
 
 
-def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path) -> None:
+def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str) -> None:
     """Both sweeps' held-out hand error against t, one panel per family: every strategy's mean over seeds
-    with a ±1 std band, A solid, B dashed."""
+    with a ±1 std band, A solid, B dashed; ``line``: its provenance along the bottom edge."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from lppa_jax.plots.common import STRATEGY_COLOURS
+    from lppa_jax.plots.common import STRATEGY_COLOURS, stamp
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     drawn = False
@@ -133,7 +133,8 @@ def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path) -> None:
         raise ValueError("--hand-plot: neither sweep has hand-model errors (hand models were off)")
     axes[0].set_ylabel("held-out hand error (mm)")
     axes[1].legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
+    stamp(fig, line)
+    fig.tight_layout(rect=(0, 0.035, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -178,7 +179,11 @@ def main(argv=None) -> int:
         a, b = load(args.a), load(args.b)
         text, _ = compare(a, b, (args.a, args.b))
         if args.hand_plot is not None:
-            plot_hand_errors(a["summary"], b["summary"], (args.a, args.b), args.hand_plot)
+            from lppa_jax.plots.common import command_provenance
+
+            line = command_provenance("python -m experiments.compare", sys.argv[1:] if argv is None else argv,
+                                      f"A on {a['hardware']}; B on {b['hardware']}")
+            plot_hand_errors(a["summary"], b["summary"], (args.a, args.b), args.hand_plot, line)
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

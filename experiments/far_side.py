@@ -195,8 +195,9 @@ def markdown(result: dict, n: int, seed: int) -> str:
     return "\n".join(lines) + "\n"
 
 
-def figure(result: dict, path: str) -> None:
-    """OUT.png: L1 and L2 side by side per world, far against near (the two links the text's reason rests on)."""
+def figure(result: dict, path: str, line: str) -> None:
+    """OUT.png: L1 and L2 side by side per world, far against near (the two links the text's reason rests on);
+    ``line``: its provenance (``plots.common.command_provenance``)."""
     from lppa_jax.plots.common import plt, save
 
     names = list(result)
@@ -218,8 +219,8 @@ def figure(result: dict, path: str) -> None:
                    label="near + 0.10 (L1 holds above)")
     axes[0].set_ylim(0, max(near) + L1_MARGIN + 0.12)
     axes[0].legend(fontsize=7, loc="upper right")
-    save(fig, path, "§9.4: far-side reaches are said to hit the object on the way and so be unpredictable; "
-                    "python -m experiments.far_side (docs/results/far-side/PREREGISTRATION.md)")
+    save(fig, path, line, "§9.4: far-side reaches are said to hit the object on the way and so be unpredictable "
+                          "(docs/results/far-side/PREREGISTRATION.md)")
 
 
 def main(argv=None) -> int:
@@ -258,7 +259,11 @@ def main(argv=None) -> int:
         result[name] = (path, world_links(WORLDS[name], arrays, args.n, args.seed))
     numbers = {name: {"dir": path, **r, "first_link_that_fails": first_broken(r)} for name, (path, r) in result.items()}
     write_md_and_json(args.out, markdown(result, args.n, args.seed), numbers)
-    figure(result, args.out + ".png")
+    from lppa_jax.host import machine_cpu
+    from lppa_jax.plots.common import command_provenance
+
+    figure(result, args.out + ".png", command_provenance("python -m experiments.far_side",
+                                                         sys.argv[1:] if argv is None else argv, machine_cpu()))
     print(f"wrote {args.out}.png")
     return 0
 

@@ -69,7 +69,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 # ----------------------------------------------------------------------------------------------------------
 
 
-def run(key: jax.Array, config: ExperimentConfig, out: str, backend: str, seed: int, progress) -> dict:
+def run(key: jax.Array, config: ExperimentConfig, out: str, backend: str, seed: int, progress,
+        line: str) -> dict:
     """Every step of the study; returns the metrics (also written to out/metrics.json)."""
     key_traj, key_split, key_img, key_ae, key_pair, key_next, key_noise, key_target = jax.random.split(key, 8)
     tc, pc, nc = config.trajectories, config.posture, config.network
@@ -197,7 +198,7 @@ def run(key: jax.Array, config: ExperimentConfig, out: str, backend: str, seed: 
                    "train_loss_per_epoch": target_losses},
         "timings_s": timings,
     }
-    figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask)
+    figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask, line)
     with open(os.path.join(out, "metrics.json"), "w") as f:
         json.dump(metrics, f, indent=1)
     with open(os.path.join(out, "report.md"), "w") as f:
@@ -209,11 +210,9 @@ def run(key: jax.Array, config: ExperimentConfig, out: str, backend: str, seed: 
 # ----------------------------------------------------------------------------------------------------------
 
 
-def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask, line):
+    """The chapter's figures into ``out``, each with the provenance ``line`` along its bottom edge."""
+    from lppa_jax.plots.common import plt, save
 
     names = ("grasp", "push")
     colors = ("tab:blue", "tab:red")
@@ -228,7 +227,7 @@ def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask
         for ax, i in zip(axes[row], idx):
             ax.imshow(images.images[i]); ax.set_axis_off()
         axes[row, 0].set_title(f"{names[cls]} ({images.source})", fontsize=8, loc="left")
-    fig.tight_layout(); fig.savefig(os.path.join(out, "fig5_2_posture_images.png"), dpi=90); plt.close(fig)
+    save(fig, os.path.join(out, "fig5_2_posture_images.png"), line)
 
     # Fig. 5.3: the schedule
     fig, ax = plt.subplots(figsize=(4.5, 3))
@@ -236,7 +235,7 @@ def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask
         ax.bar(stages + (p - 0.5) * 0.35, std[:, p] ** 2, 0.35, color=colors[p], label=names[p])
     ax.set_xticks(stages, [f"net {s}" for s in stages]); ax.set_ylabel("label variance (units²)")
     ax.set_title("Fig. 5.3: output variance per network"); ax.legend()
-    fig.tight_layout(); fig.savefig(os.path.join(out, "fig5_3_schedule.png"), dpi=90); plt.close(fig)
+    save(fig, os.path.join(out, "fig5_3_schedule.png"), line)
 
     # Fig. 5.4: t-SNE of the test images (fit on all images)
     sep = metrics["separation"]["embedding_test_images"]
@@ -246,7 +245,8 @@ def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask
         ax.scatter(embedding[m, 0], embedding[m, 1], s=8, color=colors[p], label=names[p])
     ax.set_title(f"Fig. 5.4: t-SNE of AE codes, test images\n5-NN acc {sep['knn_accuracy']:.3f}, "
                  f"silhouette {sep['silhouette']:.2f}", fontsize=9)
-    ax.legend(); fig.tight_layout(); fig.savefig(os.path.join(out, "fig5_4_tsne.png"), dpi=90); plt.close(fig)
+    ax.legend()
+    save(fig, os.path.join(out, "fig5_4_tsne.png"), line)
 
     # Fig. 5.5 b: signed errors per stage and posture, margin
     signed = np.asarray(target["signed_error"])
@@ -257,8 +257,8 @@ def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask
     ax.set_xticks(stages, [f"net {s}" for s in stages])
     ax.set_ylabel("− mean target error (units)")
     ax.set_title("Fig. 5.5 b: correct when the bar ends above the margin", fontsize=9)
-    ax.legend(fontsize=8); fig.tight_layout(); fig.savefig(os.path.join(out, "fig5_5b_errors.png"), dpi=90)
-    plt.close(fig)
+    ax.legend(fontsize=8)
+    save(fig, os.path.join(out, "fig5_5b_errors.png"), line)
 
     # error along the reach (window position)
     by_window = np.asarray(target["error_by_window"])
@@ -269,8 +269,8 @@ def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask
                     label=f"net {s + 1} {names[p]}")
     ax.axhline(target["margin"], color="k", lw=1, ls=":")
     ax.set_xlabel("window start (points seen so far − 10)"); ax.set_ylabel("mean target error (units)")
-    ax.legend(fontsize=6, ncol=2); fig.tight_layout()
-    fig.savefig(os.path.join(out, "target_error_by_window.png"), dpi=90); plt.close(fig)
+    ax.legend(fontsize=6, ncol=2)
+    save(fig, os.path.join(out, "target_error_by_window.png"), line)
 
     # Fig. 5.6: predictions from the first 10 points, last network
     preds = np.asarray(preds)
@@ -287,7 +287,7 @@ def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask
             ax.add_patch(plt.Circle(points[t, -1], metrics["target"]["margin"], fill=False, lw=0.5, color="0.5"))
         ax.set_aspect("equal"); ax.set_xlim(-0.15, 1.15); ax.set_ylim(-0.15, 1.15)
         ax.set_title(f"network {stage + 1}: o grasp, △ push, × target", fontsize=9)
-    fig.tight_layout(); fig.savefig(os.path.join(out, "fig5_6_predictions.png"), dpi=90); plt.close(fig)
+    save(fig, os.path.join(out, "fig5_6_predictions.png"), line)
 
 
 def _verdict(ok: bool) -> str:
@@ -384,11 +384,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     from tqdm import tqdm
 
+    from lppa_jax.host import machine_cpu
+    from lppa_jax.plots.common import command_provenance
+
     config = quick_config() if args.quick else ExperimentConfig()
     os.makedirs(args.out, exist_ok=True)
     total = 5 + config.next_point_epochs + config.network.epochs
     with tqdm(total=total, desc="preliminary", unit="step") as progress:
-        metrics = run(jax.random.key(args.seed), config, args.out, args.backend, args.seed, progress)
+        metrics = run(jax.random.key(args.seed), config, args.out, args.backend, args.seed, progress,
+                      command_provenance("python -m experiments.preliminary", sys.argv[1:] if argv is None else argv,
+                                         f"{machine_cpu()}, {jax.default_backend()}"))
     print(f"wrote {args.out}/report.md (image source: {metrics['image_source']})")
     return 0
 

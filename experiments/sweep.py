@@ -33,7 +33,7 @@ import numpy as np
 # is experiments.options, shared with the commands that take the sweep's flags; the experiment it builds
 # is lppa_jax.driver.build's.
 from experiments.options import UsageError, resolve_args, validate
-from lppa_jax import formats
+from lppa_jax import formats, host
 from lppa_jax.driver import build
 
 
@@ -269,7 +269,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
     if resume is None:
         resolved = {
             "format": formats.FORMAT, "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
-            "engine": engine, "device": device, "host_cpu": build.machine_cpu(), "world_config": build.world_config(args),
+            "engine": engine, "device": device, "host_cpu": host.machine_cpu(), "world_config": build.world_config(args),
             "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
             "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,
             "batch": cfg.batch,
@@ -306,6 +306,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
         "interactions_per_s": cfg.n_runs * n_steps / max(result.loop_s, 1e-9),
         "device": device, "backend": backend, "resumed_from": result.resumed_from, "devices": result.n_devices,
         "phases": result.phases,   # wall time per phase of this process (lppa_jax.timing)
+        "finished": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),   # the date every figure carries
     }
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)

@@ -94,7 +94,8 @@ def parse_args(argv):
     return args
 
 
-def plot_effects(outcome, path: Path, title: str = "") -> None:
+def plot_effects(outcome, path: Path, title: str, line: str) -> None:
+    """The effects of one batch of reaches (Fig. 7.2's view), ``line`` its provenance along the bottom edge."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -123,7 +124,10 @@ def plot_effects(outcome, path: Path, title: str = "") -> None:
     ax2.set_title("lifted (grasp) vs on the table (push)")
     if title:
         fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    from lppa_jax.plots.common import stamp
+
+    stamp(fig, line)
+    fig.tight_layout(rect=(0, 0.035, 1, 1))
     fig.savefig(path, dpi=90)
     plt.close(fig)
 
@@ -345,7 +349,12 @@ def main(argv=None) -> int:
     print(f"  pushes toppled: {stats['toppled_fraction_of_push']:.2f}; push displacement median "
           f"{stats['push_displacement_m']['median']:.3f} m; wall {wall:.1f} s")
     if args.plot:
-        plot_effects(outcome, args.plot, f"world {args.world}, {args.n} actions, seed {args.seed}")
+        from lppa_jax.host import machine_cpu
+        from lppa_jax.plots.common import command_provenance
+
+        line = command_provenance("python -m experiments.world", sys.argv[1:] if argv is None else argv,
+                                  f"{machine_cpu()}, {jax.default_backend()}")
+        plot_effects(outcome, args.plot, f"world {args.world}, {args.n} actions, seed {args.seed}", line)
         print(f"  plot: {args.plot}")
     if args.json:
         args.json.write_text(json.dumps(stats, indent=2))

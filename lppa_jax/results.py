@@ -17,10 +17,13 @@ def _read(run_dir: Path, name: str) -> dict:
 
 
 def load(run_dir: str) -> dict:
-    """{"verdicts", "summary", "args"} of the sweep in ``run_dir``; a missing or malformed file raises
-    FileNotFoundError / ValueError naming it."""
+    """{"verdicts", "summary", "args", "hardware"} of the sweep in ``run_dir`` (``hardware``: config.json's CPU
+    and device, as a figure states them); a missing or malformed file raises FileNotFoundError / ValueError
+    naming it."""
     d = Path(run_dir)
     if not d.is_dir():
         raise FileNotFoundError(f"{d}: no such sweep directory")
-    return {"verdicts": _read(d, "verdicts.json"), "summary": _read(d, "summary.json"),
-            "args": _read(d, "config.json").get("args", {})}
+    verdicts, summary, config = (_read(d, name) for name in ("verdicts.json", "summary.json", "config.json"))
+    hardware = ", ".join(str(x) for x in (config.get("host_cpu"), config.get("device")) if x)
+    return {"verdicts": verdicts, "summary": summary, "args": config.get("args", {}),
+            "hardware": hardware or "hardware not recorded"}

@@ -29,7 +29,7 @@ import pytest
 
 from learner_fixtures import CONFIG, PARAMS
 from lppa_jax import experiment as ex, formats, toy_world
-from lppa_jax.driver.build import machine_cpu
+from lppa_jax.host import machine_cpu
 from lppa_jax.hand_model import HandModelConfig
 
 PATH = os.path.join(os.path.dirname(__file__), "data", "driver_fingerprint.json")

@@ -85,5 +85,6 @@ def test_the_figure_is_drawn_from_the_links(tmp_path):
     side = {"n": 10, "en_route_contact": 0.1, "grasp": 0.3, "push": 0.7, "miss": 0.0}
     links = {"L1": {"sides": {"far": side, "near": dict(side, en_route_contact=0.0)}},
              "L2": {s: far_side.predictability(a, XY, s) for s in ("random", "lppa")}}
-    far_side.figure({"robot": ("dir", links), "robot-literal": ("dir", links)}, str(tmp_path / "links.png"))
+    far_side.figure({"robot": ("dir", links), "robot-literal": ("dir", links)}, str(tmp_path / "links.png"),
+                    "python -m experiments.far_side robot=dir robot-literal=dir · a CPU · 2026-12-24 12:00 UTC")
     assert (tmp_path / "links.png").stat().st_size > 10_000

@@ -86,3 +86,46 @@ def test_gamma_figure_is_drawn_from_summary_json(tmp_path):
     (tmp_path / "summary.json").write_text(json.dumps({"strategies": {"lppa": {}}}))
     [fig] = draw_all(tmp_path, ("8.7c",))
     assert fig.skipped and "strategies.lppa.gamma" in fig.note and not (tmp_path / "figures/fig8_7c_gamma.png").exists()
+
+
+def test_every_figure_carries_its_command_hardware_and_date(sweep_dir, tmp_path, monkeypatch):
+    """Each figure a sweep draws has one provenance line: the sweep's command line, the CPU and device, the
+    date it finished (drawn here from a copy of the shared sweep's files, with the stamp recorded)."""
+    import re
+    import shutil
+
+    from lppa_jax.plots import common, draw_all, hand
+
+    for name in ("config.json", "summary.json", "runs.npz"):
+        shutil.copy(sweep_dir / name, tmp_path / name)
+    lines = []
+    for module in (common, hand):
+        monkeypatch.setattr(module, "stamp", lambda fig, line: lines.append(line))
+    drawn = [r for r in draw_all(tmp_path) if not r.skipped]
+    run = common.load_run(tmp_path)
+    line = common.provenance(run)
+    assert len(drawn) == len(FIGURES) - 1 and lines == [line] * len(drawn)
+    assert line.startswith("python -m experiments.sweep --world toy --seeds 2 ")
+    assert f" · {run.config['host_cpu']}, {run.config['device']} · " in line
+    assert re.search(r" · 20\d\d-\d\d-\d\d \d\d:\d\d UTC$", line), line
+
+
+def test_provenance_says_what_a_sweep_did_not_record():
+    from lppa_jax.plots.common import Run, provenance
+
+    old = Run(Path("."), {"world": "toy"}, {"strategies": {}}, {})
+    assert provenance(old) == "command not recorded · hardware not recorded · date not recorded"
+    resumed = Run(Path("."), {"argv": ["--seeds", "2", "--out", "a b"], "host_cpu": "X", "device": "cpu:cpu"},
+                  {"timing": {"resumed_from": 40, "finished": "2026-12-24 11:21 UTC"}}, {})
+    assert provenance(resumed) == ("python -m experiments.sweep --seeds 2 --out 'a b' (resumed from t = 40) · X, "
+                                   "cpu:cpu · 2026-12-24 11:21 UTC")
+
+
+def test_a_command_figure_states_its_command_machine_and_now():
+    import re
+
+    from lppa_jax.plots.common import command_provenance
+
+    line = command_provenance("python -m experiments.world", ["--n", "20", "--plot", "a b.png"], "CPU X, cpu")
+    assert re.fullmatch(r"python -m experiments\.world --n 20 --plot 'a b\.png' · CPU X, cpu · "
+                        r"20\d\d-\d\d-\d\d \d\d:\d\d UTC", line), line

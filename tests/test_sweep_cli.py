@@ -11,6 +11,7 @@ import pytest
 from conftest import steps as _steps
 from experiments import sweep
 from experiments import options
+from lppa_jax import host
 from lppa_jax.driver import build
 
 def _load(out):
@@ -182,7 +183,7 @@ def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps)
     config = json.loads(open(os.path.join(out_b, "config.json")).read())
     assert config["engine"] == {"backend": "toy (pure JAX)", "engine": "jax", "plans_on": None}
     assert config["device"] == "cpu:cpu"                       # and the device, and every world parameter
-    assert config["host_cpu"] == build.machine_cpu() and config["format"] == 2   # the CPU kind decides last bits
+    assert config["host_cpu"] == host.machine_cpu() and config["format"] == 2   # the CPU kind decides last bits
     from lppa_jax.toy_world import TOY_DEFAULT
     assert config["world_config"]["grasp_threshold"] == TOY_DEFAULT.grasp_threshold
     assert config["world_config"]["world"]["interaction_end"] == TOY_DEFAULT.world.interaction_end

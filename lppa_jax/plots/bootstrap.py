@@ -4,7 +4,7 @@ from __future__ import annotations
 import matplotlib.patches as mpatches
 import numpy as np
 
-from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, plt, save
+from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, plt, provenance, save
 
 
 def fig_7_2(run: Run, path) -> str:
@@ -27,7 +27,7 @@ def fig_7_2(run: Run, path) -> str:
     ax.set_title("effect clusters (Fig. 7.2)", fontsize=9)
     ax2.set_xlabel("horizontal displacement (m)"), ax2.set_ylabel("Δz (m)")
     ax2.set_title(f"seed {int(run.arrays['run_seed'][r])}, {b} bootstrap interactions", fontsize=9)
-    save(fig, path)
+    save(fig, path, provenance(run))
     return "colour = spectral cluster (misses/invalid grey, not clustered)"
 
 
@@ -53,5 +53,5 @@ def fig_8_1(run: Run, path) -> str:
     ax.set_xlabel("latent 1 (LDA discriminant)"), ax.set_ylabel("latent 2")
     ax.set_title("initial regions in latent space (Fig. 8.1)", fontsize=9)
     ax.legend(fontsize=7)
-    save(fig, path)
+    save(fig, path, provenance(run))
     return "black boxes = initial regions (latent bounding boxes of the clusters)"

@@ -2,6 +2,8 @@
 from __future__ import annotations
 
 import dataclasses
+import shlex
+import time
 from pathlib import Path
 
 import matplotlib
@@ -68,11 +70,39 @@ def load_run(path) -> Run:
     return Run(path, formats.read_config(files["config.json"]), formats.read_summary(files["summary.json"]), arrays)
 
 
-def save(fig, path, caption: str | None = None) -> None:
-    """Lay out and write ``fig``; ``caption``: a small note under the axes (one or two lines)."""
+def provenance(run: Run) -> str:
+    """The line every figure of a sweep carries: the command that made its files, the hardware they were
+    computed on and the date the sweep finished (config.json's ``argv``, ``host_cpu``, ``device``;
+    summary.json's ``timing.finished``, recorded since 2026-12-24; what a sweep did not record is said)."""
+    cfg, timing = run.config, run.summary.get("timing", {})
+    argv = cfg.get("argv")
+    command = ("python -m experiments.sweep " + " ".join(shlex.quote(str(a)) for a in argv)).rstrip() \
+        if argv is not None else "command not recorded"
+    if timing.get("resumed_from") is not None:
+        command += f" (resumed from t = {timing['resumed_from']})"
+    hardware = ", ".join(str(x) for x in (cfg.get("host_cpu"), cfg.get("device")) if x) or "hardware not recorded"
+    return f"{command} · {hardware} · {timing.get('finished', 'date not recorded')}"
+
+
+def command_provenance(prog: str, argv, hardware: str) -> str:
+    """The provenance line of a figure a command draws directly: ``prog`` and its arguments, the hardware
+    (e.g. ``lppa_jax.host.machine_cpu()``), now."""
+    command = " ".join([prog, *(shlex.quote(str(a)) for a in argv)])
+    return f"{command} · {hardware} · {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
+
+
+def stamp(fig, line: str) -> None:
+    """``line`` in small grey type along the figure's bottom edge."""
+    fig.text(0.995, 0.004, line, ha="right", va="bottom", fontsize=5, color="0.4")
+
+
+def save(fig, path, line: str, caption: str | None = None) -> None:
+    """Lay out and write ``fig`` with its provenance ``line`` (``provenance(run)``, ``command_provenance``);
+    ``caption``: a small note under the axes (one or two lines)."""
     if caption:
-        fig.text(0.5, 0.01, caption, ha="center", va="bottom", fontsize=6.5)
-    fig.tight_layout(rect=(0, 0.09 if caption else 0, 1, 1))
+        fig.text(0.5, 0.035, caption, ha="center", va="bottom", fontsize=6.5)
+    stamp(fig, line)
+    fig.tight_layout(rect=(0, 0.12 if caption else 0.035, 1, 1))
     fig.savefig(path, dpi=DPI)
     plt.close(fig)
 

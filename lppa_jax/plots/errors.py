@@ -1,7 +1,7 @@
 """Figs. 8.8 and 9.1: generalisation error of the strategies; hand-trajectory error."""
 from __future__ import annotations
 
-from lppa_jax.plots.common import STRATEGY_COLOURS, Run, Skip, band, plt, save
+from lppa_jax.plots.common import STRATEGY_COLOURS, Run, Skip, band, plt, provenance, save
 from lppa_jax.plots.hand import plot_hand_error
 
 
@@ -17,7 +17,8 @@ def fig_8_8(run: Run, path) -> str:
     ax.set_title("generalisation error, mean ± std (Fig. 8.8)", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    save(fig, path, caption="error: distance between predicted and observed effect, each component in its unit: "
+    save(fig, path, provenance(run),
+         caption="error: distance between predicted and observed effect, each component in its unit: "
          "position in object radii,\ntilt in the tilt that moves the object's rim by one radius "
          "(reference world: 3.5 cm and 0.51 rad; lppa_jax/effects.py)")
     return ", ".join(have)
@@ -27,5 +28,5 @@ def fig_9_1(run: Run, path) -> str:
     he = run.summary.get("strategies", {}).get("lppa", {}).get("hand_error", {})
     if not he.get("t"):
         raise Skip("summary.json strategies.lppa.hand_error is empty (no hand error recorded by this sweep)")
-    plot_hand_error(he, path, title="Hand forward model, LPPA (Fig. 9.1)")
+    plot_hand_error(he, path, title="Hand forward model, LPPA (Fig. 9.1)", footer=provenance(run))
     return "LPPA runs"

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, band, plt, save
+from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, band, plt, provenance, save
 
 WINDOW = 100
 
@@ -26,7 +26,7 @@ def fig_8_4(run: Run, path) -> str:
     ax.set_title(f"region frequencies, LPPA seed {int(a['run_seed'][r])} (Fig. 8.4; red push, green grasp)",
                  fontsize=9)
     ax.grid(alpha=0.3)
-    save(fig, path)
+    save(fig, path, provenance(run))
     return f"windows of {WINDOW} interactions; a region's frequency counts the steps that selected it"
 
 
@@ -53,7 +53,8 @@ def fig_8_7(run: Run, path) -> str:
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, title=f"LPPA, mean ± std, {n_seeds} seeds", title_fontsize=7)
-    save(fig, path, caption="(a) solid: share drawn from each family's regions; dashed: share that lifted the object.\n"
+    save(fig, path, provenance(run),
+         caption="(a) solid: share drawn from each family's regions; dashed: share that lifted the object.\n"
          "(b) LP < 0: that family's predictions are becoming less accurate; a leaf with negative LP is chosen "
          "mostly by ε, so a family mean can stay below 0 (eq. 6.1)")
     return ("from summary.json family_share and lp (windows of one chunk); the dashed line is the physical grasp share "
@@ -112,7 +113,7 @@ def fig_gamma(run: Run, path) -> str:
     note = (f"tolerance {tol['pos_tol_m'] * 100:.1f} cm, {tol['tilt_tol_rad']:.2f} rad tilt; " if tol else "") + chosen
     if note:
         ax.text(0.01, 0.99, note, transform=ax.transAxes, fontsize=6.5, va="top")
-    save(fig, path)
+    save(fig, path, provenance(run))
     return "from summary.json gamma (windows of one chunk): " + (note or "no tolerance recorded")
 
 
@@ -147,6 +148,7 @@ def fig_9_4(run: Run, path) -> str:
     ax.set_title("approaches from the far side of the object (§9.4), mean ± std", fontsize=9)
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
-    save(fig, path, caption="far side: the approach position lies beyond the object as seen from the robot's base;\n"
+    save(fig, path, provenance(run),
+         caption="far side: the approach position lies beyond the object as seen from the robot's base;\n"
          "left of the vertical line: the bootstrap's uniform actions")
     return f"windows of {WINDOW} interactions of each run's memory"

@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from lppa_jax.gl import prefer_egl
-from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, plt, save
+from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, plt, provenance, save
 
 MOTOR_NAMES = ("x", "y", "z", "θ", "ϑ")
 # scale of each motor parameter to about [−1, 1]: approach radius 0.30 m for x, y; z range; π; aperture 5
@@ -51,7 +51,7 @@ def fig_8_5(run: Run, path) -> str:
                  fontsize=9)
     ax.legend(fontsize=7, ncol=5)
     ax.grid(alpha=0.3, axis="y")
-    save(fig, path)
+    save(fig, path, provenance(run))
     return "approach vector a = object − P: x < 0 means the approach position is beyond the object"
 
 
@@ -104,6 +104,6 @@ def fig_8_6(run: Run, path) -> str:
                                          color=FAMILY_COLOURS[f])
     finally:
         renderer.close()
-    save(fig, path)
+    save(fig, path, provenance(run))
     return ("kinematic poses (IK knots of the region-mean action, object at rest), not simulated frames; "
             f"regions {', '.join(str(c[0]) for c in chosen)}")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import matplotlib.patches as mpatches
 import numpy as np
 
-from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, plt, save
+from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, plt, provenance, save
 
 SPLIT_KEYS = ("split_t", "split_parent", "split_dim", "split_value", "split_family", "split_children", "split_n",
               "region_used", "region_parent", "region_family", "region_leaf", "region_born")
@@ -67,7 +67,7 @@ def fig_8_2(run: Run, path) -> str:
     ax.set_ylim(-max_d - 0.6, 0.5)
     ax.axis("off")
     ax.set_title(f"split tree, LPPA seed {int(a['run_seed'][r])} (Fig. 8.2)", fontsize=9)
-    save(fig, path)
+    save(fig, path, provenance(run))
     return f"{len(_splits(run, r))} splits; box colour = family, label = region, cut (dimension, value), time"
 
 
@@ -89,5 +89,5 @@ def fig_8_3(run: Run, path) -> str:
                 bbox=dict(boxstyle="square", fc="white", ec="k", lw=0.5))
     ax.set_xlabel("latent 1"), ax.set_ylabel("latent 2")
     ax.set_title(f"leaf regions, LPPA seed {int(a['run_seed'][r])} (Fig. 8.3)", fontsize=9)
-    save(fig, path)
+    save(fig, path, provenance(run))
     return f"{leaves.size} leaf regions (dashed boxes); points = all interactions of the run"
