@@ -54,7 +54,7 @@ def render(summary: dict, arrays: dict, figures: list, config: dict | None = Non
              f"World `{cfg.get('world', '?')}`, {cfg.get('seeds', '?')} seeds, {cfg.get('interactions', '?')} "
              f"interactions ({cfg.get('bootstrap', '?')} bootstrap), strategies "
              f"{', '.join(cfg.get('strategies', []) or summary.get('strategies', {}).keys())}.",
-             "Verdicts and numbers are computed by `lppa_jax/verdicts.py` from summary.json and runs.npz; the "
+             "Verdicts and numbers are computed by `lppa_jax/verdicts/` from summary.json and runs.npz; the "
              "rules are in docs/design/report.md (\"Verdict rules\"), fixed before the 10-seed robot run.", "",
              "| claim | verdict | numbers | 95 % interval |", "| --- | --- | --- | --- |"]
     results = V.all_verdicts(summary, arrays, cfg.get("world")) if results is None else results
