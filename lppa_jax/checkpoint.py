@@ -12,9 +12,10 @@
   ignores (and cleans up).  Saves are synchronous (``wait_until_finished``): when ``save`` returns the step
   is on disk.
 * Integrity: ``meta["sha256"]`` is a digest of every array's name, dtype, shape and bytes, and each step's
-  ``MANIFEST`` lists its files with their sizes.  ``restore_latest`` tries the newest step first; a file of
-  another size than written, an orbax error or a digest mismatch (truncated / corrupted files) is reported
-  in one line and the previous step is tried.  ``NoCheckpointError`` when none is usable.
+  ``MANIFEST`` lists its files with their sizes and SHA-256 digests.  ``restore_latest`` tries the newest step
+  first; a file missing, of another size or with other bytes than written (checked before orbax reads any),
+  an orbax error or a digest mismatch is reported in one line and the previous step is tried.
+  ``NoCheckpointError`` when none is usable.
 """
 from __future__ import annotations
 
@@ -26,7 +27,7 @@ from typing import Callable
 import numpy as np
 
 CHECKSUM_KEY = "sha256"
-MANIFEST = "lppa_files.json"   # in each step's directory: its files and their sizes at the end of the save
+MANIFEST = "lppa_files.json"   # in each step's directory: its files, their sizes and digests at the end of the save
 
 
 class NoCheckpointError(RuntimeError):
@@ -54,6 +55,14 @@ def digest(arrays: dict) -> str:
         a = np.ascontiguousarray(value)
         h.update(f"{name}|{a.dtype.str}|{a.shape}|".encode())
         h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _file_digest(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
     return h.hexdigest()
 
 
@@ -109,18 +118,20 @@ class CheckpointStore:
         self.manager.wait_until_finished()
         self._write_manifest(int(step))
 
-    def _files(self, step: int) -> dict[str, int]:
+    def _files(self, step: int) -> dict[str, str]:
+        """Each file of the step (relative path) → its full path."""
         root = os.path.join(self.directory, str(step))
-        return {os.path.relpath(os.path.join(d, f), root): os.path.getsize(os.path.join(d, f))
+        return {os.path.relpath(os.path.join(d, f), root): os.path.join(d, f)
                 for d, _, names in os.walk(root) for f in names if f not in (MANIFEST, MANIFEST + ".tmp")}
 
     def _write_manifest(self, step: int) -> None:
-        """Every file of the finished step with its size, beside them (``MANIFEST``), so that a truncated or
-        missing file is found before orbax reads it (orbax's failed reads leave its I/O threads printing
-        tracebacks long after the error is caught)."""
+        """Every file of the finished step with its size and SHA-256, beside them (``MANIFEST``), so that a
+        missing, truncated or altered file is found before orbax reads it (orbax's failed reads leave its I/O
+        threads printing "Event loop is closed" tracebacks after the error is caught)."""
         root = os.path.join(self.directory, str(step))
         if os.path.isdir(root):      # written beside and renamed: a kill leaves the whole manifest or none
-            files, tmp = self._files(step), os.path.join(root, MANIFEST + ".tmp")
+            files = {name: [os.path.getsize(path), _file_digest(path)] for name, path in self._files(step).items()}
+            tmp = os.path.join(root, MANIFEST + ".tmp")
             with open(tmp, "w") as f:
                 json.dump(files, f)
             os.replace(tmp, os.path.join(root, MANIFEST))
@@ -137,10 +148,13 @@ class CheckpointStore:
         if not isinstance(written, dict):
             return
         found = self._files(step)
-        for name, size in written.items():
-            if found.get(name) != size:
-                now = "missing" if name not in found else f"{found[name]} bytes"
+        for name, entry in written.items():
+            size, sha = (entry, None) if isinstance(entry, int) else entry   # a size alone: before 2026-12-24
+            if name not in found or os.path.getsize(found[name]) != size:
+                now = "missing" if name not in found else f"{os.path.getsize(found[name])} bytes"
                 raise ValueError(f"file {name} is {now}, written as {size} bytes (truncated or damaged files)")
+            if sha is not None and _file_digest(found[name]) != sha:
+                raise ValueError(f"file {name} holds other bytes than were written (damaged files)")
 
     def restore(self, step: int) -> tuple[dict[str, np.ndarray], dict]:
         """One step, verified; raises on any problem."""

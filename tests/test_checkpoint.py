@@ -64,6 +64,23 @@ def test_damaged_newest_falls_back_to_previous(tmp_path, damage):
     step, arrays, meta = CheckpointStore(str(tmp_path)).restore_latest(report=lines.append)
     assert step == 40 and meta["t"] == 40
     assert len(lines) == 1 and "checkpoint 80" in lines[0] and "\n" not in lines[0]
+    # found by the manifest, before orbax read a byte (its failed reads print tracebacks from its I/O threads)
+    assert ("other bytes than were written" if damage == "corrupt" else "written as") in lines[0], lines[0]
+
+
+def test_a_manifest_of_sizes_alone_still_checks_sizes(tmp_path):
+    """Steps written before the manifest held digests ({file: size}) are still checked by size."""
+    import json
+
+    store = CheckpointStore(str(tmp_path), keep=2)
+    store.save(40, _payload(40), {"t": 40})
+    path = tmp_path / "40" / checkpoint.MANIFEST
+    path.write_text(json.dumps({name: size for name, (size, _) in json.loads(path.read_text()).items()}))
+    assert CheckpointStore(str(tmp_path)).restore_latest(report=lambda _: None)[0] == 40
+    f = _data_files(str(tmp_path), 40)[0]
+    os.truncate(f, os.path.getsize(f) // 2)
+    with pytest.raises(NoCheckpointError):
+        CheckpointStore(str(tmp_path)).restore_latest(report=lambda _: None)
 
 
 def test_no_usable_checkpoint_is_a_clear_error(tmp_path):
