@@ -109,7 +109,7 @@ def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from lppa_jax.plots.common import STRATEGY_COLOURS, stamp
+    from lppa_jax.plots.common import STRATEGY_COLOURS, save
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     drawn = False
@@ -133,10 +133,7 @@ def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str
         raise ValueError("--hand-plot: neither sweep has hand-model errors (hand models were off)")
     axes[0].set_ylabel("held-out hand error (mm)")
     axes[1].legend(fontsize=7, loc="upper right")
-    stamp(fig, line)
-    fig.tight_layout(rect=(0, 0.035, 1, 1))
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    save(fig, path, line, dpi=110)
 
 
 def same_configuration(sa: dict, sb: dict, changed: int) -> str:

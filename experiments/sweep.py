@@ -306,7 +306,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
         "interactions_per_s": cfg.n_runs * n_steps / max(result.loop_s, 1e-9),
         "device": device, "backend": backend, "resumed_from": result.resumed_from, "devices": result.n_devices,
         "phases": result.phases,   # wall time per phase of this process (lppa_jax.timing)
-        "finished": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),   # the date every figure carries
+        "finished": host.utc_now(),   # the date every figure carries
     }
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)

@@ -124,12 +124,9 @@ def plot_effects(outcome, path: Path, title: str, line: str) -> None:
     ax2.set_title("lifted (grasp) vs on the table (push)")
     if title:
         fig.suptitle(title, fontsize=9)
-    from lppa_jax.plots.common import stamp
+    from lppa_jax.plots.common import save
 
-    stamp(fig, line)
-    fig.tight_layout(rect=(0, 0.035, 1, 1))
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
+    save(fig, path, line, dpi=90)
 
 
 BASIN_OFFSETS_DEG = (-60, -40, -20, -10, 0, 10, 20, 40, 60)

@@ -150,8 +150,9 @@ class CheckpointStore:
         found = self._files(step)
         for name, entry in written.items():
             size, sha = (entry, None) if isinstance(entry, int) else entry   # a size alone: before 2026-12-24
-            if name not in found or os.path.getsize(found[name]) != size:
-                now = "missing" if name not in found else f"{os.path.getsize(found[name])} bytes"
+            now = os.path.getsize(found[name]) if name in found else None
+            if now != size:
+                now = "missing" if now is None else f"{now} bytes"
                 raise ValueError(f"file {name} is {now}, written as {size} bytes (truncated or damaged files)")
             if sha is not None and _file_digest(found[name]) != sha:
                 raise ValueError(f"file {name} holds other bytes than were written (damaged files)")

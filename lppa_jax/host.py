@@ -1,6 +1,18 @@
 """The machine a run is computed on, as a sweep records it and a figure states it."""
 from __future__ import annotations
 
+import time
+
+
+def utc_now() -> str:
+    """The time stamp a sweep records when it finishes and a command's figure carries, e.g. "2026-12-24 11:21 UTC"."""
+    return time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
+
+
+def recorded_hardware(config: dict) -> str:
+    """A sweep's config.json ``host_cpu`` and ``device``, as a figure or a comparison states them."""
+    return ", ".join(str(x) for x in (config.get("host_cpu"), config.get("device")) if x) or "hardware not recorded"
+
 
 def machine_cpu() -> str:
     """The host CPU's model and widest vector unit, e.g. ``"Intel(R) Xeon(R) Processor @ 2.60GHz, AVX-512"``.

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from lppa_jax import formats
+from lppa_jax.host import recorded_hardware
 
 
 def _read(run_dir: Path, name: str) -> dict:
@@ -24,6 +25,5 @@ def load(run_dir: str) -> dict:
     if not d.is_dir():
         raise FileNotFoundError(f"{d}: no such sweep directory")
     verdicts, summary, config = (_read(d, name) for name in ("verdicts.json", "summary.json", "config.json"))
-    hardware = ", ".join(str(x) for x in (config.get("host_cpu"), config.get("device")) if x)
     return {"verdicts": verdicts, "summary": summary, "args": config.get("args", {}),
-            "hardware": hardware or "hardware not recorded"}
+            "hardware": recorded_hardware(config)}

@@ -288,7 +288,7 @@ def test_hand_error_summary_and_plot(tmp_path):
     assert summary["per_seed_grasp"][1][2] is None
     json.dumps(summary, allow_nan=False)   # strict JSON
     path = tmp_path / "hand_error.png"
-    plot_hand_error(summary, path)
+    plot_hand_error(summary, path, "a test · no machine · no date")
     assert path.stat().st_size > 1000
     with pytest.raises(ValueError):
         hm.hand_error_summary(t, grasp, push[:, :2])

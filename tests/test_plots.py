@@ -94,13 +94,12 @@ def test_every_figure_carries_its_command_hardware_and_date(sweep_dir, tmp_path,
     import re
     import shutil
 
-    from lppa_jax.plots import common, draw_all, hand
+    from lppa_jax.plots import common, draw_all
 
     for name in ("config.json", "summary.json", "runs.npz"):
         shutil.copy(sweep_dir / name, tmp_path / name)
     lines = []
-    for module in (common, hand):
-        monkeypatch.setattr(module, "stamp", lambda fig, line: lines.append(line))
+    monkeypatch.setattr(common, "stamp", lambda fig, line: lines.append(line))
     drawn = [r for r in draw_all(tmp_path) if not r.skipped]
     run = common.load_run(tmp_path)
     line = common.provenance(run)

@@ -3,7 +3,6 @@ from __future__ import annotations
 
 import dataclasses
 import shlex
-import time
 from pathlib import Path
 
 import matplotlib
@@ -13,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from lppa_jax import formats  # noqa: E402
+from lppa_jax.host import recorded_hardware, utc_now  # noqa: E402
 from lppa_jax.labels import Family  # noqa: E402
 from lppa_jax.verdicts import strategy_rows  # noqa: E402,F401
 
@@ -76,19 +76,20 @@ def provenance(run: Run) -> str:
     summary.json's ``timing.finished``, recorded since 2026-12-24; what a sweep did not record is said)."""
     cfg, timing = run.config, run.summary.get("timing", {})
     argv = cfg.get("argv")
-    command = ("python -m experiments.sweep " + " ".join(shlex.quote(str(a)) for a in argv)).rstrip() \
-        if argv is not None else "command not recorded"
+    command = _command("python -m experiments.sweep", argv) if argv is not None else "command not recorded"
     if timing.get("resumed_from") is not None:
         command += f" (resumed from t = {timing['resumed_from']})"
-    hardware = ", ".join(str(x) for x in (cfg.get("host_cpu"), cfg.get("device")) if x) or "hardware not recorded"
-    return f"{command} · {hardware} · {timing.get('finished', 'date not recorded')}"
+    return f"{command} · {recorded_hardware(cfg)} · {timing.get('finished', 'date not recorded')}"
 
 
 def command_provenance(prog: str, argv, hardware: str) -> str:
     """The provenance line of a figure a command draws directly: ``prog`` and its arguments, the hardware
     (e.g. ``lppa_jax.host.machine_cpu()``), now."""
-    command = " ".join([prog, *(shlex.quote(str(a)) for a in argv)])
-    return f"{command} · {hardware} · {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}"
+    return f"{_command(prog, argv)} · {hardware} · {utc_now()}"
+
+
+def _command(prog: str, argv) -> str:
+    return " ".join([prog, *(shlex.quote(str(a)) for a in argv)])
 
 
 def stamp(fig, line: str) -> None:
@@ -96,14 +97,14 @@ def stamp(fig, line: str) -> None:
     fig.text(0.995, 0.004, line, ha="right", va="bottom", fontsize=5, color="0.4")
 
 
-def save(fig, path, line: str, caption: str | None = None) -> None:
-    """Lay out and write ``fig`` with its provenance ``line`` (``provenance(run)``, ``command_provenance``);
-    ``caption``: a small note under the axes (one or two lines)."""
+def save(fig, path, line: str, caption: str | None = None, dpi: int = DPI) -> None:
+    """Lay out, write and close ``fig`` with its provenance ``line`` (``provenance(run)``,
+    ``command_provenance``); ``caption``: a small note under the axes (one or two lines)."""
     if caption:
         fig.text(0.5, 0.035, caption, ha="center", va="bottom", fontsize=6.5)
     stamp(fig, line)
     fig.tight_layout(rect=(0, 0.12 if caption else 0.035, 1, 1))
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
 
 

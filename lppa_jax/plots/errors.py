@@ -28,5 +28,5 @@ def fig_9_1(run: Run, path) -> str:
     he = run.summary.get("strategies", {}).get("lppa", {}).get("hand_error", {})
     if not he.get("t"):
         raise Skip("summary.json strategies.lppa.hand_error is empty (no hand error recorded by this sweep)")
-    plot_hand_error(he, path, title="Hand forward model, LPPA (Fig. 9.1)", footer=provenance(run))
+    plot_hand_error(he, path, provenance(run), title="Hand forward model, LPPA (Fig. 9.1)")
     return "LPPA runs"

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lppa_jax.plots.common import stamp  # noqa: E402
+from lppa_jax.plots.common import save  # noqa: E402
 
 # The thesis's colours: green for grasping, red for pushing (Fig. 9.1 caption).
 FAMILY_COLOURS = {"grasp": "tab:green", "push": "tab:red"}
@@ -20,10 +20,9 @@ def _as_array(values) -> np.ndarray:
     return np.array([np.nan if v is None else v for v in values], dtype=np.float64)
 
 
-def plot_hand_error(hand_error_summary: dict, path: str | os.PathLike, title: str | None = None,
-                    footer: str | None = None) -> None:
-    """Draw hand error (cm) vs interactions, grasp vs push, mean ± std over seeds, into ``path``; ``footer``:
-    a provenance line along the bottom edge (a sweep's figure passes ``plots.common.provenance(run)``).
+def plot_hand_error(hand_error_summary: dict, path: str | os.PathLike, line: str, title: str | None = None) -> None:
+    """Draw hand error (cm) vs interactions, grasp vs push, mean ± std over seeds, into ``path``; ``line``:
+    its provenance along the bottom edge (a sweep's figure passes ``plots.common.provenance(run)``).
 
     ``hand_error_summary`` is the ``hand_error`` entry of summary.json (``hand_model.hand_error_summary``):
     keys ``t``, ``grasp``, ``push``, ``per_seed_grasp``, ``per_seed_push``; the std band is computed from
@@ -52,8 +51,4 @@ def plot_hand_error(hand_error_summary: dict, path: str | os.PathLike, title: st
     ax.set_title(title or "Hand forward model (Fig. 9.1)")
     ax.grid(alpha=0.3)
     ax.legend()
-    if footer:
-        stamp(fig, footer)
-    fig.tight_layout(rect=(0, 0.035 if footer else 0, 1, 1))
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+    save(fig, path, line, dpi=120)
