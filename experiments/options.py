@@ -37,7 +37,9 @@ OPTIONS: dict[str, tuple] = {
                             "values, uncalibrated), robot-between (θ concentration 0.6, grasp share between "
                             "literal and robot), toy (analytic stand-in, pure JAX), or control (the positive "
                             "control: an analytic world with the effect structure the thesis reports, built so that "
-                            "LPPA's narrative is the expected behaviour; pure JAX, a test world)"),
+                            "LPPA's narrative is the expected behaviour; pure JAX, a test world), or control-curves (the "
+                            "learning-curve control: control's structure, with grasp learnt over a few hundred "
+                            "samples and push still learning after a thousand; pure JAX, a test world)"),
     "backend": ("auto", str, "physics engine of the robot world: mujoco (the C engine on host threads), "
                              "mjx (MJX, called from the host every loop step), mjx-fused (MJX inside the jitted loop: "
                              "plan, rollout and outcome in one program, no host round trip; docs/DESIGN.md), or auto "

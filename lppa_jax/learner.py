@@ -32,7 +32,8 @@ from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax import strategies
 from lppa_jax.learner_config import LATENT_UNIFORM
-from lppa_jax.learner_models import predict, region_data, region_lp, region_weights, units
+from lppa_jax.learner_models import (gamma_value, predict, region_data, region_interest, region_lp, region_model,
+                                     region_weights, units)
 from lppa_jax.learner_state import LearnerState
 from lppa_jax.names import STRATEGY_IDS
 from lppa_jax.outcome import Outcome
@@ -42,20 +43,23 @@ from lppa_jax.regions import append_index, assign, sample_in_box, subtree, to_la
 from lppa_jax.splitting import apply_split, choose_cut, score_candidates, split_candidates
 
 # The learner's other parts, one module each, re-exported here so that ``lppa_jax.learner`` is the whole API.
-from lppa_jax.learner_config import (ACTION_UNIFORM, INTERACTION_CLOCK, MIN_CHILD, SPLIT_THRESHOLD,
-                                     TRACED_READINGS, VISIT_CLOCK, LearnerConfig, LearnerParams)
-from lppa_jax.learner_models import family_lp, gamma_histories, region_model
-from lppa_jax.learner_state import Memory, init
+from lppa_jax.learner_config import (ACTION_UNIFORM, GAMMA_ESTIMATORS, GAMMA_HELDOUT, GAMMA_PREDICTION,
+                                     GAMMA_RESCORED, INTERACTION_CLOCK, MIN_CHILD, SPLIT_THRESHOLD, TRACED_READINGS,
+                                     VISIT_CLOCK, LearnerConfig, LearnerParams)
+from lppa_jax.learner_models import family_lp, gamma_histories
+from lppa_jax.learner_state import Holdout, Memory, init
 from lppa_jax.regions import LatentMap
 
 __all__ = [
     # learner_config
-    "ACTION_UNIFORM", "INTERACTION_CLOCK", "LATENT_UNIFORM", "MIN_CHILD", "SPLIT_THRESHOLD", "TRACED_READINGS",
-    "VISIT_CLOCK", "LearnerConfig", "LearnerParams",
+    "ACTION_UNIFORM", "GAMMA_ESTIMATORS", "GAMMA_HELDOUT", "GAMMA_PREDICTION", "GAMMA_RESCORED", "INTERACTION_CLOCK",
+    "LATENT_UNIFORM", "MIN_CHILD", "SPLIT_THRESHOLD", "TRACED_READINGS", "VISIT_CLOCK", "LearnerConfig",
+    "LearnerParams",
     # learner_state
-    "LatentMap", "LearnerState", "Memory", "init",
+    "Holdout", "LatentMap", "LearnerState", "Memory", "init",
     # learner_models
-    "family_lp", "gamma_histories", "predict", "region_data", "region_lp", "region_model", "region_weights", "units",
+    "family_lp", "gamma_histories", "gamma_value", "predict", "region_data", "region_interest", "region_lp",
+    "region_model", "region_weights", "units",
     # this module: ask and tell
     "choose_region", "ask", "ask_runs", "record", "best_split", "split", "maybe_split", "refitting", "refit_due",
     "refit", "maybe_refit", "tell", "tell_runs", "current_leaf",
@@ -67,10 +71,10 @@ __all__ = [
 
 def choose_region(state: LearnerState, key: jax.Array) -> jax.Array:
     """ε-greedy (§6.3): a uniformly random leaf with probability ε (always for ``random``), else the leaf of
-    highest LP; ties broken uniformly at random."""
+    highest LP (|LP| where ``params.lp_abs`` is 1: ``region_interest``); ties broken uniformly at random."""
     key_eps, key_any, key_tie = jax.random.split(key, 3)
     leaf = state.regions.leaf
-    lp = jnp.where(leaf, region_lp(state), -jnp.inf)
+    lp = jnp.where(leaf, region_interest(state), -jnp.inf)
     any_leaf = jnp.argmax(jnp.where(leaf, jax.random.uniform(key_any, leaf.shape), -1.0))
     best = leaf & (lp >= jnp.max(lp))
     greedy = jnp.argmax(jnp.where(best, jax.random.uniform(key_tie, leaf.shape), -1.0))
@@ -113,7 +117,8 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
     room = i < state.config.memory_size
     valid = jnp.asarray(outcome.valid, bool) & room & state.regions.leaf[region]
     effect = jnp.where(valid, jnp.asarray(outcome.effect, jnp.float32), 0.0)
-    predicted = predict(state, action, region)
+    model = region_model(state, region)
+    predicted = fm.predict(model, fm.design_matrix(action, state.scaler, task))
     observed = task.learner_effect(effect)
     correct = effects.is_correct(predicted, observed, state.params.pos_tol, state.params.tilt_tol,
                                  units(state).n_rotation) & valid
@@ -126,6 +131,8 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
         valid=w(mem.valid, valid), scored=w(mem.scored, valid), correct=w(mem.correct, correct),
         region=w(mem.region, region), family=w(mem.family, fam),
     )
+    if mem.gamma is not None:           # static: a sweep that traces the γ estimator
+        memory = memory.replace(gamma=w(mem.gamma, jnp.where(valid, gamma_value(state, region, model, correct), 0.0)))
     peer_states = state.peers
     if mem.error is not None:           # static: a sweep with peers (their competence, and their records)
         error = jnp.where(valid, prediction_error(predicted, observed, units(state)), 0.0)

@@ -20,14 +20,22 @@ from lppa_jax.splitting import N_CUTS
 from lppa_jax.task import Task, as_task
 from lppa_jax.world.config import DEFAULT, WorldConfig
 
-__all__ = ["VISIT_CLOCK", "INTERACTION_CLOCK", "ACTION_UNIFORM", "LATENT_UNIFORM", "TRACED_READINGS", "MIN_CHILD",
-           "SPLIT_THRESHOLD", "LearnerConfig", "LearnerParams"]
+__all__ = ["VISIT_CLOCK", "INTERACTION_CLOCK", "ACTION_UNIFORM", "LATENT_UNIFORM", "GAMMA_PREDICTION", "GAMMA_RESCORED",
+           "GAMMA_HELDOUT", "GAMMA_ESTIMATORS", "TRACED_READINGS", "MIN_CHILD", "SPLIT_THRESHOLD", "LearnerConfig",
+           "LearnerParams"]
 
 # The γ clock (LearnerParams.gamma_clock) and the in-box sampling (LearnerParams.sampling): see
 # docs/design/learner.md, "Open readings".
 VISIT_CLOCK, INTERACTION_CLOCK = 0, 1
 ACTION_UNIFORM, LATENT_UNIFORM = 0, 1
-TRACED_READINGS = {"gamma_clock": VISIT_CLOCK, "sampling": ACTION_UNIFORM}   # field: its default
+# What one γ value is (LearnerParams.gamma_estimator; docs/design/learner.md, "What γ is"): the executed
+# interaction's prediction, correct or not; the ratio of correct predictions of the region's model re-scored
+# on every interaction the region has explored; that model scored on the held-out interactions in the region
+# (an oracle the robot of §6.3 could not have).
+GAMMA_PREDICTION, GAMMA_RESCORED, GAMMA_HELDOUT = 0, 1, 2
+GAMMA_ESTIMATORS = {GAMMA_PREDICTION: "prediction", GAMMA_RESCORED: "rescored", GAMMA_HELDOUT: "held-out oracle"}
+TRACED_READINGS = {"gamma_clock": VISIT_CLOCK, "sampling": ACTION_UNIFORM,   # field: its default
+                   "gamma_estimator": GAMMA_PREDICTION}
 
 # Samples a child must own for its local linear fit to count: 10 per parameter of the reach's fit (6 features
 # + bias; see design).  A task with another feature count F may set min_child = 10 (F + 1) in LearnerParams.
@@ -107,6 +115,8 @@ class LearnerParams:
     lp_partial: jax.Array = 0      # LP of a history shorter than τ + ω + 1: 0 (0), or over what exists (1)
     sampling: jax.Array = ACTION_UNIFORM   # an action in a box: uniform actions whose latent image falls in it,
                                            # or LATENT_UNIFORM: the candidate nearest a uniform point of the box
+    gamma_estimator: jax.Array = GAMMA_PREDICTION   # what one γ value is (GAMMA_ESTIMATORS)
+    lp_abs: jax.Array = 0          # the region chosen by LP (0, eq. 6.1 as signed) or by |LP| (1, IAC's interest)
 
     def resolve(self, config: LearnerConfig) -> "LearnerParams":
         """The tolerances left None set by ``config.task.units()`` (the reach: the object-size rule,
@@ -116,7 +126,8 @@ class LearnerParams:
                                    tilt_tol=units.tilt if self.tilt_tol is None else self.tilt_tol)
 
     def as_arrays(self) -> "LearnerParams":
-        ints = {"tau", "omega", "split_threshold", "min_child", "strategy", "gamma_clock", "lp_partial", "sampling"}
+        ints = {"tau", "omega", "split_threshold", "min_child", "strategy", "gamma_clock", "lp_partial", "sampling",
+                "gamma_estimator", "lp_abs"}
         return LearnerParams(**{f.name: jnp.asarray(getattr(self, f.name), jnp.int32 if f.name in ints else jnp.float32)
                                 for f in dataclasses.fields(self)})
 
@@ -147,6 +158,9 @@ class LearnerParams:
             ("lp_partial", np.all(np.isin(v["lp_partial"], [0, 1])), "0 or 1"),
             ("sampling", np.all(np.isin(v["sampling"], [ACTION_UNIFORM, LATENT_UNIFORM])),
              "0 (action-uniform) or 1 (latent-uniform)"),
+            ("gamma_estimator", np.all(np.isin(v["gamma_estimator"], list(GAMMA_ESTIMATORS))),
+             ", ".join(f"{k} ({n})" for k, n in GAMMA_ESTIMATORS.items())),
+            ("lp_abs", np.all(np.isin(v["lp_abs"], [0, 1])), "0 (signed LP) or 1 (|LP|)"),
         ]
         for name, ok, allowed in checks:
             if not ok:

@@ -20,7 +20,7 @@ from lppa_jax.peers.riac import RiacParams
 from lppa_jax.regions import LatentMap, Regions, make_regions, to_latent
 from lppa_jax.splitting import SplitLog, empty_log
 
-__all__ = ["Memory", "LearnerState", "init"]
+__all__ = ["Memory", "Holdout", "LearnerState", "init"]
 
 
 @struct.dataclass
@@ -38,6 +38,21 @@ class Memory:
     # (M,) float32 the peers' competence: ‖scaled (prediction − effect)‖ of the scored prediction
     # (peers.prediction_error), 0 where not scored; None unless LearnerConfig.peers is non-empty
     error: jax.Array | None = None
+    # (M,) float32 the γ value of a scored interaction under the run's ``params.gamma_estimator`` (0 where not
+    # scored); None unless LearnerConfig.readings traces "gamma_estimator" (then γ histories read this, not
+    # ``correct``)
+    gamma: jax.Array | None = None
+
+
+@struct.dataclass
+class Holdout:
+    """Held-out interactions of the run's world (the sweep's shared test set), for the held-out γ estimator:
+    an oracle a robot could not have (docs/design/learner.md, "What γ is")."""
+
+    actions: jax.Array   # (T, A) float32
+    latent: jax.Array    # (T, L) float32 their latent image under this run's map
+    target: jax.Array    # (T, E) float32 learner effects (task.learner_effect of the world's effect)
+    valid: jax.Array     # (T,) bool
 
 
 @struct.dataclass
@@ -56,6 +71,7 @@ class LearnerState:
     # one state per peer strategy that config.peers names (``peers.registry.PEERS``), by name; empty for a sweep
     # of the thesis's three
     peers: dict = struct.field(default_factory=dict)
+    holdout: Holdout | None = None   # None unless LearnerConfig.readings traces "gamma_estimator"
     config: LearnerConfig = struct.field(pytree_node=False, default=LearnerConfig())
 
     @property
@@ -78,12 +94,13 @@ class LearnerState:
 
 def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = LearnerParams(),
          riac: RiacParams = RiacParams(), alpgmm: AlpGmmParams = AlpGmmParams(),
-         peer_params: dict | None = None) -> LearnerState:
+         peer_params: dict | None = None, holdout=None) -> LearnerState:
     """Learner state from a ``bootstrap.BootstrapResult`` (host-side; values validated here).  ``key``: the
     run's own PRNG key (its splits' candidates, its peers' refits), first as everywhere; no default, so that
     two runs never share a stream by accident.  ``riac`` / ``alpgmm``: the peers' parameters, used only where
     ``config.peers`` names them; ``peer_params``: any peer's parameters by name (a plug-in's; default its
-    ``Peer.params()``)."""
+    ``Peer.params()``); ``holdout``: held-out interactions (an ``evaluation.TestSet``: actions, raw effects,
+    valid), required where ``config.readings`` traces "gamma_estimator" (the held-out estimator scores on them)."""
     config.validate()
     params.validate(config)
     n = len(boot.actions)
@@ -112,7 +129,17 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
         scored=jnp.zeros((m,), bool), correct=jnp.zeros((m,), bool),
         region=jnp.asarray(pad(labels, -1, np.int32)), family=jnp.asarray(pad(fam, -1, np.int32)),
         error=jnp.zeros((m,), jnp.float32) if config.peers else None,
+        gamma=jnp.zeros((m,), jnp.float32) if "gamma_estimator" in config.readings else None,
     )
+    held = None
+    if "gamma_estimator" in config.readings:
+        if holdout is None:
+            raise ConfigError("learner init: {} needs held-out interactions (init's holdout=) for the held-out γ "
+                              "estimator", ("readings", "gamma_estimator"))
+        h_actions = jnp.asarray(holdout.actions, jnp.float32)
+        held = Holdout(actions=h_actions, latent=to_latent(latent_map, h_actions, config.task),
+                       target=config.task.learner_effect(jnp.asarray(holdout.effect, jnp.float32)),
+                       valid=jnp.asarray(holdout.valid, bool))
     k = len(boot.region_family)
     regions = make_regions(boot.lo, boot.hi, boot.region_family, [np.flatnonzero(labels == r) for r in range(k)],
                            config.max_regions, config.capacity, config.gamma_len, born=n)
@@ -121,7 +148,7 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
         memory=memory, regions=regions, splits=empty_log(config.max_splits), latent_map=latent_map,
         scaler=fm.FeatureScaler(mean=jnp.asarray(boot.feature_mean), std=jnp.asarray(boot.feature_std)),
         params=params.resolve(config).as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
-        n_dropped=zero, peers={}, config=config,
+        n_dropped=zero, peers={}, holdout=held, config=config,
     )
     if not config.peers:
         return state

@@ -8,4 +8,5 @@ STRATEGY_IDS = {name: i for i, name in enumerate(STRATEGY_NAMES)}
 THESIS_STRATEGIES = STRATEGY_NAMES[:3]          # §8.2.2's comparison: the default of a sweep
 PEER_STRATEGIES = STRATEGY_NAMES[3:]            # plug-ins with state of their own (lppa_jax.peers.registry)
 
-PURE_WORLDS = ("toy", "control")                # analytic, pure JAX: lppa_jax.toy_world, lppa_jax.control_world
+# analytic, pure JAX: lppa_jax.toy_world, lppa_jax.control_world, lppa_jax.progress_control_world
+PURE_WORLDS = ("toy", "control", "control-curves")

@@ -182,6 +182,7 @@ def run_arrays(result: ExperimentResult) -> dict[str, np.ndarray]:
         "feature_mean": s.scaler.mean, "feature_std": s.scaler.std,
         "n_invalid": s.n_invalid, "n_fallback": s.n_fallback,
         **({} if s.memory.error is None else {"memory_error": s.memory.error}),   # sweeps with peers only
+        **({} if s.memory.gamma is None else {"memory_gamma": s.memory.gamma}),   # a traced γ estimator only
         "bootstrap_labels": np.stack([b.labels for b in result.boots]),
         "bootstrap_categories": np.stack([b.categories for b in result.boots]),
         **_hand_arrays(result),

@@ -37,11 +37,12 @@ HAND = HandModelConfig(hidden_size=8, steps=10, batch_size=8, retrain_interval=4
 CFG = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=200, n_bootstrap=120,
                           n_test=100, chunk=40, learner=CONFIG, params=PARAMS, hand=HAND)
 RECORD = os.environ.get("LPPA_RECORD_FINGERPRINT") == "1"
-# Arrays added after the recording: the open readings' switches (docs/design/learner.md, "Open readings") and the
-# chosen region's LP.  Every recorded array must still match bit for bit, which is how the readings' defaults
+# Arrays added after the recording: the open readings' switches (docs/design/learner.md, "Open readings"; the γ
+# estimator and |LP| among them) and the chosen region's LP.  Every recorded array must still match bit for bit, which is how the readings' defaults
 # are shown to leave a sweep as it was.
 ADDED_SINCE_RECORDING = {"states.params.boot_weight", "states.params.gamma_clock", "states.params.lp_partial",
-                         "states.params.sampling", "run_arrays/step_lp_chosen"}
+                         "states.params.sampling", "states.params.gamma_estimator", "states.params.lp_abs",
+                         "run_arrays/step_lp_chosen"}
 
 
 VALUES = os.path.join(os.path.dirname(__file__), "data", "driver_fingerprint_values.npz")

@@ -82,20 +82,27 @@ def _grid_product(text: str) -> list:
     return [tuple(zip([a[0] for a in axes], combo)) for combo in itertools.product(*[a[1] for a in axes])]
 
 
+def pure_worlds() -> dict:
+    """name → (execute, its config) of the analytic worlds (``names.PURE_WORLDS``)."""
+    from lppa_jax import control_world, progress_control_world, toy_world
+
+    return {"toy": (toy_world.execute, toy_world.TOY_DEFAULT),
+            "control": (control_world.execute, control_world.CONTROL_DEFAULT),
+            "control-curves": (progress_control_world.execute, progress_control_world.PROGRESS_CONTROL_DEFAULT)}
+
+
 def experiment_config(opts, strategies: tuple[str, ...] | None = None):
     """The ``ExperimentConfig`` the options describe (not yet validated; ``strategies``: instead of the
     options' own list)."""
     from lppa_jax import experiment
-    from lppa_jax.control_world import CONTROL_DEFAULT
     from lppa_jax.hand_model import HandModelConfig
     from lppa_jax.learner import LearnerConfig
-    from lppa_jax.toy_world import TOY_DEFAULT
     from lppa_jax.world import WORLDS
 
     given = {name: getattr(opts, name, None) for name in GRID_NAMES}
     params = LearnerParams(**{name: value for name, value in given.items() if value is not None})
-    pure = {"toy": TOY_DEFAULT.world, "control": CONTROL_DEFAULT.world}
-    action_space = pure[opts.world] if opts.world in pure else WORLDS[opts.world]
+    pure = pure_worlds()
+    action_space = pure[opts.world][1].world if opts.world in pure else WORLDS[opts.world]
     hand = None
     if opts.hand_interval > 0:
         warm = opts.hand_warm_steps > 0
@@ -129,16 +136,14 @@ def world(opts, cfg=None, engine: dict | None = None):
     loop's width, R·K interactions per call (``cfg``; 1 without one), so the pure driver scans over it."""
     import jax
 
-    from lppa_jax import control_world, experiment, toy_world
+    from lppa_jax import experiment
 
     device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind}"
     platform = jax.default_backend()
-    if opts.world == "toy":
-        return experiment.JaxWorld(toy_world.execute), device, {"backend": "toy (pure JAX)", "engine": "jax",
-                                                                "plans_on": None}
-    if opts.world == "control":
-        return experiment.JaxWorld(control_world.execute), device, {"backend": "control (pure JAX)",
-                                                                    "engine": "jax", "plans_on": None}
+    pure = pure_worlds()
+    if opts.world in pure:
+        return experiment.JaxWorld(pure[opts.world][0]), device, {"backend": f"{opts.world} (pure JAX)",
+                                                                  "engine": "jax", "plans_on": None}
     try:
         from lppa_jax.world import WORLDS, execute
     except ImportError as err:
@@ -185,12 +190,10 @@ def _same_mjx(stored: dict | None, record: dict, mjx_runs: bool) -> None:
 def world_config(opts) -> dict:
     """Every parameter of the options' world (its ``WorldConfig``, or the toy / control world's config), as
     plain JSON values: what config.json records beside the engine, so that a run's physics is on file."""
-    from lppa_jax.control_world import CONTROL_DEFAULT
-    from lppa_jax.toy_world import TOY_DEFAULT
     from lppa_jax.world import WORLDS
 
-    pure = {"toy": TOY_DEFAULT, "control": CONTROL_DEFAULT}
-    config = pure[opts.world] if opts.world in pure else WORLDS[opts.world]
+    pure = pure_worlds()
+    config = pure[opts.world][1] if opts.world in pure else WORLDS[opts.world]
     return json.loads(json.dumps(dataclasses.asdict(config), default=str))
 
 

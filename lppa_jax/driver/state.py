@@ -113,7 +113,7 @@ def setup(cfg: ExperimentConfig, world):
             for point in cfg.points:
                 for name in cfg.strategies:
                     params = dataclasses.replace(cfg.point_params(point), strategy=strategy_id(name))
-                    states.append(learner.init(k_learn, lcfg, boot, params, cfg.riac, cfg.alpgmm))
+                    states.append(learner.init(k_learn, lcfg, boot, params, cfg.riac, cfg.alpgmm, holdout=test))
                     run_keys.append(k_ask)
     with phase("setup/learner init"):
         batched = jax.block_until_ready(jax.tree.map(lambda *xs: jnp.stack(xs), *states))
