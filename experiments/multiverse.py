@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
-from lppa_jax import formats
+from lppa_jax import evidence, formats
 
 CONTROL_STEPS = 500        # "the first 500 loop steps" of the pre-registered control check
 
@@ -72,8 +72,6 @@ def mechanism(arrays) -> dict:
     """What LPPA's choices rested on, and what it physically did (LPPA rows)."""
     from lppa_jax import verdicts as V
     from lppa_jax.labels import Family
-    from lppa_jax.outcome import GRASP_LIFT_M
-
     rows = _rows(arrays, "lppa")
     if rows.size == 0:
         return {}
@@ -85,7 +83,7 @@ def mechanism(arrays) -> dict:
         out["chosen_lp_sign"] = {"positive": V._r(float((c > 0).mean()), 3), "zero": V._r(float((c == 0).mean()), 3),
                                  "negative": V._r(float((c < 0).mean()), 3)}
     mem_t = np.arange(np.asarray(arrays["memory_valid"]).shape[1])
-    lifted = np.asarray(arrays["memory_effect"])[rows][..., 2] > GRASP_LIFT_M
+    lifted = np.asarray(arrays["memory_lifted"])[rows]
     valid = np.asarray(arrays["memory_valid"])[rows]
     fam = np.asarray(arrays["step_family"])[rows]
     for name, (lo, hi) in (("early", w["early"]), ("late", (w["late"][0], w["late"][1] + 1))):
@@ -104,8 +102,7 @@ def judge_sweep(path: str) -> dict:
     from lppa_jax.learner import LearnerParams
 
     config, summary = formats.read_config(path), formats.read_summary(path)
-    with np.load(os.path.join(path, "runs.npz")) as z:
-        arrays = {k: z[k] for k in z.files}
+    arrays = evidence.load(path)
     defaults = {k: v for k, v in vars(LearnerParams()).items() if v is not None and k != "strategy"}
     points = [g["point"] for g in summary.get("grid", [])] or [{}]   # summary.json lists a grid's points in order
     out = []
@@ -166,12 +163,14 @@ def main(argv=None) -> int:
         prog="python -m experiments.multiverse",
         description="Every thesis claim's verdict under every reading of a --grid sweep, per world: "
                     "a markdown table and a JSON file of every number.")
-    parser.add_argument("dirs", nargs="+", metavar="DIR", help="sweep directories (config.json, summary.json, runs.npz)")
+    parser.add_argument("dirs", nargs="+", metavar="DIR", help="sweep directories (config.json, summary.json, and evidence.npz or runs.npz)")
     parser.add_argument("--out", default="docs/results/multiverse/table",
                         help="output path without extension: writes OUT.md and OUT.json (default %(default)s)")
     args = parser.parse_args(argv)
     for d in args.dirs:
-        missing = [f for f in ("config.json", "summary.json", "runs.npz") if not os.path.isfile(os.path.join(d, f))]
+        missing = [f for f in ("config.json", "summary.json") if not os.path.isfile(os.path.join(d, f))]
+        if not any(os.path.isfile(os.path.join(d, f)) for f in (evidence.FILE, "runs.npz")):
+            missing.append(f"{evidence.FILE} or runs.npz")
         if missing:
             print(f"error: {d} is not a finished sweep directory (missing {', '.join(missing)})", file=sys.stderr)
             return 2

@@ -310,9 +310,12 @@ def _main(argv: list[str] | None, where: dict) -> int:
     }
     with open(os.path.join(out, "summary.json"), "w") as f:
         json.dump(summary, f, indent=1)
-    np.savez_compressed(os.path.join(out, "runs.npz"), **experiment.run_arrays(result))
+    arrays = experiment.run_arrays(result)
+    np.savez_compressed(os.path.join(out, "runs.npz"), **arrays)
+    from lppa_jax import evidence
+    evidence.write(out, arrays)
     print(headline_table(summary))
-    print(f"wrote {out}/config.json, summary.json, runs.npz  ({result.wall_s:.1f} s"
+    print(f"wrote {out}/config.json, summary.json, runs.npz, {evidence.FILE}  ({result.wall_s:.1f} s"
           f"{'' if result.resumed_from is None else f', resumed from t = {result.resumed_from}'})")
     from lppa_jax.report import write_report, write_verdicts
 

@@ -117,11 +117,21 @@ def far_side_share(actions: np.ndarray, object_xy=DEFAULT_OBJECT_XY) -> np.ndarr
     return (np.asarray(actions)[..., :2] @ u) < 0
 
 
+def far_side_rows(arrays: dict, rows: np.ndarray, object_xy=DEFAULT_OBJECT_XY) -> np.ndarray:
+    """(rows, M) bool far-side flags of every memory row of the run rows ``rows``: from the actions, or from a
+    compact evidence's ``memory_far_side`` (``lppa_jax.evidence``: flags at the reference object position)."""
+    if "memory_actions" in arrays:
+        return far_side_share(np.asarray(arrays["memory_actions"])[rows], object_xy)
+    if tuple(object_xy) != tuple(DEFAULT_OBJECT_XY):
+        raise ValueError(f"the evidence's far-side flags are for the object at {DEFAULT_OBJECT_XY}, not {object_xy}")
+    return np.asarray(arrays["memory_far_side"])[rows]
+
+
 def far_side_shares(arrays: dict, rows: np.ndarray, object_xy=DEFAULT_OBJECT_XY):
     """Per run row of ``rows``: (far-side share in the bootstrap, late, late / bootstrap), as the 9.4 rule
     reads them (late: t ≥ b + 0.8 L)."""
     w = windows(arrays)
-    far = far_side_share(np.asarray(arrays["memory_actions"])[rows], object_xy)   # (seeds, M)
+    far = far_side_rows(arrays, rows, object_xy)                                  # (seeds, M)
     idx = np.arange(far.shape[1])
     boot = far[:, idx < w["b"]].mean(axis=1)
     late = far[:, (idx >= w["late"][0]) & (idx < w["b"] + w["L"])].mean(axis=1)
@@ -131,7 +141,9 @@ def far_side_shares(arrays: dict, rows: np.ndarray, object_xy=DEFAULT_OBJECT_XY)
 
 def far_side_die_out(summary: dict, arrays: dict, object_xy=DEFAULT_OBJECT_XY) -> Verdict:
     """§9.4: approaches from the far side of the object die out."""
-    need = _missing(arrays, ["memory_actions", "step_t", "run_strategy", "run_seed"])
+    need = _missing(arrays, ["step_t", "run_strategy", "run_seed"])
+    if "memory_actions" not in arrays and "memory_far_side" not in arrays:
+        need.append("memory_actions")
     if need:
         return _inconclusive("9.4", f"runs.npz lacks {need}", RULE_FAR)
     rows = strategy_rows(arrays, "lppa")

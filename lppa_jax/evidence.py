@@ -1,0 +1,92 @@
+"""A sweep's compact evidence (``evidence.npz``): what its verdicts, tables and mechanism columns are computed
+from, small enough to commit where the full runs.npz is not.
+
+It holds every array of runs.npz except the interaction memory's floats, which it replaces by what the rules
+read of them, per memory row:
+
+* ``memory_lifted`` (bool): the object was lifted (Δz > ``outcome.GRASP_LIFT_M``), the physical grasp;
+* ``memory_far_side`` (bool): the approach lies on the far side of the object (``verdicts.far_side_share``
+  at the reference world's object position, as the §9.4 rule reads it);
+
+and keeps the memory's small per-row arrays as they are (valid, scored, correct, region, family, and the γ
+value where the estimator is traced).  Beside them, three 0-d strings: ``evidence_command`` (what made the
+sweep), ``evidence_source_sha256`` (the SHA-256 of the runs.npz it was made from, which that command remakes
+bit for bit on the same machine) and ``evidence_format``.
+
+``load(directory)`` is the one reader: the evidence where a directory has it, else runs.npz made compact on
+the fly, so that every rule reads the same keys whichever file is there.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+
+import numpy as np
+
+__all__ = ["FILE", "FORMAT", "KEPT_MEMORY", "META", "compact", "write", "load", "sha256"]
+
+FILE = "evidence.npz"
+FORMAT = 1
+# the memory's per-row arrays kept as they are
+KEPT_MEMORY = ("memory_valid", "memory_scored", "memory_correct", "memory_region", "memory_family", "memory_gamma")
+META = ("evidence_command", "evidence_source_sha256", "evidence_format")
+
+
+def compact(arrays: dict) -> dict[str, np.ndarray]:
+    """The evidence of a runs.npz's arrays (a dict of numpy arrays); an evidence dict is returned unchanged."""
+    from lppa_jax.outcome import GRASP_LIFT_M
+    from lppa_jax.verdicts.hand_claims import DEFAULT_OBJECT_XY, far_side_share
+
+    if "memory_lifted" in arrays:
+        return dict(arrays)
+    out = {k: np.asarray(v) for k, v in arrays.items() if not k.startswith("memory_") or k in KEPT_MEMORY}
+    if "memory_effect" in arrays:
+        out["memory_lifted"] = np.asarray(arrays["memory_effect"])[..., 2] > GRASP_LIFT_M
+    if "memory_actions" in arrays:
+        out["memory_far_side"] = far_side_share(np.asarray(arrays["memory_actions"]), DEFAULT_OBJECT_XY)
+    return out
+
+
+def sha256(path: str) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _command(directory: str) -> str:
+    """The command of a sweep directory, from its config.json's argv ('' where none is recorded)."""
+    try:
+        with open(os.path.join(directory, "config.json")) as f:
+            argv = json.load(f).get("argv")
+    except (OSError, ValueError):
+        return ""
+    return "python -m experiments.sweep " + " ".join(argv) if isinstance(argv, list) else ""
+
+
+def write(directory: str, arrays: dict | None = None) -> str:
+    """Write ``directory``/evidence.npz from ``arrays`` (default: the directory's runs.npz); returns its path."""
+    runs = os.path.join(directory, "runs.npz")
+    if arrays is None:
+        with np.load(runs) as z:
+            arrays = {k: z[k] for k in z.files}
+    out = compact(arrays)
+    out["evidence_command"] = np.asarray(_command(directory))
+    out["evidence_source_sha256"] = np.asarray(sha256(runs) if os.path.isfile(runs) else "")
+    out["evidence_format"] = np.asarray(FORMAT)
+    path = os.path.join(directory, FILE)
+    np.savez_compressed(path, **out)
+    return path
+
+
+def load(directory: str) -> dict[str, np.ndarray]:
+    """The evidence of a sweep directory: its evidence.npz, else its runs.npz made compact (FileNotFoundError
+    naming both where it has neither)."""
+    for name in (FILE, "runs.npz"):
+        path = os.path.join(directory, name)
+        if os.path.isfile(path):
+            with np.load(path) as z:
+                return compact({k: z[k] for k in z.files})
+    raise FileNotFoundError(f"{directory} holds neither {FILE} nor runs.npz")
