@@ -66,3 +66,16 @@ def write_md_and_json(stem: str, markdown: str, numbers) -> None:
     write_out_file(Path(stem + ".md"), markdown.rstrip("\n"))
     print(markdown)
     print(f"wrote {stem}.md, {stem}.json")
+
+
+def parse_named_dirs(items) -> list[tuple[str, str]]:
+    """"NAME=DIR" arguments → [(name, dir)]; ValueError naming the first that is not NAME=DIR of a directory."""
+    import os
+
+    out = []
+    for item in items:
+        name, sep, path = item.partition("=")
+        if not sep or not name or not os.path.isdir(path):
+            raise ValueError(f"{item!r} is not NAME=DIR with DIR a directory")
+        out.append((name, path))
+    return out

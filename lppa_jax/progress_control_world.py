@@ -107,11 +107,14 @@ def is_grasp(actions: jax.Array, config: ProgressControlConfig = PROGRESS_CONTRO
     return (height - wcfg.approach_band_bottom) / wcfg.approach_band_height > config.grasp_height_frac
 
 
-def learning_curves(key: jax.Array, sizes, config: ProgressControlConfig = PROGRESS_CONTROL_DEFAULT,
+def learning_curves(key: jax.Array, sizes, config=PROGRESS_CONTROL_DEFAULT, execute_fn=None,
                     n_test: int = 2000, repeats: int = 20, pool: int = 20000) -> dict[str, np.ndarray]:
     """Held-out accuracy of the project's forward model (one ridge fit of the task's features, scored with
     the default tolerance, as a region's model is) after n samples of one family, drawn uniformly from the
-    family's actions, for each n of ``sizes``: {"grasp": (len(sizes),), "push": …, "*_sd": over repeats}."""
+    family's actions, for each n of ``sizes``: {"grasp": (len(sizes),), "push": …, "*_sd": over repeats,
+    "n"}.  ``config``: this world's, or any analytic world's whose grasp is the approach band's top part
+    (``world``, ``grasp_height_frac``: the first control's), with its ``execute_fn`` (default this world's)."""
+    execute_fn = execute if execute_fn is None else execute_fn
     from lppa_jax import effects
     from lppa_jax import forward_model as fm
     from lppa_jax.task import as_task
@@ -120,9 +123,9 @@ def learning_curves(key: jax.Array, sizes, config: ProgressControlConfig = PROGR
     units = task.units()
     k_pool, k_out, k_test, k_test_out, k_pick = jax.random.split(key, 5)
     actions = task.sample_actions(k_pool, pool)
-    out = execute(k_out, actions, config)
+    out = execute_fn(k_out, actions, config)
     test_actions = task.sample_actions(k_test, 4 * n_test)
-    test_out = execute(k_test_out, test_actions, config)
+    test_out = execute_fn(k_test_out, test_actions, config)
     feats = task.action_features(actions)
     scaler = fm.FeatureScaler(mean=feats.mean(0), std=feats.std(0))
     sizes = [int(n) for n in sizes]
