@@ -1,8 +1,8 @@
 """§9.4 link by link: why far-side approaches do (not) die out (docs/results/far-side/PREREGISTRATION.md).
 
-    python -m experiments.far_side NAME=DIR [NAME=DIR ...] [--n 2000] [--seed 11] [--out docs/results/far-side/links]
+    python -m experiments.far_side NAME=DIR [NAME=DIR ...] --out OUT [--n 2000] [--seed 11]
 
-NAME is a robot world (``--world``'s names), DIR that world's sweep (its runs.npz).  §9.4 explains the thesis's
+NAME is a robot world (``--world``'s names), DIR that world's sweep (its evidence.npz or runs.npz).  §9.4 explains the thesis's
 observation by a chain, and each link is measured on its own ("far side": the approach position lies beyond
 the object from the robot's base, the verdict 9.4's definition):
 
@@ -75,13 +75,14 @@ def _loop(arrays) -> slice:
 
 def predictability(arrays, object_xy, strategy: str) -> dict:
     """L2 for one strategy: per seed, near − far share of correct loop predictions among the scored ones."""
-    from lppa_jax.verdicts import far_side_share, strategy_rows, t_interval
+    from lppa_jax.verdicts import strategy_rows, t_interval
+    from lppa_jax.verdicts.hand_claims import far_side_rows
 
     rows = strategy_rows(arrays, strategy)
     loop = _loop(arrays)
     per_seed, left_out = [], 0
     for r in rows:
-        far = far_side_share(np.asarray(arrays["memory_actions"])[r, loop], object_xy)
+        far = far_side_rows(arrays, np.asarray([r]), object_xy)[0, loop]
         scored = np.asarray(arrays["memory_scored"])[r, loop] & np.asarray(arrays["memory_valid"])[r, loop]
         correct = np.asarray(arrays["memory_correct"])[r, loop]
         nf, nn = int((scored & far).sum()), int((scored & ~far).sum())
@@ -111,12 +112,13 @@ def eta_squared(indicator: np.ndarray, groups: np.ndarray) -> float:
 
 def regions_carry_side(arrays, object_xy) -> dict:
     """L3: η² of the far-side indicator on the region each LPPA loop interaction was drawn from."""
-    from lppa_jax.verdicts import far_side_share, strategy_rows
+    from lppa_jax.verdicts import strategy_rows
+    from lppa_jax.verdicts.hand_claims import far_side_rows
 
     loop = _loop(arrays)
     per_seed = []
     for r in strategy_rows(arrays, "lppa"):
-        far = far_side_share(np.asarray(arrays["memory_actions"])[r, loop], object_xy)
+        far = far_side_rows(arrays, np.asarray([r]), object_xy)[0, loop]
         region = np.asarray(arrays["memory_region"])[r, loop]
         keep = region >= 0
         shares = [float(far[keep & (region == g)].mean()) for g in np.unique(region[keep])
@@ -230,17 +232,19 @@ def main(argv=None) -> int:
     parser.add_argument("worlds", nargs="+", metavar="NAME=DIR", help="a robot world's name and a sweep directory of it")
     parser.add_argument("--n", type=int, default=2000, help="reaches for L1 (default %(default)s)")
     parser.add_argument("--seed", type=int, default=11, help="PRNG seed of L1's actions (default %(default)s)")
-    parser.add_argument("--out", default="docs/results/far-side/links",
-                        help="output path without extension: OUT.md, OUT.json, OUT.png (default %(default)s)")
+    parser.add_argument("--out", required=True,
+                        help="output path without extension: OUT.md, OUT.json, OUT.png (the committed record: "
+                             "docs/results/far-side/links)")
     args = parser.parse_args(argv)
     from lppa_jax.world.config import WORLDS           # jax-free: bad input is refused before jax loads
 
     pairs = []
     for item in args.worlds:
         name, sep, path = item.partition("=")
-        if not sep or name not in WORLDS or not os.path.isfile(os.path.join(path, "runs.npz")):
-            print(f"error: {item!r} is not NAME=DIR with NAME one of {', '.join(WORLDS)} and DIR/runs.npz",
-                  file=sys.stderr)
+        if not sep or name not in WORLDS or not any(os.path.isfile(os.path.join(path, f))
+                                                    for f in ("evidence.npz", "runs.npz")):
+            print(f"error: {item!r} is not NAME=DIR with NAME one of {', '.join(WORLDS)} and DIR/evidence.npz "
+                  f"or DIR/runs.npz", file=sys.stderr)
             return 2
         pairs.append((name, path))
     if args.n < 2:
@@ -252,9 +256,9 @@ def main(argv=None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     result = {}
+    from lppa_jax import evidence
     for name, path in pairs:
-        with np.load(os.path.join(path, "runs.npz")) as z:
-            arrays = {k: z[k] for k in z.files}
+        arrays = evidence.load(path)
         print(f"{name}: {args.n} reaches on the C engine …", file=sys.stderr, flush=True)
         result[name] = (path, world_links(WORLDS[name], arrays, args.n, args.seed))
     numbers = {name: {"dir": path, **r, "first_link_that_fails": first_broken(r)} for name, (path, r) in result.items()}

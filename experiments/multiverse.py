@@ -1,6 +1,6 @@
 """The multiverse table: every thesis claim's verdict under every reading, on every world.
 
-    python -m experiments.multiverse DIR [DIR ...] [--out docs/results/multiverse/table]
+    python -m experiments.multiverse DIR [DIR ...] --out OUT
 
 Each DIR is a sweep directory whose ``--grid`` spans readings of the learner (docs/design/learner.md, "Open
 readings"; the runs of docs/results/multiverse/PREREGISTRATION.md).  For each grid point the unchanged rules
@@ -164,8 +164,9 @@ def main(argv=None) -> int:
         description="Every thesis claim's verdict under every reading of a --grid sweep, per world: "
                     "a markdown table and a JSON file of every number.")
     parser.add_argument("dirs", nargs="+", metavar="DIR", help="sweep directories (config.json, summary.json, and evidence.npz or runs.npz)")
-    parser.add_argument("--out", default="docs/results/multiverse/table",
-                        help="output path without extension: writes OUT.md and OUT.json (default %(default)s)")
+    parser.add_argument("--out", required=True,
+                        help="output path without extension: writes OUT.md and OUT.json (the committed table: "
+                             "docs/results/multiverse/table)")
     args = parser.parse_args(argv)
     for d in args.dirs:
         missing = [f for f in ("config.json", "summary.json") if not os.path.isfile(os.path.join(d, f))]

@@ -1,9 +1,9 @@
 """What the initial regions separate, per world (thesis §8.1.2).
 
-    python -m experiments.separability NAME=DIR [NAME=DIR ...] [--out docs/results/world/separability]
+    python -m experiments.separability NAME=DIR [NAME=DIR ...] --out OUT
 
-Each DIR is a sweep directory (its runs.npz holds every seed's bootstrap: the uniform actions, their physical
-categories, the latent map and the two initial boxes).  Per world, over seeds:
+Each DIR is a sweep directory (its evidence.npz or runs.npz holds every seed's bootstrap: the latent images of
+its uniform actions, their physical categories, the latent map and the two initial boxes).  Per world, over seeds:
 
 * the LDA axis's absolute weight per action dimension, on standardised features (θ's cos and sin summed):
   does z dominate, as §8.1.2 says of the thesis's world ("z position was found to have a high weight");
@@ -22,7 +22,8 @@ import sys
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
+from experiments.cli import OneLineParser, check_out_stem, parse_named_dirs, write_md_and_json
+from lppa_jax import evidence
 
 DIMS = ("x", "y", "z", "θ", "ϑ")
 
@@ -44,7 +45,7 @@ def world_separability(arrays) -> dict:
         w = np.asarray([w[0], w[1], w[2], w[3] + w[4], w[5]]) / w.sum()
         lo, hi = np.asarray(arrays["region_lo"])[r][:2], np.asarray(arrays["region_hi"])[r][:2]
         fam = np.asarray(arrays["region_family"])[r][:2]
-        z = np.asarray(arrays["memory_latent"])[r][:b]
+        z = np.asarray(arrays["bootstrap_latent"])[r][:b]
         cat = np.asarray(arrays["bootstrap_categories"])[s][:b]
         inter = np.prod(np.maximum(np.minimum(hi[0], hi[1]) - np.maximum(lo[0], lo[1]), 0.0))
         smaller = min(np.prod(hi[0] - lo[0]), np.prod(hi[1] - lo[1]))
@@ -102,25 +103,20 @@ def main(argv=None) -> int:
         description="What each world's initial regions separate: LDA weights per action dimension, box overlap and "
                     "in-box purity of uniform actions, from the bootstraps of committed sweeps.")
     parser.add_argument("worlds", nargs="+", metavar="NAME=DIR", help="a world's name and a sweep directory of it")
-    parser.add_argument("--out", default="docs/results/world/separability",
-                        help="output path without extension: OUT.md and OUT.json (default %(default)s)")
+    parser.add_argument("--out", required=True,
+                        help="output path without extension: OUT.md and OUT.json (the committed table: "
+                             "docs/results/world/separability)")
     args = parser.parse_args(argv)
-    pairs = []
-    for item in args.worlds:
-        name, sep, path = item.partition("=")
-        if not sep or not name or not os.path.isfile(os.path.join(path, "runs.npz")):
-            print(f"error: {item!r} is not NAME=DIR with DIR/runs.npz", file=sys.stderr)
-            return 2
-        pairs.append((name, path))
     try:
+        pairs = parse_named_dirs(args.worlds)
+        for item, (_, path) in zip(args.worlds, pairs):
+            if not any(os.path.isfile(os.path.join(path, f)) for f in (evidence.FILE, "runs.npz")):
+                raise ValueError(f"{item!r}: {path} holds neither {evidence.FILE} nor runs.npz")
         check_out_stem(args.out)
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    result = {}
-    for name, path in pairs:
-        with np.load(os.path.join(path, "runs.npz")) as z:
-            result[name] = (path, world_separability({k: z[k] for k in z.files}))
+    result = {name: (path, world_separability(evidence.load(path))) for name, path in pairs}
     write_md_and_json(args.out, markdown(result), {name: {"dir": path, **r} for name, (path, r) in result.items()})
     return 0
 

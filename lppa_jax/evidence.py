@@ -8,6 +8,9 @@ read of them, per memory row:
 * ``memory_far_side`` (bool): the approach lies on the far side of the object (``verdicts.far_side_share``
   at the reference world's object position, as the §9.4 rule reads it);
 
+and, of the bootstrap rows alone, ``bootstrap_latent`` (R, b, L): their latent images (what the initial
+boxes were drawn around; ``experiments.separability``);
+
 and keeps the memory's small per-row arrays as they are (valid, scored, correct, region, family, and the γ
 value where the estimator is traced).  Beside them, three 0-d strings: ``evidence_command`` (what made the
 sweep), ``evidence_source_sha256`` (the SHA-256 of the runs.npz it was made from, which that command remakes
@@ -45,6 +48,8 @@ def compact(arrays: dict) -> dict[str, np.ndarray]:
         out["memory_lifted"] = np.asarray(arrays["memory_effect"])[..., 2] > GRASP_LIFT_M
     if "memory_actions" in arrays:
         out["memory_far_side"] = far_side_share(np.asarray(arrays["memory_actions"]), DEFAULT_OBJECT_XY)
+    if "memory_latent" in arrays and "step_t" in arrays:
+        out["bootstrap_latent"] = np.asarray(arrays["memory_latent"])[:, : int(np.asarray(arrays["step_t"])[0])]
     return out
 
 

@@ -15,7 +15,8 @@ History:
    ``readings`` where none was traced, a hand configuration's ``warm_steps`` while None.  config.json's
    ``args`` of sweeps before 2026-12-17 also held ``no_figures``, a choice of one invocation.
 2. ``tilt_tol`` everywhere; the digest is the SHA-256 of the configuration as canonical JSON, every field
-   in.
+   in (so a field added since, such as the γ estimator's ``gamma_estimator`` and ``lp_abs``, changes every
+   digest: a checkpoint written before it holds another state, and is refused as another configuration's).
 """
 from __future__ import annotations
 
@@ -148,13 +149,14 @@ def digest_matches(meta: dict, cfg) -> bool:
 
 
 _PEER_FIELDS_V1 = {"riac", "alpgmm", "peers", "riac_history"}
+_PARAMS_AFTER_V1 = {"gamma_estimator", "lp_abs"}      # LearnerParams fields format 1's repr never held
 
 
 def _repr_v1(cfg) -> str:
     """Format 1's digest text: ``repr`` as ``dataclasses`` writes it, with its exceptions (above), under
     format 1's names."""
     from lppa_jax.hand_config import HandModelConfig
-    from lppa_jax.learner_config import LearnerConfig
+    from lppa_jax.learner_config import LearnerConfig, LearnerParams
 
     resolved = cfg.resolved_learner()
     skip = (set() if resolved.peers else _PEER_FIELDS_V1) | (set() if resolved.readings else {"readings"})
@@ -163,6 +165,8 @@ def _repr_v1(cfg) -> str:
         def value(v):
             if isinstance(v, LearnerConfig):
                 return text(v, skip)
+            if isinstance(v, LearnerParams):
+                return text(v, _PARAMS_AFTER_V1)
             if isinstance(v, HandModelConfig) and v.warm_steps is None:
                 return text(v, {"warm_steps"})
             return repr(v)

@@ -111,7 +111,7 @@ def mjx_runs(mjx_started):
 # engine and fused-world tests likewise share `mjx_runs`).
 # The heaviest groups go first so that no long file is left to run alone at the end.  (A custom scheduler
 # rather than `--dist loadgroup`, whose group marks pytest 9 no longer sees.)
-SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps",
+SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps", "test_evidence": "sweeps",
                  "test_world_engines": "mjx_runs", "test_world_fused": "mjx_runs"}
 HEAVY_FIRST = ("mjx_runs", "test_sharding", "sweeps", "test_preliminary",
                "test_experiment", "test_driver_fingerprint", "test_learner_peers", "test_hand_model")

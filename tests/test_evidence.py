@@ -11,12 +11,16 @@ from lppa_jax import verdicts as V
 from lppa_jax.outcome import GRASP_LIFT_M
 from lppa_jax.verdicts.hand_claims import DEFAULT_OBJECT_XY, far_side_share
 
-SWEEP = "docs/results/robot-seeds10"
 
 
 @pytest.fixture(scope="module")
-def full():
-    with np.load(f"{SWEEP}/runs.npz") as z:
+def sweep(sweeps):
+    return sweeps[0]             # the suite's tiny toy sweep (tests/conftest.py), with its runs.npz
+
+
+@pytest.fixture(scope="module")
+def full(sweep):
+    with np.load(f"{sweep}/runs.npz") as z:
         return {k: z[k] for k in z.files}
 
 
@@ -30,18 +34,19 @@ def test_the_evidence_keeps_what_the_rules_read_and_drops_the_memory_floats(full
     assert evidence.compact(ev) == ev                                   # compact twice: the same
 
 
-def test_every_verdict_is_the_same_from_the_evidence(full):
-    summary, config = formats.read_summary(SWEEP), formats.read_config(SWEEP)
+def test_every_verdict_is_the_same_from_the_evidence(full, sweep):
+    summary, config = formats.read_summary(sweep), formats.read_config(sweep)
     a = {cid: v.as_dict() for cid, _, v in V.all_verdicts(summary, full, config.get("world"))}
     b = {cid: v.as_dict() for cid, _, v in V.all_verdicts(summary, evidence.compact(full), config.get("world"))}
     assert a == b and len(a) >= 9
 
 
-def test_write_load_and_the_multiverse_table_from_evidence_alone(tmp_path, full):
+def test_write_load_and_the_multiverse_table_from_evidence_alone(tmp_path, full, sweep):
+    source = sweep
     sweep = tmp_path / "sweep"
     sweep.mkdir()
     for f in ("config.json", "summary.json", "runs.npz"):
-        shutil.copy(f"{SWEEP}/{f}", sweep)
+        shutil.copy(f"{source}/{f}", sweep)
     path = evidence.write(str(sweep))
     with np.load(path) as z:
         assert str(z["evidence_source_sha256"]) == evidence.sha256(str(sweep / "runs.npz"))

@@ -46,7 +46,9 @@ def test_format_2_digests_every_field_but_the_checkpoint_interval():
                dataclasses.replace(base, hand=HandModelConfig(warm_start=True, warm_steps=150)),
                dataclasses.replace(base, n_seeds=3)]
     assert len({d(c) for c in changed} | {d(base)}) == len(changed) + 1
-    assert d(base) == "5333a7a19dd37a5a"     # pinned: a change of the state or the world must change it
+    # pinned: a change of the state or the world must change it (last: LearnerParams.gamma_estimator and lp_abs,
+    # two leaves of every run's state)
+    assert d(base) == "7f71413154ac79bb"
 
 
 def test_a_format_1_config_and_summary_read_as_format_2():

@@ -4,6 +4,7 @@ import json
 import numpy as np
 
 from experiments import multiverse, separability
+from lppa_jax import evidence
 from lppa_jax import verdicts as V
 
 SWEEP = "docs/results/robot-seeds10"
@@ -12,8 +13,7 @@ SWEEP = "docs/results/robot-seeds10"
 def _load(path):
     with open(f"{path}/summary.json") as f:
         summary = json.load(f)
-    with np.load(f"{path}/runs.npz") as z:
-        return summary, {k: z[k] for k in z.files}
+    return summary, evidence.load(path)
 
 
 def test_multiverse_of_a_sweep_without_grid_is_its_verdicts(tmp_path, capsys):
@@ -47,8 +47,8 @@ def test_separability_of_the_reference_world(tmp_path):
 
 
 def test_bad_inputs_are_one_line(tmp_path, capsys):
-    assert multiverse.main([str(tmp_path)]) == 2
-    assert separability.main([f"x={tmp_path}"]) == 2
+    assert multiverse.main([str(tmp_path), "--out", str(tmp_path / "t")]) == 2
+    assert separability.main([f"x={tmp_path}", "--out", str(tmp_path / "s")]) == 2
     assert separability.main([f"robot={SWEEP}", "--out", "/nonexistent/dir/sep"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 3 and all(line.startswith("error:") for line in err)

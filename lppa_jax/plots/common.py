@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from lppa_jax import formats  # noqa: E402
+from lppa_jax import evidence, formats  # noqa: E402
 from lppa_jax.host import recorded_hardware, utc_now  # noqa: E402
 from lppa_jax.labels import Family  # noqa: E402
 from lppa_jax.verdicts import strategy_rows  # noqa: E402,F401
@@ -39,7 +39,9 @@ class Run:
     def need(self, *keys: str) -> None:
         missing = [k for k in keys if k not in self.arrays]
         if missing:
-            raise Skip(f"runs.npz lacks {', '.join(missing)}")
+            raise Skip(f"runs.npz lacks {', '.join(missing)}" if "memory_lifted" not in self.arrays else
+                       f"needs {', '.join(missing)} of runs.npz, which this record keeps only as its evidence "
+                       f"(its command remakes it)")
 
     @property
     def world(self) -> str:
@@ -61,12 +63,17 @@ def load_run(path) -> Run:
     path = Path(path)
     if not path.is_dir():
         raise FileNotFoundError(f"no such sweep directory: {path}")
-    files = {n: path / n for n in ("config.json", "summary.json", "runs.npz")}
+    files = {n: path / n for n in ("config.json", "summary.json")}
     missing = [n for n, p in files.items() if not p.is_file()]
+    if not (path / "runs.npz").is_file() and not (path / evidence.FILE).is_file():
+        missing.append(f"runs.npz or {evidence.FILE}")
     if missing:
         raise FileNotFoundError(f"{path} is not a sweep directory: missing {', '.join(missing)}")
-    with np.load(files["runs.npz"], allow_pickle=False) as z:
-        arrays = {k: z[k] for k in z.files}
+    if (path / "runs.npz").is_file():       # every array; a committed record keeps only its evidence
+        with np.load(path / "runs.npz", allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+    else:
+        arrays = evidence.load(str(path))
     return Run(path, formats.read_config(files["config.json"]), formats.read_summary(files["summary.json"]), arrays)
 
 
