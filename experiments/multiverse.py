@@ -93,7 +93,25 @@ def mechanism(arrays) -> dict:
         out[f"grasp_region_share_{name}"] = V._r(float((fam[:, s_sel] == Family.GRASP).mean()), 3)
     boot = mem_t < w["b"]
     out["physical_grasp_share_bootstrap"] = V._r(float(lifted[:, boot][valid[:, boot]].mean()), 3)
+    late = st >= w["late"][0]
+    out["late_push_share"] = V._r(float((fam[:, late] == Family.PUSH).mean()), 3)
+    out["switch_t"] = switch_time(fam == Family.PUSH, st)
     return out
+
+
+SWITCH_WINDOW = 100        # loop steps per window of the switch time (docs/results/gamma-estimator/PREREGISTRATION.md)
+
+
+def switch_time(push: np.ndarray, step_t: np.ndarray, window: int = SWITCH_WINDOW) -> int | None:
+    """The first step t of a ``window``-step window from which every later window has a seed-mean push share
+    above 0.5 (push: (seeds, T) bool, LPPA's choices); None where there is no such window."""
+    n = push.shape[1] // window
+    share = push[:, : n * window].reshape(push.shape[0], n, window).mean(axis=(0, 2))      # (n,)
+    above = share > 0.5
+    for k in range(n):
+        if above[k:].all():
+            return int(step_t[k * window])
+    return None
 
 
 def judge_sweep(path: str) -> dict:
@@ -140,8 +158,8 @@ def markdown(sweeps: list[dict]) -> str:
         dirs = "; ".join(f"{sw['dir']} (strategies {', '.join(sw['strategies'])})" for sw in group)
         lines += [f"## World `{world}`", "", f"Sweeps: {dirs}.", ""]
         lines.append("| reading | " + " | ".join(CLAIM_ROWS) + " | control a: LP | control b: share | chosen LP +/0/− "
-                     "| grasp share early: regions / physical | late |")
-        lines.append("|" + " --- |" * (len(CLAIM_ROWS) + 6))
+                     "| grasp share early: regions / physical | late | late push share | switch t |")
+        lines.append("|" + " --- |" * (len(CLAIM_ROWS) + 8))
         for p in pts:
             v = p["verdicts"]
             cells = [_cell(v[c]["verdict"], v[c]["interval"]) if c in v else "–" for c in CLAIM_ROWS]
@@ -153,7 +171,9 @@ def markdown(sweeps: list[dict]) -> str:
             sign_s = "–" if not sign else f"{sign['positive']:.2f} / {sign['zero']:.2f} / {sign['negative']:.2f}"
             early = f"{m.get('grasp_region_share_early')} / {m.get('physical_grasp_share_early')}"
             late = f"{m.get('grasp_region_share_late')} / {m.get('physical_grasp_share_late')}"
-            lines.append(f"| {p['reading']} | " + " | ".join(cells) + f" | {ca} | {cb} | {sign_s} | {early} | {late} |")
+            switch = m.get("switch_t")
+            lines.append(f"| {p['reading']} | " + " | ".join(cells) + f" | {ca} | {cb} | {sign_s} | {early} | {late} "
+                         f"| {m.get('late_push_share', '–')} | {'none' if switch is None else switch} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 

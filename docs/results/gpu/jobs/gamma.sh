@@ -16,6 +16,8 @@ args_of() {
     curves-e0.2) echo "--world control-curves $common --grid 'gamma_estimator=0,1,2 lp_abs=0,1 epsilon=0.2'" ;;
     robot-between) echo "--world robot-between --batch 10 $common --grid 'gamma_estimator=0,1,2'" ;;
     robot) echo "--world robot $common --grid 'gamma_estimator=1,2'" ;;
+    robot-b10-e0) echo "--world robot --batch 10 $common" ;;
+    robot-b10) echo "--world robot --batch 10 $common --grid 'gamma_estimator=1,2'" ;;
   esac
 }
 for name in "$@"; do
