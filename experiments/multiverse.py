@@ -24,14 +24,9 @@ import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
 from lppa_jax import evidence, formats
+from lppa_jax.verdicts.runs import reading_label
 
 CONTROL_STEPS = 500        # "the first 500 loop steps" of the pre-registered control check
-
-
-def reading_label(point: dict, defaults: dict) -> str:
-    """"default", or the reading's departures from the defaults ("boot_weight=0, gamma_clock=1")."""
-    changed = [f"{k}={v:g}" for k, v in point.items() if float(v) != float(defaults.get(k, v))]
-    return ", ".join(changed) or "default"
 
 
 def _rows(arrays, name):

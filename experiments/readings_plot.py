@@ -28,11 +28,11 @@ def _windows(x: np.ndarray) -> np.ndarray:
 
 def panels(path: str):
     """[(label, t (W,), lppa push share (W,), random push share (W,) or None, lp (W, 2))] of one sweep."""
-    from experiments.multiverse import reading_label
     from lppa_jax import evidence, formats
     from lppa_jax import verdicts as V
     from lppa_jax.labels import Family
     from lppa_jax.learner import LearnerParams
+    from lppa_jax.verdicts.runs import reading_label
 
     summary = formats.read_summary(path)
     arrays = evidence.load(path)
@@ -41,12 +41,13 @@ def panels(path: str):
     out = []
     for g, point in enumerate(points):
         a = V.point_arrays(arrays, g)
+        label = reading_label(point, defaults)
         st = np.asarray(a["step_t"])
         fam = np.asarray(a["step_family"])
         lppa = V.strategy_rows(a, "lppa")
         rand = V.strategy_rows(a, "random") if V.STRATEGY_IDS["random"] in np.asarray(a["run_strategy"]) else np.zeros(0, int)
         t = st[: st.size // WINDOW * WINDOW: WINDOW]
-        out.append((reading_label(point, defaults), t, _windows(fam[lppa] == Family.PUSH),
+        out.append((label, t, _windows(fam[lppa] == Family.PUSH),
                     _windows(fam[rand] == Family.PUSH) if rand.size else None,
                     _windows(np.asarray(a["step_lp"], np.float64)[lppa])))
     return out

@@ -241,6 +241,11 @@ def _main(argv: list[str] | None, where: dict) -> int:
             if os.path.isdir(os.path.join(out, "checkpoints")) and os.listdir(os.path.join(out, "checkpoints")):
                 raise UsageError(f"--out {out} already holds checkpoints; continue it with --resume {out} "
                                  f"or choose another --out")
+            held = [f for f in ("config.json", "summary.json", "runs.npz", "evidence.npz")
+                    if os.path.isfile(os.path.join(out, f))]
+            if held:
+                raise UsageError(f"--out {out} already holds a sweep's files ({', '.join(held)}); choose another "
+                                 f"--out, or delete them to run it again")
             check_out(out)
         stored = None
         if resume is not None:

@@ -149,6 +149,7 @@ TABLE = [
     ("out-under-a-file", ["--out", "<a-file>/sub"], "is not a directory"),
     ("out-empty", ["--out", ""], "empty path"),
     ("out-has-checkpoints", ["--out", "<another-config>"], "already holds checkpoints"),
+    ("out-holds-a-sweep", ["--out", "<no-checkpoint>"], "already holds a sweep's files (config.json)"),
 ]
 
 

@@ -128,7 +128,7 @@ def test_named_worlds_validate_and_differ_where_documented():
 def test_every_named_world_is_offered_by_the_commands():
     from experiments.options import CHOICES, ROBOT_WORLDS
 
-    assert set(ROBOT_WORLDS) == set(WORLDS) and set(CHOICES["world"]) == set(WORLDS) | {"toy", "control"}
+    assert set(ROBOT_WORLDS) == set(WORLDS) and set(CHOICES["world"]) == set(WORLDS) | {"toy", "control", "control-curves"}
 
 
 def test_named_worlds_are_the_committed_calibration_result():

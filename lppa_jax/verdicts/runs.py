@@ -45,6 +45,12 @@ def point_arrays(arrays, point: int) -> dict:
     return out
 
 
+def reading_label(point: dict, defaults: dict) -> str:
+    """"default", or a grid point's departures from the defaults ("boot_weight=0, gamma_clock=1")."""
+    changed = [f"{k}={v:g}" for k, v in point.items() if float(v) != float(defaults.get(k, v))]
+    return ", ".join(changed) or "default"
+
+
 def strategy_rows(arrays, name: str) -> np.ndarray:
     """Run rows of strategy ``name``, ordered by seed (of grid point 0 in a hyper-parameter grid sweep)."""
     rs = np.asarray(arrays["run_strategy"])
