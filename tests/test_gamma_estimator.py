@@ -14,6 +14,7 @@ from lppa_jax.regions import assign
 from tests import learner_fixtures as lf
 
 TRACED = dataclasses.replace(lf.CONFIG, readings=("gamma_estimator",))
+TELL = jax.jit(learner.tell)     # compiled once per learner structure (TRACED, lf.CONFIG)
 
 
 @pytest.fixture(scope="module")
@@ -21,13 +22,19 @@ def holdout():
     return make_test_set(jax.random.key(42), 150, lambda a: toy_world.execute(jax.random.key(43), a))
 
 
+_INITIAL = {}
+
+
 def state_with(holdout, estimator: int, lp_abs: int = 0):
-    params = dataclasses.replace(lf.PARAMS, gamma_estimator=estimator, lp_abs=lp_abs)
-    return learner.init(jax.random.key(0), TRACED, lf.boot(0), params, holdout=holdout)
+    """The tiny learner after its bootstrap under these readings (``init`` is slow eagerly: built once each)."""
+    if (estimator, lp_abs) not in _INITIAL:
+        params = dataclasses.replace(lf.PARAMS, gamma_estimator=estimator, lp_abs=lp_abs)
+        _INITIAL[estimator, lp_abs] = learner.init(jax.random.key(0), TRACED, lf.boot(0), params, holdout=holdout)
+    return _INITIAL[estimator, lp_abs]
 
 
 def run(state, steps=50, seed=5):
-    tell = jax.jit(learner.tell)
+    tell = TELL
     for i in range(steps):
         k_ask, k_world = jax.random.split(jax.random.fold_in(jax.random.key(seed), i))
         action, region = lf.ask(k_ask, state)
@@ -45,7 +52,8 @@ def reference_value(state, region, action, correct):
     ok = np.asarray(effects.is_correct(pred, target, state.params.pos_tol, state.params.tilt_tol))
     rescored = (w[ok].sum() + float(correct)) / (w.sum() + 1.0)
     h = state.holdout
-    inside = np.array([int(assign(state.regions, z)) == int(region) for z in h.latent]) & np.asarray(h.valid)
+    leaf_of = jax.jit(jax.vmap(assign, in_axes=(None, 0)))(state.regions, h.latent)   # assign: tested on its own
+    inside = (np.asarray(leaf_of) == int(region)) & np.asarray(h.valid)
     hp = fm.predict(model, fm.design_matrix(h.actions, state.scaler, state.config.task))
     hok = np.asarray(effects.is_correct(hp, h.target, state.params.pos_tol, state.params.tilt_tol)) & inside
     held = hok.sum() / inside.sum() if inside.sum() else float(correct)
@@ -57,7 +65,7 @@ def test_each_estimator_records_the_value_written_out_by_hand(holdout):
         state = run(state_with(holdout, estimator), steps=20)
         action, region = lf.ask(jax.random.key(9), state)
         out = lf.one(lf.execute(jax.random.key(10), action[None]))
-        after = learner.tell(state, action, region, out)
+        after = TELL(state, action, region, out)
         i = int(state.t)
         correct = bool(after.memory.correct[i])
         want = reference_value(state, region, action, correct)[estimator]
