@@ -32,9 +32,15 @@ def _cell(values) -> str:
 
 
 def table(summary: dict, against: str = "lppa", seeds: int | None = None) -> str:
-    """The paired table; ``seeds``: the first that many seeds only (all: None)."""
+    """The paired table; ``seeds``: the first that many seeds only (all: None).  ValueError naming what a
+    summary lacks or a request it cannot meet."""
+    if not isinstance(summary.get("strategies"), dict) or not summary["strategies"]:
+        raise ValueError("summary.json has no 'strategies' (not a finished sweep's summary)")
     if against not in summary["strategies"]:
         raise ValueError(f"--against {against}: not a strategy of this sweep ({', '.join(summary['strategies'])})")
+    n_seeds = len(summary["strategies"][against].get("test_error", {}).get("per_seed", []))
+    if seeds is not None and seeds > n_seeds:
+        raise ValueError(f"--first-seeds {seeds}: this sweep has {n_seeds} seeds")
     ref_final, ref_mean = _errors(summary, against, seeds)
     lines = [f"Paired by seed ({ref_final.size} seeds), strategy − {against}; 95 % t-intervals over seeds; "
              f"test error in scaled units (1 = the object radius and its rim tilt, the default tolerance).", "",

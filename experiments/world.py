@@ -74,8 +74,11 @@ def parse_args(argv):
         p.error(f"--n must be in [1, 1000000], got {args.n}")
     if not 0 <= args.clusters <= 100:
         p.error(f"--clusters must be in [0, 100], got {args.clusters}")
-    if args.seed < 0:
-        p.error(f"--seed must be ≥ 0, got {args.seed}")
+    if not 0 <= args.seed < 2**31:
+        p.error(f"--seed must be in [0, 2^31), got {args.seed}")
+    modes = [f for f, on in (("--basin", args.basin), ("--sensitivity", args.sensitivity)) if on]
+    if len(modes) > 1:
+        p.error(f"{' and '.join(modes)} are two different runs; choose one")
     try:
         args.eps = tuple(float(e) for e in args.eps.split(","))
     except ValueError:

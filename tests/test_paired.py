@@ -33,8 +33,15 @@ def test_the_command_reads_a_sweep_directory_and_refuses_in_one_line(tmp_path, c
     assert "Paired by seed (2 seeds)" in (tmp_path / "p.md").read_text()
     for args, words in (([str(tmp_path), "--against", "variance"], "--against variance"),
                         ([str(tmp_path), "--first-seeds", "1"], "--first-seeds 1"),
+                        ([str(tmp_path), "--first-seeds", "50"], "this sweep has 4 seeds"),
                         ([str(tmp_path / "nowhere")], "no such file")):
         capsys.readouterr()
         assert paired.main(args) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and words in err
+    bare = tmp_path / "bare"
+    bare.mkdir()
+    (bare / "summary.json").write_text(json.dumps({"format": 2, "bootstrap": {}}))
+    capsys.readouterr()
+    assert paired.main([str(bare)]) == 2
+    assert "has no 'strategies'" in capsys.readouterr().err

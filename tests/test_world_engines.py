@@ -278,7 +278,8 @@ def test_world_cli_rejects_bad_values_in_one_line(capsys):
     from experiments import world
 
     assert_one_line_refusal(as_typed("experiments.world", ["--n", "0"]), "--n 0")
-    for args in (["--seed", "-1"], ["--backend", "bullet"], ["--json", "/no/such/dir/x.json"],
+    for args in (["--seed", "-1"], ["--seed", "99999999999999999999999"], ["--basin", "--sensitivity"],
+                 ["--backend", "bullet"], ["--json", "/no/such/dir/x.json"],
                  ["--sensitivity", "--eps", "1e-7,x"], ["--sensitivity", "--eps", "0.5"],
                  ["--sensitivity", "--solvers", "pyramidal,softer"]):
         assert_one_line_refusal(in_process(world.main, args, capsys), args)
