@@ -58,7 +58,8 @@ def digest(arrays: dict) -> str:
     return h.hexdigest()
 
 
-def _file_digest(path: str) -> str:
+def file_digest(path: str) -> str:
+    """The SHA-256 of a file's bytes (hex), read a MiB at a time."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
@@ -130,7 +131,7 @@ class CheckpointStore:
         threads printing "Event loop is closed" tracebacks after the error is caught)."""
         root = os.path.join(self.directory, str(step))
         if os.path.isdir(root):      # written beside and renamed: a kill leaves the whole manifest or none
-            files = {name: [os.path.getsize(path), _file_digest(path)] for name, path in self._files(step).items()}
+            files = {name: [os.path.getsize(path), file_digest(path)] for name, path in self._files(step).items()}
             tmp = os.path.join(root, MANIFEST + ".tmp")
             with open(tmp, "w") as f:
                 json.dump(files, f)
@@ -154,7 +155,7 @@ class CheckpointStore:
             if now != size:
                 now = "missing" if now is None else f"{now} bytes"
                 raise ValueError(f"file {name} is {now}, written as {size} bytes (truncated or damaged files)")
-            if sha is not None and _file_digest(found[name]) != sha:
+            if sha is not None and file_digest(found[name]) != sha:
                 raise ValueError(f"file {name} holds other bytes than were written (damaged files)")
 
     def restore(self, step: int) -> tuple[dict[str, np.ndarray], dict]:

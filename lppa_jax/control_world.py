@@ -94,7 +94,8 @@ def execute(key: jax.Array, actions: jax.Array, config: ControlConfig = CONTROL_
 
 
 def is_grasp(actions: jax.Array, config: ControlConfig = CONTROL_DEFAULT) -> jax.Array:
-    """(...,) bool: the actions whose outcome is a grasp (the world's ground truth, for tests and tables)."""
+    """(...,) bool: the actions whose outcome is a grasp (the world's ground truth, for tests and tables);
+    ``config``: any analytic world's with ``world`` and ``grasp_height_frac`` (the learning-curve control's too)."""
     wcfg = config.world
     height = wcfg.object_center[2] - actions[..., 2]
     return (height - wcfg.approach_band_bottom) / wcfg.approach_band_height > config.grasp_height_frac

@@ -21,11 +21,12 @@ the fly, so that every rule reads the same keys whichever file is there.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 
 import numpy as np
+
+from lppa_jax.checkpoint import file_digest as sha256
 
 __all__ = ["FILE", "FORMAT", "KEPT_MEMORY", "META", "compact", "write", "load", "sha256"]
 
@@ -51,14 +52,6 @@ def compact(arrays: dict) -> dict[str, np.ndarray]:
     if "memory_latent" in arrays and "step_t" in arrays:
         out["bootstrap_latent"] = np.asarray(arrays["memory_latent"])[:, : int(np.asarray(arrays["step_t"])[0])]
     return out
-
-
-def sha256(path: str) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _command(directory: str) -> str:

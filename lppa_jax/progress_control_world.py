@@ -39,6 +39,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from lppa_jax.control_world import is_grasp   # the same rule: the approach in the band's top third
 from lppa_jax.outcome import Outcome
 from lppa_jax.toy_world import analytic_outcome, hand_path
 from lppa_jax.world.action import APERTURE_MAX
@@ -98,13 +99,6 @@ def execute(key: jax.Array, actions: jax.Array, config: ProgressControlConfig = 
     """Outcomes of a batch of actions (n, 5): pure, jit/vmap-able; one independent key per action."""
     keys = jax.random.split(key, actions.shape[0])
     return jax.vmap(lambda k, a: _execute_one(k, a, config))(keys, actions)
-
-
-def is_grasp(actions: jax.Array, config: ProgressControlConfig = PROGRESS_CONTROL_DEFAULT) -> jax.Array:
-    """(...,) bool: the actions whose outcome is a grasp (the approach in the band's top third)."""
-    wcfg = config.world
-    height = wcfg.object_center[2] - actions[..., 2]
-    return (height - wcfg.approach_band_bottom) / wcfg.approach_band_height > config.grasp_height_frac
 
 
 def learning_curves(key: jax.Array, sizes, config=PROGRESS_CONTROL_DEFAULT, execute_fn=None,

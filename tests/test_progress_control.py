@@ -37,7 +37,7 @@ def test_one_grasp_per_two_pushes_and_the_clusters_are_the_effects():
     world = pcw.PROGRESS_CONTROL_DEFAULT
     actions = as_task(world.world).sample_actions(jax.random.key(2), 500)
     out = pcw.execute(jax.random.key(3), actions)
-    truth = np.asarray(pcw.is_grasp(actions))
+    truth = np.asarray(pcw.is_grasp(actions, world))
     assert 0.28 < truth.mean() < 0.39
     boot = bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=0, world=world.world)
     labels, fam = np.asarray(boot.labels), np.asarray(boot.region_family)
