@@ -59,7 +59,7 @@ OPTIONS: dict[str, tuple] = {
     "hand_warm_steps": (300, int, "after the first retraining point, continue from the previous point's hand "
                                   "LSTMs for N Adam steps (at most --hand-steps; default 300, chosen by the rule "
                                   "of docs/design/hand_model.md, 'Warm start'); 0: every retraining from a fresh "
-                                  "init (cold, the default before 2026-12-22)"),
+                                  "init (cold)"),
     "grid": (None, str, "hyper-parameter grid as one more run axis, e.g. \"epsilon=0.05,0.1,0.2 tau=5,10\": the "
                         "Cartesian product of the listed values of learner parameters (those with a flag of their "
                         "own below); groups separated by ';' are concatenated (\"boot_weight=1; gamma_clock=1\": "

@@ -5,7 +5,7 @@
     outcome = world(action)                        # any world: toy, MJX, C engine, a real robot, a task's own
     state = tell(state, action, region, outcome)   # predict-before-execute γ, learn, maybe split
 
-Key first, as evosax and optax order them (formerly named ``propose(state, key)`` / ``observe``).
+Key first, as evosax and optax order them.
 ``ask`` / ``tell`` are written for one run; ``ask_runs`` / ``tell_runs`` are the same over a leading run
 axis (``vmap``), ``tell_runs`` with one batch-level ``lax.cond``: the split is computed only when some run
 needs one.  The state is one pytree of fixed shapes.  Structural sizes are static (``LearnerConfig``,

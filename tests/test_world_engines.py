@@ -76,9 +76,9 @@ def test_execute_rejects_bad_actions():
 
 
 def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
-    from lppa_jax.world.execute import plan_batch, plan_width
+    from lppa_jax.world.execute import PLAN_CHUNK, plan_batch
 
-    assert {plan_width(n) for n in (0, 1, 16, 17, 256, 257, 5000)} == {32}
+    assert PLAN_CHUNK == 32
     a = sample_actions(jax.random.key(3), 3)
     batch = plan_batch(a)
     assert batch.arm.shape == (3, 60, 6)

@@ -33,7 +33,6 @@ from lppa_jax.regions import append_index
 from lppa_jax.config_error import ConfigError
 
 INTEREST, RANDOM, NEAR_ERROR = 0, 1, 2  # action-selection modes ("mode 1, 2, 3" of the paper)
-MODE_NAMES = ("interest", "random", "near_error")
 MIN_VALUES = 3          # fewest competence values with an interest (the reference code's compute_alp: 0 below 3)
 
 

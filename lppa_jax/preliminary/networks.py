@@ -36,9 +36,6 @@ import jax.numpy as jnp
 import optax
 from flax import nnx
 
-STAGE_NAMES = ("network 1 (4 mo)", "network 2 (6 mo)", "network 3 (6 mo)", "network 4 (10 mo)")
-
-
 @dataclasses.dataclass(frozen=True)
 class NetworkConfig:
     """LSTM settings and the Fig. 5.3 schedule (standard deviations, workspace units; variance = std**2)."""

@@ -50,12 +50,6 @@ def palm_offset(key: jax.Array, n: int, concentration) -> jax.Array:
     return 2.0 * jnp.arctan((1.0 - rho) / (1.0 + rho) * jnp.tan(jnp.pi * u))
 
 
-def palm_offset_mass(concentration: float, half_width: float) -> float:
-    """P(|offset| ≤ half_width) under ``palm_offset``'s distribution (radians; for reports)."""
-    rho = float(concentration)
-    return float(2.0 / np.pi * np.arctan((1 + rho) / (1 - rho) * np.tan(half_width / 2)))
-
-
 def approach_position(action: jax.Array, config: WorldConfig = DEFAULT) -> jax.Array:
     """P = object_centre − (x, y, z); batch axes in front."""
     return jnp.asarray(config.object_center, dtype=action.dtype) - action[..., :3]

@@ -51,29 +51,24 @@ def _plan_jit_for(config: WorldConfig):
     return jax.jit(jax.vmap(lambda a: trajectory.plan_reach(a, config)))
 
 
-PLAN_CHUNK = 32    # every jitted plan call has exactly this many rows (wider batches go in chunks)
-
-
-def plan_width(n: int) -> int:
-    """The width plans are computed at: always ``PLAN_CHUNK``, whatever ``n`` (wider batches go in chunks, the
-    last one padded).  XLA's arithmetic for a row depends on the width of the call it is in (on this 2-core
-    CPU, widths 16–128 agree to the bit and 60, 192 and 256 move arm targets by ≈ 3e-6 rad, which contact
-    dynamics amplify to centimetres), so one fixed width makes a reach's plan a function of its action
-    alone: a run's outcomes do not depend on how many other runs share its world calls (a three-strategy
-    sweep's LPPA runs equal an LPPA-only sweep's, on the robot world).  One width is also one compile."""
-    del n
-    return PLAN_CHUNK
+# The width every jitted plan call has, whatever the batch (wider batches go in chunks, the last one padded).
+# XLA's arithmetic for a row depends on the width of the call it is in (on a 2-core CPU, widths 16–128 agree
+# to the bit and 60, 192 and 256 move arm targets by ≈ 3e-6 rad, which contact dynamics amplify to
+# centimetres), so one fixed width makes a reach's plan a function of its action alone: a run's outcomes do
+# not depend on how many other runs share its world calls (a three-strategy sweep's LPPA runs equal an
+# LPPA-only sweep's, on the robot world).  One width is also one compile.
+PLAN_CHUNK = 32
 
 
 def plan_batch(actions, config: WorldConfig = DEFAULT, device: jax.Device | None = None) -> trajectory.Plan:
-    """``vmap(plan_reach)`` over ``actions`` (n, 5) in chunks jitted at ``plan_width(n)``; rows are
+    """``vmap(plan_reach)`` over ``actions`` (n, 5) in chunks jitted at ``PLAN_CHUNK`` rows; rows are
     independent, so the padding of the last chunk (copies of its first action) changes nothing and is cut.
     ``device``: where the plans are computed (default: JAX's default device, where a sweep always plans:
-    on the GPU host of 2026-12-21 a plan took 2.5 ms there against 14 ms on the 16 host cores at width 32,
-    and 2.6 against 88 ms at width 256; the sweep then timed both at every width and took the faster, a
-    race whose outcome a run could not reproduce, removed)."""
+    on a GPU host a plan took 2.5 ms there against 14 ms on the 16 host cores at width 32, and 2.6 against
+    88 ms at width 256; the device is fixed rather than timed, so that a run's plans do not depend on a
+    timing race)."""
     a = np.asarray(actions, np.float32)
-    n, w, plan = a.shape[0], plan_width(a.shape[0]), _plan_jit(config)
+    n, w, plan = a.shape[0], PLAN_CHUNK, _plan_jit(config)
     pieces = []
     for start in range(0, max(n, 1), w):
         part = a[start:start + w] if n else np.zeros((1, a.shape[1]), np.float32)

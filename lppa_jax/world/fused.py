@@ -9,7 +9,7 @@ three pieces are traced into one program, so the sweep's pure driver (``driver.s
 runs the robot world inside its ``lax.scan`` with no host round trip:
 
 * the plan is ``trajectory.plan_reach`` vmapped over the batch, on the planner's own config
-  (``execute.PLAN_FIELDS``) and at the host planner's width (``execute.plan_width``, chunks of
+  (``execute.PLAN_FIELDS``) and at the host planner's width (``execute.PLAN_CHUNK``, chunks of
   ``PLAN_CHUNK``), as the host path's ``plan_batch`` computes it;
 * the rollout is ``engine_mjx.make_simulate`` vmapped: the control law and the reflex already in ``lax``
   form (a ``scan`` over control periods of ``fori_loop(mjx.step)``), the exact capsule–cylinder collider
@@ -48,7 +48,7 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
     per (config, width, impl), so every ``jax.jit`` of it shares one compiled executable per input shape
     (``jax.jit(f)`` caches on ``f``; a ``jax.jit`` of an already jitted function would compile anew)."""
     from lppa_jax.world.engine_mjx import make_simulate, vmapped
-    from lppa_jax.world.execute import finalize, plan_width, planner_config
+    from lppa_jax.world.execute import PLAN_CHUNK, finalize, planner_config
 
     if width < 1:
         raise ValueError(f"width={width} must be ≥ 1 (interactions per world call)")
@@ -57,11 +57,11 @@ def fused_execute(config: WorldConfig, width: int, impl: str | None = None):
 
     def plan(actions):
         # At the host path's width (execute.plan_batch): padded with copies of the first action to
-        # a multiple of plan_width(n), in chunks of it.  XLA's arithmetic depends on the width (planned at
+        # a multiple of PLAN_CHUNK, in chunks of it.  XLA's arithmetic depends on the width (planned at
         # width 1 instead of 16, arm targets differ by ≈ 1e-6 rad, and contact dynamics amplify that to
         # centimetres), so planning at the same widths keeps the plans equal to the host path's.
         n = actions.shape[0]
-        w = plan_width(n)
+        w = PLAN_CHUNK
         chunks = -(-n // w)
         padded = pad_rows(actions, chunks * w)
         if chunks == 1:

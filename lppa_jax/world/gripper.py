@@ -40,7 +40,6 @@ def proximal_angle_for_opening(opening):
 
 
 _Q_OPEN = float(proximal_angle_for_opening(np.float64(STROKE_M)))
-_Q_SHUT = float(proximal_angle_for_opening(np.float64(0.0)))
 # Joint order per finger: proximal, middle, distal; fingers a (single), b, c (pair).
 FINGER_OPEN = (_Q_OPEN, 0.0, 0.0)      # ϑ = 0: tips 155 mm apart
 FINGER_CLOSED = (1.25, 1.5, 1.0)       # the reflex's target: a full wrap (each joint stops at contact)
