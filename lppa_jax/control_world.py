@@ -28,9 +28,7 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
-from lppa_jax.protocols import HostWorld
 from lppa_jax.outcome import Outcome
 from lppa_jax.toy_world import analytic_outcome, hand_path
 from lppa_jax.world.action import APERTURE_MAX
@@ -100,13 +98,3 @@ def is_grasp(actions: jax.Array, config: ControlConfig = CONTROL_DEFAULT) -> jax
     height = wcfg.object_center[2] - actions[..., 2]
     return (height - wcfg.approach_band_bottom) / wcfg.approach_band_height > config.grasp_height_frac
 
-
-def host_world(key: jax.Array, config: ControlConfig = CONTROL_DEFAULT) -> HostWorld:
-    """The control world as a host world (call i uses ``fold_in(key, i)``, as ``toy_world.host_world``)."""
-    jitted = jax.jit(lambda k, a: execute(k, a, config))
-
-    def execute_call(call: int, actions) -> Outcome:
-        out = jitted(jax.random.fold_in(key, call), jnp.asarray(actions, jnp.float32))
-        return jax.tree.map(np.asarray, out)
-
-    return HostWorld(execute_call)
