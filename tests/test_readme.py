@@ -20,7 +20,8 @@ def test_own_world_block_runs_as_written(capsys):
     namespace = {"__name__": "readme"}
     exec(compile(code, "README.md", "exec"), namespace)
     state = namespace["state"]
-    assert int(state.t) == 400 and int(state.n_dropped) == 0          # 300 bootstrap rows + 100 told
+    assert int(state.t) == 500 and int(state.n_dropped) == 0          # 300 bootstrap rows + 200 told
     assert np.all(np.isfinite(np.asarray(state.memory.effect)))
-    assert np.asarray(state.memory.scored)[300:].sum() > 90             # the loop's predictions were scored
+    assert np.asarray(state.memory.scored)[300:].sum() > 180            # the loop's predictions were scored
+    assert int(state.splits.n) >= 1                                     # the example shows a split happen
     assert capsys.readouterr().out.startswith("leaves ")
