@@ -64,7 +64,7 @@ def check_resume(resume: str, cfg) -> None:
     steps = store.steps() if store is not None else []
     if not steps:
         raise UsageError(f"--resume {resume}: no checkpoint in {ckpt_dir} (killed before the first one?); "
-                         f"start the sweep again without --resume")
+                         f"start the sweep again without --resume, after deleting {resume} or into another --out")
     import orbax.checkpoint as ocp
 
     digests = set()
@@ -302,7 +302,9 @@ def _main(argv: list[str] | None, where: dict) -> int:
                                            resume=resume is not None, report=report)
     except NoCheckpointError as err:
         bar.close()
-        print(f"error: {err}", file=sys.stderr)
+        again = f"; to start this sweep again from the beginning, delete {out} (or run it into another --out)" \
+            if resume is not None else ""
+        print(f"error: {err}{again}", file=sys.stderr)
         return 2
     bar.close()
     summary = experiment.summarize(result)
