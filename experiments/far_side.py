@@ -26,7 +26,7 @@ import sys
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
+from experiments.cli import OneLineParser, check_out_stem, parse_named_dirs, write_md_and_json
 
 L1_MARGIN = 0.10     # L1 holds when far − near en-route contact share is above this on its 95 % interval
 L3_MIN_ETA2 = 0.10   # L3 holds when the regions explain at least this share of the side's variance
@@ -238,15 +238,15 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     from lppa_jax.world.config import WORLDS           # jax-free: bad input is refused before jax loads
 
-    pairs = []
-    for item in args.worlds:
-        name, sep, path = item.partition("=")
-        if not sep or name not in WORLDS or not any(os.path.isfile(os.path.join(path, f))
-                                                    for f in ("evidence.npz", "runs.npz")):
-            print(f"error: {item!r} is not NAME=DIR with NAME one of {', '.join(WORLDS)} and DIR/evidence.npz "
-                  f"or DIR/runs.npz", file=sys.stderr)
-            return 2
-        pairs.append((name, path))
+    try:
+        pairs = parse_named_dirs(args.worlds)
+        for item, (name, path) in zip(args.worlds, pairs):
+            if name not in WORLDS or not any(os.path.isfile(os.path.join(path, f)) for f in ("evidence.npz", "runs.npz")):
+                raise ValueError(f"{item!r} is not NAME=DIR with NAME one of {', '.join(WORLDS)} and DIR/evidence.npz "
+                                 f"or DIR/runs.npz")
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     if args.n < 2:
         print(f"error: --n {args.n}: at least 2 reaches", file=sys.stderr)
         return 2
