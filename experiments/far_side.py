@@ -27,6 +27,7 @@ import sys
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, parse_named_dirs, write_md_and_json
+from lppa_jax import evidence
 
 L1_MARGIN = 0.10     # L1 holds when far − near en-route contact share is above this on its 95 % interval
 L3_MIN_ETA2 = 0.10   # L3 holds when the regions explain at least this share of the side's variance
@@ -241,7 +242,7 @@ def main(argv=None) -> int:
     try:
         pairs = parse_named_dirs(args.worlds)
         for item, (name, path) in zip(args.worlds, pairs):
-            if name not in WORLDS or not any(os.path.isfile(os.path.join(path, f)) for f in ("evidence.npz", "runs.npz")):
+            if name not in WORLDS or not evidence.held(path):
                 raise ValueError(f"{item!r} is not NAME=DIR with NAME one of {', '.join(WORLDS)} and DIR/evidence.npz "
                                  f"or DIR/runs.npz")
     except ValueError as err:
@@ -256,7 +257,6 @@ def main(argv=None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     result = {}
-    from lppa_jax import evidence
     for name, path in pairs:
         arrays = evidence.load(path)
         print(f"{name}: {args.n} reaches on the C engine …", file=sys.stderr, flush=True)

@@ -185,7 +185,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     for d in args.dirs:
         missing = [f for f in ("config.json", "summary.json") if not os.path.isfile(os.path.join(d, f))]
-        if not any(os.path.isfile(os.path.join(d, f)) for f in (evidence.FILE, "runs.npz")):
+        if not evidence.held(d):
             missing.append(f"{evidence.FILE} or runs.npz")
         if missing:
             print(f"error: {d} is not a finished sweep directory (missing {', '.join(missing)})", file=sys.stderr)

@@ -64,8 +64,7 @@ def main(argv=None) -> int:
     from lppa_jax import evidence
 
     for d in args.dirs:
-        if not os.path.isfile(os.path.join(d, "summary.json")) or not any(
-                os.path.isfile(os.path.join(d, f)) for f in (evidence.FILE, "runs.npz")):
+        if not os.path.isfile(os.path.join(d, "summary.json")) or not evidence.held(d):
             print(f"error: {d} is not a finished sweep directory (summary.json and evidence.npz or runs.npz)",
                   file=sys.stderr)
             return 2

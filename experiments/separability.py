@@ -110,7 +110,7 @@ def main(argv=None) -> int:
     try:
         pairs = parse_named_dirs(args.worlds)
         for item, (_, path) in zip(args.worlds, pairs):
-            if not any(os.path.isfile(os.path.join(path, f)) for f in (evidence.FILE, "runs.npz")):
+            if not evidence.held(path):
                 raise ValueError(f"{item!r}: {path} holds neither {evidence.FILE} nor runs.npz")
         check_out_stem(args.out)
     except ValueError as err:

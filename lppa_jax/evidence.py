@@ -28,7 +28,7 @@ import numpy as np
 
 from lppa_jax.checkpoint import file_digest as sha256
 
-__all__ = ["FILE", "FORMAT", "KEPT_MEMORY", "META", "compact", "write", "load", "sha256"]
+__all__ = ["FILE", "FORMAT", "KEPT_MEMORY", "META", "compact", "write", "held", "load", "sha256"]
 
 FILE = "evidence.npz"
 FORMAT = 1
@@ -77,6 +77,11 @@ def write(directory: str, arrays: dict | None = None) -> str:
     path = os.path.join(directory, FILE)
     np.savez_compressed(path, **out)
     return path
+
+
+def held(directory: str) -> bool:
+    """Whether ``directory`` holds a sweep's arrays: its evidence.npz or its runs.npz."""
+    return any(os.path.isfile(os.path.join(directory, name)) for name in (FILE, "runs.npz"))
 
 
 def load(directory: str) -> dict[str, np.ndarray]:

@@ -65,7 +65,7 @@ def load_run(path) -> Run:
         raise FileNotFoundError(f"no such sweep directory: {path}")
     files = {n: path / n for n in ("config.json", "summary.json")}
     missing = [n for n, p in files.items() if not p.is_file()]
-    if not (path / "runs.npz").is_file() and not (path / evidence.FILE).is_file():
+    if not evidence.held(str(path)):
         missing.append(f"runs.npz or {evidence.FILE}")
     if missing:
         raise FileNotFoundError(f"{path} is not a sweep directory: missing {', '.join(missing)}")
