@@ -11,29 +11,34 @@ read of them, per memory row:
 and, of the bootstrap rows alone, ``bootstrap_latent`` (R, b, L): their latent images (what the initial
 boxes were drawn around; ``experiments.separability``);
 
-and keeps the memory's small per-row arrays as they are (valid, scored, correct, region, family, and the γ
-value where the estimator is traced).  Beside them, three 0-d strings: ``evidence_command`` (what made the
-sweep), ``evidence_source_sha256`` (the SHA-256 of the runs.npz it was made from, which that command remakes
-bit for bit on the same machine) and ``evidence_format``.
+and keeps the memory's small per-row arrays as they are (valid, scored, correct, region, family); the γ value
+of each row (``memory_gamma``, where the estimator is traced) is left out: no rule or table reads it.  Beside
+them, three 0-d strings: ``evidence_command`` (what made the sweep), ``evidence_source_sha256`` (the SHA-256
+of the runs.npz it was made from, which that command remakes bit for bit on the same machine) and
+``evidence_format``.
 
-``load(directory)`` is the one reader: the evidence where a directory has it, else runs.npz made compact on
-the fly, so that every rule reads the same keys whichever file is there.
+The file is an npz (``np.load`` reads it) whose members are LZMA-compressed with fixed member dates, so that
+the same arrays give the same bytes.  ``load(directory)`` is the one reader: the evidence where a directory
+has it, else runs.npz made compact on the fly, so that every rule reads the same keys whichever file is there.
 """
 from __future__ import annotations
 
 import json
 import os
+import zipfile
 
 import numpy as np
 
 from lppa_jax.checkpoint import file_digest as sha256
 
-__all__ = ["FILE", "FORMAT", "KEPT_MEMORY", "META", "compact", "write", "held", "load", "sha256"]
+__all__ = ["FILE", "FORMAT", "KEPT_MEMORY", "META", "compact", "write", "save", "held", "load", "sha256"]
 
 FILE = "evidence.npz"
-FORMAT = 1
+FORMAT = 2
 # the memory's per-row arrays kept as they are
-KEPT_MEMORY = ("memory_valid", "memory_scored", "memory_correct", "memory_region", "memory_family", "memory_gamma")
+KEPT_MEMORY = ("memory_valid", "memory_scored", "memory_correct", "memory_region", "memory_family")
+DERIVED_MEMORY = ("memory_lifted", "memory_far_side")
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 META = ("evidence_command", "evidence_source_sha256", "evidence_format")
 
 
@@ -43,7 +48,8 @@ def compact(arrays: dict) -> dict[str, np.ndarray]:
     from lppa_jax.verdicts.hand_claims import DEFAULT_OBJECT_XY, far_side_share
 
     if "memory_lifted" in arrays:
-        return dict(arrays)
+        return {k: v for k, v in arrays.items()
+                if not k.startswith("memory_") or k in KEPT_MEMORY or k in DERIVED_MEMORY}
     out = {k: np.asarray(v) for k, v in arrays.items() if not k.startswith("memory_") or k in KEPT_MEMORY}
     if "memory_effect" in arrays:
         out["memory_lifted"] = np.asarray(arrays["memory_effect"])[..., 2] > GRASP_LIFT_M
@@ -75,8 +81,20 @@ def write(directory: str, arrays: dict | None = None) -> str:
     out["evidence_source_sha256"] = np.asarray(sha256(runs) if os.path.isfile(runs) else "")
     out["evidence_format"] = np.asarray(FORMAT)
     path = os.path.join(directory, FILE)
-    np.savez_compressed(path, **out)
+    save(path, out)
     return path
+
+
+def save(path: str, arrays: dict) -> None:
+    """Write ``arrays`` to ``path`` as an npz of LZMA-compressed members (the same arrays, the same bytes)."""
+    tmp = path + ".tmp"
+    with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_LZMA) as zf:
+        for key, value in arrays.items():
+            info = zipfile.ZipInfo(key + ".npy", date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_LZMA
+            with zf.open(info, "w", force_zip64=True) as f:
+                np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
+    os.replace(tmp, path)
 
 
 def held(directory: str) -> bool:
