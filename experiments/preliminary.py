@@ -52,7 +52,8 @@ def quick_config() -> ExperimentConfig:
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="python -m experiments.preliminary", description=__doc__.split("\n\n")[0])
-    parser.add_argument("--out", default="results/preliminary", help="output folder (created; default %(default)s)")
+    parser.add_argument("--out", default="runs/preliminary",
+                        help="output folder (created; default %(default)s, outside the tracked files)")
     parser.add_argument("--quick", action="store_true", help="tiny smoke run (< 1 min), numbers meaningless")
     parser.add_argument("--seed", type=int, default=0, help="PRNG seed, >= 0 (default %(default)s)")
     parser.add_argument("--backend", default="auto", choices=("auto", "mujoco", "procedural"),
