@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import dataclasses
 import io
+import os
 import shlex
 from pathlib import Path
 
@@ -136,8 +137,10 @@ def palette_png(image, path) -> None:
     from PIL import Image
 
     rgb = image.convert("RGB")
+    tmp = f"{path}.tmp"   # moved into place: a figure linked to another record's copy is replaced, not written through
     rgb.quantize(256, method=Image.Quantize.MAXCOVERAGE, kmeans=2, dither=Image.Dither.NONE).save(
-        path, format="PNG", optimize=True)
+        tmp, format="PNG", optimize=True)
+    os.replace(tmp, path)
 
 
 def band(ax, t, mean, std, colour, label):
