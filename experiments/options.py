@@ -280,6 +280,22 @@ def validate(args) -> list[str]:
     return strategies
 
 
+def schedule_notes(args) -> list[str]:
+    """One line for each of --chunk and --hand-interval that is longer than the loop: accepted (the loop's
+    start and end are always evaluation and retraining points), and said, since it leaves only those two."""
+    loop = args.interactions - args.bootstrap
+    span = f"the loop's {loop} steps (t = {args.bootstrap} … {args.interactions})"
+    ends = f"t = {args.bootstrap} and t = {args.interactions} only"
+    notes = []
+    if args.chunk > loop:
+        notes.append(f"note: --chunk {args.chunk} is longer than {span}; accepted, as the loop's start and end "
+                     f"are always evaluated: the test error is evaluated at {ends}")
+    if args.hand_interval > loop:
+        notes.append(f"note: --hand-interval {args.hand_interval} is longer than {span}; accepted, as the loop's "
+                     f"start and end are always retraining points: the hand models are trained at {ends}")
+    return notes
+
+
 def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None]:
     """(arguments, resume dir): defaults < config file < explicit flags; --resume reads DIR/config.json."""
     given = vars(build_parser(defaults=False).parse_args(argv))
@@ -299,7 +315,9 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
             raise UsageError(f"--resume {resume}: no config.json there (not a sweep output directory)")
         try:
             whole = formats.read_config(path)
-        except (OSError, ValueError, KeyError, TypeError):     # unreadable, or a migration that cannot read it
+        except ValueError as err:                              # not JSON, or not a JSON object: says which
+            raise UsageError(f"--resume {resume}: {err}") from None
+        except (OSError, KeyError, TypeError):                 # unreadable, or a migration that cannot read it
             whole = None
         stored = whole.get("args") if isinstance(whole, dict) else None
         if not isinstance(stored, dict):

@@ -32,7 +32,7 @@ import numpy as np
 # The sweep's grammar (its option table, parser, --config / --resume reading and validation in flag words)
 # is experiments.options, shared with the commands that take the sweep's flags; the experiment it builds
 # is lppa_jax.driver.build's.
-from experiments.options import UsageError, resolve_args, validate
+from experiments.options import UsageError, resolve_args, schedule_notes, validate
 from lppa_jax import formats, host
 from lppa_jax.driver import build
 
@@ -65,13 +65,10 @@ def check_resume(resume: str, cfg) -> None:
     if not steps:
         raise UsageError(f"--resume {resume}: no checkpoint in {ckpt_dir} (killed before the first one?); "
                          f"start the sweep again without --resume, after deleting {resume} or into another --out")
-    import orbax.checkpoint as ocp
-
     digests = set()
     for step in steps:
         try:
-            meta = store.manager.restore(step, args=ocp.args.Composite(meta=ocp.args.JsonRestore()))["meta"]
-            digests.add(formats.digest_matches(dict(meta), cfg))
+            digests.add(formats.digest_matches(store.restore_meta(step), cfg))
         except Exception:  # noqa: BLE001 - a damaged step: run_experiment reports it and falls back
             digests.add(None)
     store.close()
@@ -267,8 +264,8 @@ def _main(argv: list[str] | None, where: dict) -> int:
     from lppa_jax.checkpoint import NoCheckpointError
 
     note = build.mjx_on_cpu_note(backend, device)
-    if note:
-        print(note, file=sys.stderr)
+    for line in ([note] if note else []) + schedule_notes(args):
+        print(line, file=sys.stderr)
 
     ckpt_dir = os.path.join(out, "checkpoints")
     if resume is None:

@@ -19,8 +19,10 @@
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
+import logging
 import os
 from typing import Callable
 
@@ -28,6 +30,25 @@ import numpy as np
 
 CHECKSUM_KEY = "sha256"
 MANIFEST = "lppa_files.json"   # in each step's directory: its files, their sizes and digests at the end of the save
+
+
+class _DamagedMetadataNotice(logging.Filter):
+    """Drops orbax's "Failed to json parse Metadata file" log record: orbax reads a damaged step's
+    ``_CHECKPOINT_METADATA`` and carries on; whether the step is usable is this store's one-line report
+    (the manifest's sizes and digests, then the arrays' digest), so the record is a second, misleading one."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("Failed to json parse Metadata file")
+
+
+@contextlib.contextmanager
+def _quiet_metadata():
+    logger, notice = logging.getLogger("absl"), _DamagedMetadataNotice()
+    logger.addFilter(notice)
+    try:
+        yield
+    finally:
+        logger.removeFilter(notice)
 
 
 class NoCheckpointError(RuntimeError):
@@ -99,24 +120,27 @@ class CheckpointStore:
 
         self._ocp = ocp
         self.directory = os.path.abspath(directory)
-        self.manager = ocp.CheckpointManager(
-            self.directory,
-            options=ocp.CheckpointManagerOptions(max_to_keep=keep, create=True, enable_async_checkpointing=False),
-            item_names=("arrays", "meta"),
-        )
+        with _quiet_metadata():
+            self.manager = ocp.CheckpointManager(
+                self.directory,
+                options=ocp.CheckpointManagerOptions(max_to_keep=keep, create=True, enable_async_checkpointing=False),
+                item_names=("arrays", "meta"),
+            )
 
     def steps(self) -> list[int]:
-        self.manager.reload()
-        return sorted(self.manager.all_steps())
+        with _quiet_metadata():
+            self.manager.reload()
+            return sorted(self.manager.all_steps())
 
     def save(self, step: int, arrays: dict[str, np.ndarray], meta: dict) -> None:
         ocp = self._ocp
         meta = dict(meta, **{CHECKSUM_KEY: digest(arrays), "step": int(step)})
-        if int(step) in self.manager.all_steps():   # e.g. a damaged step being rewritten after a fallback
-            self.manager.delete(int(step))
-        self.manager.save(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardSave(arrays),
-                                                             meta=ocp.args.JsonSave(meta)), force=True)
-        self.manager.wait_until_finished()
+        with _quiet_metadata():
+            if int(step) in self.manager.all_steps():   # e.g. a damaged step being rewritten after a fallback
+                self.manager.delete(int(step))
+            self.manager.save(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardSave(arrays),
+                                                                 meta=ocp.args.JsonSave(meta)), force=True)
+            self.manager.wait_until_finished()
         self._write_manifest(int(step))
 
     def _files(self, step: int) -> dict[str, str]:
@@ -162,13 +186,20 @@ class CheckpointStore:
         """One step, verified; raises on any problem."""
         ocp = self._ocp
         self._check_manifest(int(step))
-        got = self.manager.restore(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardRestore(),
-                                                                      meta=ocp.args.JsonRestore()))
+        with _quiet_metadata():
+            got = self.manager.restore(int(step), args=ocp.args.Composite(arrays=ocp.args.StandardRestore(),
+                                                                          meta=ocp.args.JsonRestore()))
         arrays = _to_numpy(dict(got["arrays"]))
         meta = dict(got["meta"])
         if meta.get(CHECKSUM_KEY) != digest(arrays):
             raise ValueError("checksum mismatch (truncated or corrupted files)")
         return arrays, meta
+
+    def restore_meta(self, step: int) -> dict:
+        """One step's ``meta`` alone (its arrays unread, unverified); raises on any problem."""
+        ocp = self._ocp
+        with _quiet_metadata():
+            return dict(self.manager.restore(int(step), args=ocp.args.Composite(meta=ocp.args.JsonRestore()))["meta"])
 
     def restore_latest(self, report: Callable[[str], None] = print, check: Callable | None = None):
         """(step, arrays, meta) of the newest usable step; ``check(arrays, meta)`` may raise to reject one."""

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from lppa_jax import formats
+from lppa_jax import evidence, formats
 from lppa_jax.host import recorded_hardware
 
 
 def _read(run_dir: Path, name: str) -> dict:
     path = run_dir / name
     if not path.is_file():
-        hint = " (draw it with python -m experiments.plot DIR)" if name == "verdicts.json" else ""
-        raise FileNotFoundError(f"{path}: no such file{hint}")
+        raise FileNotFoundError(f"{path}: no such file")
     read = {"config.json": formats.read_config, "summary.json": formats.read_summary}.get(name, formats.read_json)
     return read(path)
 
@@ -24,6 +23,13 @@ def load(run_dir: str) -> dict:
     d = Path(run_dir)
     if not d.is_dir():
         raise FileNotFoundError(f"{d}: no such sweep directory")
+    missing = [name for name in ("config.json", "summary.json") if not (d / name).is_file()]
+    if missing:
+        raise FileNotFoundError(f"{d} is not a sweep directory: it lacks {' and '.join(missing)}")
+    if not (d / "verdicts.json").is_file():     # python -m experiments.plot writes it from the sweep's arrays
+        raise FileNotFoundError(f"{d / 'verdicts.json'}: no such file; " + (
+            f"write it with python -m experiments.plot {d}" if evidence.held(str(d)) else
+            f"nor runs.npz or {evidence.FILE} to compute it from"))
     verdicts, summary, config = (_read(d, name) for name in ("verdicts.json", "summary.json", "config.json"))
     return {"verdicts": verdicts, "summary": summary, "args": config.get("args", {}),
             "hardware": recorded_hardware(config)}

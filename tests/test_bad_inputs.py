@@ -135,7 +135,8 @@ TABLE = [
     # resume directories
     ("resume-missing", ["--resume", "<nowhere>"], "no such directory"),
     ("resume-empty", ["--resume", "<empty>"], "no config.json"),
-    ("resume-not-json", ["--resume", "<garbled>"], "no readable 'args'"),
+    ("resume-not-json", ["--resume", "<garbled>"], "config.json: not valid JSON"),
+    ("resume-truncated-config", ["--resume", "<truncated>"], "config.json: not valid JSON (Unterminated string"),
     ("resume-no-args", ["--resume", "<other-program>"], "no readable 'args'"),
     ("resume-unknown-option", ["--resume", "<unknown-option>"], "unknown option 'colour'"),
     ("resume-no-checkpoint", ["--resume", "<no-checkpoint>"], "no checkpoint"),
@@ -167,6 +168,7 @@ def _inputs(root: Path) -> dict[str, str]:
         "choice.json": _write(root, "choice.json", '{"hand_models": "tree"}'),
         "ok.json": _write(root, "ok.json", "{}"),
         "garbled": str(Path(_write(root, "garbled/config.json", "{not json")).parent),
+        "truncated": str(Path(_write(root, "truncated/config.json", json.dumps({"args": toy})[:30])).parent),
         "other-program": str(Path(_write(root, "other/config.json", '{"results": [1, 2]}')).parent),
         "unknown-option": _sweep_dir(root, "unknown-option", dict(toy, colour="red")),
         "no-checkpoint": _sweep_dir(root, "no-checkpoint", toy),
@@ -352,3 +354,72 @@ def test_schedule_sizes_are_the_schedules_lengths(kw):
         cfg = ExperimentConfig(**{"hand": hand, **kw})
         sch = schedule(cfg)
         assert schedule_sizes(cfg) == (len(sch.eval_t), len(sch.hand_t)), kw
+
+
+@pytest.mark.parametrize("flag,value,says", [
+    ("chunk", 1000, "the test error is evaluated at t = 120 and t = 200 only"),
+    ("hand_interval", 130, "the hand models are trained at t = 120 and t = 200 only"),
+])
+def test_a_chunk_or_hand_interval_longer_than_the_loop_is_accepted_and_said(flag, value, says):
+    """Longer than the loop (here 80 steps): a valid schedule (the loop's start and end are always points),
+    accepted, with one line saying what it leaves; within the loop, nothing is said."""
+    args, _ = options.resolve_args(["--world", "toy", "--interactions", "200", "--bootstrap", "120", "--chunk", "20",
+                                    "--hand-interval", "40", options.flag(flag), str(value)])
+    options.validate(args)
+    notes = options.schedule_notes(args)
+    assert len(notes) == 1 and notes[0].startswith(f"note: {options.flag(flag)} {value} is longer than the "
+                                                   f"loop's 80 steps (t = 120 … 200); accepted")
+    assert says in notes[0]
+    args, _ = options.resolve_args(["--world", "toy", "--interactions", "200", "--bootstrap", "120",
+                                    "--chunk", "80", "--hand-interval", "80"])
+    assert options.schedule_notes(args) == []
+
+
+def test_compare_on_a_directory_that_is_not_a_sweep_names_what_it_lacks(tmp_path, capsys):
+    """compare advises experiments.plot only where plot can write the verdicts (a sweep's files and arrays)."""
+    from experiments import compare
+
+    record = ROOT / "docs" / "results" / "robot-seeds10"
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "notes.txt").write_text("not a sweep")
+    arrays = tmp_path / "no-verdicts"
+    arrays.mkdir()
+    for name in ("config.json", "summary.json", "evidence.npz"):
+        (arrays / name).write_bytes((record / name).read_bytes())
+    bare = tmp_path / "no-arrays"
+    bare.mkdir()
+    for name in ("config.json", "summary.json"):
+        (bare / name).write_bytes((record / name).read_bytes())
+    for d in ("other", "no-verdicts", "no-arrays"):
+        assert compare.main([str(record), str(tmp_path / d)]) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 3 and all(line.startswith("error:") for line in lines), lines
+    assert "is not a sweep directory: it lacks config.json and summary.json" in lines[0]
+    assert f"write it with python -m experiments.plot {arrays}" in lines[1]
+    assert "nor runs.npz or evidence.npz to compute it from" in lines[2]
+    assert "experiments.plot" not in lines[0] + lines[2]
+
+
+def test_an_emptied_checkpoint_metadata_file_is_one_warning_and_the_previous_step(tmp_path, caplog, capfd):
+    """orbax reads a step's _CHECKPOINT_METADATA when it lists and restores steps; emptied, it logs
+    "ERROR:absl:Failed to json parse …" and goes on.  The store's own one-line warning names the damaged
+    file and the previous step is restored; orbax's record does not reach the user."""
+    import logging
+
+    from lppa_jax.checkpoint import CheckpointStore
+
+    store = CheckpointStore(str(tmp_path / "ck"))
+    for step in (40, 80):
+        store.save(step, {"x": np.full(3, step, np.float32)}, {"t": step})
+    store.close()
+    (tmp_path / "ck" / "80" / "_CHECKPOINT_METADATA").write_text("")
+    caplog.set_level(logging.INFO)
+    warnings = []
+    store = CheckpointStore(str(tmp_path / "ck"))
+    step, arrays, meta = store.restore_latest(report=warnings.append)
+    assert store.restore_meta(40)["t"] == 40
+    store.close()
+    assert step == 40 and arrays["x"].tolist() == [40.0] * 3 and meta["t"] == 40
+    assert len(warnings) == 1 and "checkpoint 80" in warnings[0] and "_CHECKPOINT_METADATA is 0 bytes" in warnings[0]
+    assert not [r for r in caplog.records if "json parse" in r.getMessage()]
+    assert "json parse" not in capfd.readouterr().err

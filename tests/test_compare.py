@@ -39,7 +39,8 @@ def test_missing_inputs_are_one_line_errors(tmp_path, capsys):
     assert compare.main([str(RESULTS), str(tmp_path / "empty")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[0].startswith("error:") and "no such sweep directory" in err[0]
-    assert err[1].startswith("error:") and "verdicts.json: no such file" in err[1]
+    assert err[1].startswith("error:") and "is not a sweep directory: it lacks config.json and summary.json" in err[1]
+    assert "experiments.plot" not in err[1]      # plot could not draw it either
 
 
 def test_bad_out_and_foreign_files_are_one_line_errors(tmp_path, capsys):
