@@ -2,13 +2,15 @@
 
     python -m experiments.bench world [--sizes 1,30,1024,4096] [--c-sizes 1,30,256] [--c-lanes 1,2]
                                       [--plan-sizes 32,256] [--json FILE] [--calibrate] [--mjx-cpu]
+                                      [--impl auto|jax|warp] [--graph-modes WARP,NONE] [--c-repeats N]
 
 Reports, per engine and batch width, interactions/s and physics env-steps/s of whole reach interactions
 (the same plans on both engines), with MJX's compile time measured separately, and the IK planner's
 time per batch of plans on each device (JAX's default device and, on a GPU machine, the host CPU).
 ``--calibrate`` stores the smallest measured width at which MJX beat the C engine, which
 ``backend="auto"`` then uses on this machine.  MJX on a CPU is ~100× slower than the C engine and is
-skipped there unless ``--mjx-cpu``.
+skipped there unless ``--mjx-cpu``.  ``--graph-modes`` times MJX Warp once per CUDA graph capture mode
+(``engine_mjx.make_simulate``); ``--c-repeats`` is the number of timed C-engine batches (their median).
 """
 from __future__ import annotations
 
@@ -50,7 +52,25 @@ def parse_args(argv):
     p.add_argument("--mjx-cpu", action="store_true", help="also time MJX when JAX runs on the CPU")
     p.add_argument("--impl", choices=("auto", "jax", "warp"), default="auto",
                    help="MJX implementation (default: warp when installed on a GPU, else jax)")
-    return p.parse_args(argv)
+    p.add_argument("--graph-modes", default=None,
+                   help="Warp only: comma-separated graph capture modes to time each MJX width with, from "
+                        "WARP,NONE,WARP_STAGED,WARP_STAGED_EX (default: MJX's own, WARP on a GPU)")
+    p.add_argument("--c-repeats", type=int, default=3, help="timed C-engine batches per width, median (default 3)")
+    args = p.parse_args(argv)
+    if args.c_repeats < 1:
+        p.error(f"--c-repeats must be ≥ 1 (got {args.c_repeats})")
+    if args.graph_modes is not None:
+        modes = [m.strip().upper() for m in args.graph_modes.split(",") if m.strip()]
+        bad = [m for m in modes if m not in GRAPH_MODES]
+        if bad or not modes:
+            p.error(f"--graph-modes: unknown mode {','.join(bad) or '(none)'}; choose from {','.join(GRAPH_MODES)}")
+        if args.impl == "jax":
+            p.error("--graph-modes is a Warp option; it cannot go with --impl jax")
+        args.graph_modes = modes
+    return args
+
+
+GRAPH_MODES = ("WARP", "NONE", "WARP_STAGED", "WARP_STAGED_EX")
 
 
 def time_plans(widths, repeats: int = 20) -> list[dict]:
@@ -118,16 +138,22 @@ def main(argv=None) -> int:
     for lanes in args.c_lanes or [None]:
         engine = CEngine(DEFAULT, lanes=lanes)
         for n in c_sizes:
-            row, cats[("c", n)] = time_c_engine(engine, plans_for(n))
+            row, cats[("c", n)] = time_c_engine(engine, plans_for(n), repeats=args.c_repeats)
             rows.append(row)
             partial()
             print(f"  C engine, {engine.lanes} lane(s), batch {n}: {row['interactions_per_s']:.1f} interactions/s",
                   flush=True)
-    for n in mjx_sizes:
-        row, cats[("mjx", n)] = time_mjx(impl, plans_for(n))
+    if args.graph_modes is not None and impl != "warp":
+        print(f"--graph-modes needs MJX Warp; this machine's MJX is {impl}", file=sys.stderr)
+        return 2
+    for n, mode in [(n, m) for n in mjx_sizes for m in (args.graph_modes or [None])]:
+        row, cat = time_mjx(impl, plans_for(n), graph_mode=mode)
+        row["graph_mode"] = mode
+        if mode is None or mode == args.graph_modes[0]:
+            cats[("mjx", n)] = cat
         rows.append(row)
         partial()
-        print(f"  MJX ({impl}), batch {n}: compile {row['compile_s']:.1f} s, {row['interactions_per_s']:.1f} "
+        print(f"  {row['engine']}, batch {n}: compile {row['compile_s']:.1f} s, {row['interactions_per_s']:.1f} "
               f"interactions/s, {row['env_steps_per_s']:.0f} env-steps/s, solver ≤ {row['solver_niter_max']} "
               f"iterations (None: not reported by this backend)", flush=True)
 

@@ -47,10 +47,13 @@ CONSTRAINTS_PER_WORLD = 140
 
 
 @functools.lru_cache(maxsize=16)
-def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
+def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1, graph_mode: str | None = None):
     """Pure ``simulate(arm (60, 6), pre_shape (9,), world=0) -> dict`` for one interaction on MJX.
 
     ``batch``: the vmapped width the function will run at (Warp sizes its contact buffer by it).
+    ``graph_mode``: Warp's CUDA graph capture, a name of ``warp.JaxCallableGraphMode`` (``"WARP"``, MJX's
+    default on a GPU: Warp captures each call's kernels once and replays the graph; ``"NONE"``: every
+    kernel launched anew; ``"WARP_STAGED"``, ``"WARP_STAGED_EX"``); None: MJX's default.  Warp only.
     ``world``: the interaction's index in that batch; Warp tags each contact with it (``_contacts``), so a
     vmapped call passes ``jnp.arange(batch)``; the JAX backend ignores it.
     The output's ``solver_niter`` is the most constraint-solver iterations any physics step used
@@ -65,7 +68,14 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
     scene = build_scene(config)
     # Every robot–object pair is capsule–cylinder: MJX's JAX backend gets the exact collider (collide.py).
     use_exact_capsule_cylinder()
-    mx = mjx.put_model(scene.model, impl=impl)
+    if graph_mode is not None and impl != "warp":
+        raise ValueError(f"graph_mode={graph_mode!r} is a Warp option (impl={impl!r})")
+    if graph_mode is None:
+        mx = mjx.put_model(scene.model, impl=impl)
+    else:
+        import warp
+
+        mx = mjx.put_model(scene.model, impl=impl, graph_mode=getattr(warp.JaxCallableGraphMode, graph_mode))
     grip_np, robot_np = control.contact_matrices(scene.model, REFLEX_GEOMS[config.reflex_trigger], ROBOT_GEOMS)
     grip_table, robot_table = jnp.asarray(grip_np), jnp.asarray(robot_np)
     data = mujoco.MjData(scene.model)
@@ -140,9 +150,9 @@ def make_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
 
 
 @functools.lru_cache(maxsize=16)
-def batched_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1):
+def batched_simulate(config: WorldConfig, impl: str | None = None, batch: int = 1, graph_mode: str | None = None):
     """jit(vmap(simulate)) over a batch of ``batch`` plans: ``(arm (b, 60, 6), pre_shape (b, 9)) -> dict``."""
-    return jax.jit(vmapped(make_simulate(config, impl, batch)))
+    return jax.jit(vmapped(make_simulate(config, impl, batch, graph_mode)))
 
 
 def vmapped(simulate):

@@ -38,13 +38,14 @@ def time_c_engine(engine, plans, repeats: int = 3) -> tuple[dict, np.ndarray]:
             "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
 
 
-def time_mjx(impl: str, plans, config=None) -> tuple[dict, np.ndarray]:
-    """Compile (timed separately), one untimed and one timed MJX batch → (table row, categories)."""
+def time_mjx(impl: str, plans, config=None, graph_mode: str | None = None) -> tuple[dict, np.ndarray]:
+    """Compile (timed separately), one untimed and one timed MJX batch → (table row, categories).
+    ``graph_mode``: Warp's graph capture (``engine_mjx.make_simulate``); None: MJX's default."""
     from lppa_jax.world.engine_mjx import batched_simulate   # MJX (and Warp) only where MJX is timed
 
     config = config or DEFAULT
     n, steps = plans.arm.shape[0], config.steps_per_interaction
-    fn = batched_simulate(config, None if impl == "jax" else impl, n)
+    fn = batched_simulate(config, None if impl == "jax" else impl, n, graph_mode)
     t0 = time.perf_counter()
     compiled = fn.lower(plans.arm, plans.fingers).compile()
     compile_s = time.perf_counter() - t0
@@ -53,7 +54,8 @@ def time_mjx(impl: str, plans, config=None) -> tuple[dict, np.ndarray]:
     raw = jax.block_until_ready(compiled(plans.arm, plans.fingers))
     wall = time.perf_counter() - t0
     cats = np.asarray(categorize(finalize(jax.numpy, raw, plans.reachable, config)))
-    return {"engine": f"mjx ({impl})", "batch": n, "compile_s": compile_s, "wall_s": wall,
+    engine = f"mjx ({impl})" if graph_mode is None else f"mjx ({impl}, graph {graph_mode})"
+    return {"engine": engine, "batch": n, "compile_s": compile_s, "wall_s": wall,
             "solver_niter_max": (lambda k: None if k < 0 else k)(int(np.max(raw["solver_niter"]))),
             "interactions_per_s": n / wall,
             "env_steps_per_s": n * steps / wall, "ms_per_batched_step": 1e3 * wall / steps}, cats
