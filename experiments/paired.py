@@ -18,7 +18,7 @@ import numpy as np
 
 from experiments.cli import OneLineParser, check_out_file, write_out_file
 from lppa_jax import formats
-from lppa_jax.verdicts.stats import t_interval
+from lppa_jax.verdicts.stats import num, t_interval
 
 
 def _errors(summary: dict, name: str, seeds: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -28,7 +28,7 @@ def _errors(summary: dict, name: str, seeds: int | None = None) -> tuple[np.ndar
 
 def _cell(values) -> str:
     m, ci, _ = t_interval(values)
-    return f"{m:.3f} [n/a]" if ci is None else f"{m:.3f} [{ci[0]:.3f}, {ci[1]:.3f}]"
+    return f"{num(m, '.3f')} [n/a]" if ci is None else f"{num(m, '.3f')} [{num(ci[0], '.3f')}, {num(ci[1], '.3f')}]"
 
 
 def table(summary: dict, against: str = "lppa", seeds: int | None = None) -> str:

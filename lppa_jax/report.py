@@ -25,12 +25,32 @@ SHOWN_ONLY = [("8.5", "Fig. 8.5 / 8.6: leaf regions are lateralised primitives (
                "push-from-left, …)", ("8.5", "8.6"))]
 
 
+# how every interval of the report is computed, said once
+INTERVALS = ("**Intervals.** Each is the 95 % interval of the number named beside it: Student-t over seeds, "
+             "exact Clopper–Pearson for a share of runs (Fig. 8.2 / 8.3). An interval of a quantity with a range "
+             "of its own (a share: [0, 1]; a ratio or a relative gap: ≥ 0) is cut at that range, so an end at 0 or "
+             "1 may be a cut one; no verdict changes by the cut, as every rule's threshold lies inside the range.")
+
+
 def _fmt(x) -> str:
-    if isinstance(x, float):
-        return f"{x:.4g}"
+    if isinstance(x, bool):
+        return str(x)
+    if isinstance(x, (float, int)):
+        return V.num(x, ".4g" if isinstance(x, float) else "d")
     if isinstance(x, (list, tuple)):
         return "[" + ", ".join(_fmt(v) for v in x) + "]"
     return "—" if x is None else str(x)
+
+
+def _seeds(n) -> str:
+    return f"{n} seed{'' if n == 1 else 's'}"
+
+
+def _interval(v) -> str:
+    """A verdict's interval with the number it is of: "`share_grasp_first` [0.54, 1]"."""
+    if v.interval is None:
+        return "—"
+    return (f"`{v.interval_of}` " if v.interval_of else "") + _fmt(v.interval)
 
 
 def render(summary: dict, arrays: dict, figures: list, config: dict | None = None, results: list | None = None) -> str:
@@ -50,36 +70,48 @@ def render(summary: dict, arrays: dict, figures: list, config: dict | None = Non
         return "\n\n".join(parts)
 
     cfg = config or {}
+    seeds = cfg.get("seeds", "?")
     lines = ["# Reproduction report", "",
-             f"World `{cfg.get('world', '?')}`, {cfg.get('seeds', '?')} seeds, {cfg.get('interactions', '?')} "
-             f"interactions ({cfg.get('bootstrap', '?')} bootstrap), strategies "
-             f"{', '.join(cfg.get('strategies', []) or summary.get('strategies', {}).keys())}.",
+             f"World `{cfg.get('world', '?')}`, {_seeds(seeds) if isinstance(seeds, int) else f'{seeds} seeds'}, "
+             f"{cfg.get('interactions', '?')} interactions, {cfg.get('bootstrap', '?')} of them bootstrap; "
+             f"strategies {', '.join(cfg.get('strategies', []) or summary.get('strategies', {}).keys())}.",
              "Verdicts and numbers are computed by `lppa_jax/verdicts/` from summary.json and runs.npz; the "
              "rules are in docs/design/report.md (\"Verdict rules\"), fixed before the 10-seed robot run.", "",
-             "| claim | verdict | numbers | 95 % interval |", "| --- | --- | --- | --- |"]
+             INTERVALS, "",
+             "| claim | verdict | numbers | 95 % interval of |", "| --- | --- | --- | --- |"]
     results = V.all_verdicts(summary, arrays, cfg.get("world")) if results is None else results
     unjudged = [cid for cid, _, v in results if not V.judged(v)]
+    keys: dict[str, str] = {}          # each reason a run cannot judge a claim, once: reason → its key
+    for _, _, v in results:
+        for _, reason in v.unjudged:
+            keys.setdefault(reason, f"R{len(keys) + 1}")
     if unjudged:
         lines[-2:-2] = [
-            f"**{len(unjudged)} of {len(results)} claims cannot be judged on this run** ({', '.join(unjudged)}): a "
-            f"claim that names a time of the thesis's loop (t ≈ 1500, 2500, 3000) needs a run whose window reaches "
-            f"that time (t = 3000 at the thesis's 500 bootstrap interactions), and every claim needs ≥ "
-            f"{V.MIN_SEEDS} seeds (docs/design/report.md, \"Runs that cannot judge a claim\"). Their verdicts read "
-            f"**{V.INCONCLUSIVE}** with the reason; what the rule alone gives on these data is in their numbers "
-            f"(`rule_verdict`).", ""]
+            f"**{len(unjudged)} of {len(results)} claims cannot be judged on this run**: "
+            f"{', '.join(unjudged)}. A claim that names a time of the thesis's loop, t ≈ 1500, 2500 or 3000, needs "
+            f"a run whose window reaches that time, which at the thesis's 500 bootstrap interactions is t = 3000; "
+            f"every claim needs ≥ {V.MIN_SEEDS} seeds; docs/design/report.md, \"Runs that cannot judge a claim\", "
+            f"gives the reasoning. Their verdicts read **{V.INCONCLUSIVE}** with the key of each reason below; "
+            f"what the rule alone gives on these data is in their numbers as `rule_verdict`.", "",
+            *[f"- **{key}**: {reason}." for reason, key in keys.items()], ""]
 
     def verdict_text(v):
-        return f"**{v.verdict}**" if V.judged(v) else f"**{V.INCONCLUSIVE}**: {v.verdict}"
+        if V.judged(v):
+            return f"**{v.verdict}**"
+        if not v.unjudged:                  # marked by an older judgement, without its reasons apart
+            return f"**{V.INCONCLUSIVE}**: {v.verdict}"
+        return f"**{V.INCONCLUSIVE}**: " + ", ".join(f"{label} ({keys[reason]})" for label, reason in v.unjudged)
 
     for cid, text, v in results:
-        lines.append(f"| {text} | {verdict_text(v)} | {v.explanation} | {_fmt(v.interval)} |")
+        lines.append(f"| {text} | {verdict_text(v)} | {v.explanation} | {_interval(v)} |")
     for cid, text, _ in SHOWN_ONLY:
         lines.append(f"| {text} | shown, not judged | no numeric rule (qualitative in the thesis) | — |")
     lines.append("")
     for cid, text, v in results:
         lines += [f"## {text}", "", f"**Verdict:** {verdict_text(v)}. {v.explanation}", "",
                   f"Rule: {v.rule}", "", "Numbers: " + "; ".join(f"`{k}` = {_fmt(x)}" for k, x in v.numbers.items()),
-                  "", f"95 % interval: {_fmt(v.interval)}", ""]
+                  "", (f"95 % interval of `{v.interval_of}`: " if v.interval_of else "95 % interval: ")
+                  + _fmt(v.interval), ""]
         if cid == "8.7b":
             lines += [LP_SIGN, ""]
         lines += [fig_cell(CLAIM_FIGURES.get(cid, ())), ""]

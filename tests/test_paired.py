@@ -19,7 +19,7 @@ def test_the_table_pairs_by_seed_and_can_keep_the_first_seeds():
 
     rows = {line.split(" | ")[0].strip("| "): line for line in paired.table(SUMMARY).splitlines() if line.startswith("| ")}
     m, ci, _ = t_interval(np.asarray([0.5, 0.3, 0.5, -4.0]))
-    assert f"{m:.3f} [{ci[0]:.3f}, {ci[1]:.3f}]" in rows["random"]
+    assert f"{m:.3f} [{ci[0]:.3f}, {ci[1]:.3f}]".replace("-", "−") in rows["random"]   # one minus sign, U+2212
     assert "1 / 4" in rows["random"]                         # random lower on seed 3 only (final error)
     first = paired.table(SUMMARY, seeds=3)
     assert "Paired by seed (3 seeds)" in first

@@ -177,7 +177,9 @@ def test_a_short_run_with_few_seeds_is_marked_not_judged():
     for cid in V.THESIS_TIMES:
         v = got[cid]
         assert v.verdict.startswith(V.TOO_SHORT) and "needs t ≥ 3000" in v.verdict and "ends at t = 1000" in v.verdict
-        assert "needs ≥ 6 seeds; this run has 3" in v.verdict and not V.judged(v)
+        assert "needs ≥ 6 seeds, and this run has 3" in v.verdict and not V.judged(v)
+        assert v.verdict.count("(") == 1 and v.verdict.endswith(")")          # no nested parentheses
+        assert [label for label, _ in v.unjudged] == [V.TOO_SHORT, V.TOO_FEW_SEEDS]
         assert v.numbers["rule_verdict"] in (V.REPRODUCED, V.NOT_REPRODUCED, V.INCONCLUSIVE)
     for cid in ("7.2", "8.8-falls"):   # no thesis time named: only the seeds count
         assert got[cid].verdict.startswith(V.TOO_FEW_SEEDS), got[cid].verdict
@@ -210,8 +212,10 @@ def test_report_says_which_claims_this_run_cannot_judge_and_reads_the_lp_sign():
     text = report.render(s, a, [], {"world": "toy", "seeds": 3, "interactions": 1000, "bootstrap": 500})
     assert f"**{len(V.CLAIMS)} of {len(V.CLAIMS)} claims cannot be judged on this run**" in text
     rows = [line for line in text.splitlines() if line.startswith("| Fig. 8.7b")]
-    assert len(rows) == 1 and "**inconclusive**: too short to judge (needs t ≥ 3000" in rows[0]
+    key = rows[0].split("**inconclusive**: too short to judge (")[1].split(")")[0]
+    assert len(rows) == 1 and f"- **{key}**: needs t ≥ 3000: its window t ≥ b + 0.8 L must reach" in text
     assert "LP < 0 means its predictions are becoming *less* accurate" in text
+    assert "(R" in rows[0] and "needs t ≥" not in rows[0]          # the reason by its key; the legend says it
     full = report.render(*synth(), [], {"world": "toy"})
     assert "cannot be judged" not in full and "too short" not in full
 
@@ -246,3 +250,63 @@ def test_a_short_runs_report_says_each_thing_once_keeps_shares_in_range_and_says
     assert report.CLAIM_FIGURES["9.4"] == ("9.4",)
     assert all(set(ids) & {"9.4"} == ({"9.4"} if cid == "9.4" else set())
                for cid, ids in report.CLAIM_FIGURES.items())
+
+
+def test_report_gives_each_reason_once_in_a_legend_and_names_each_interval():
+    """The quick run's report: each reason a claim cannot be judged is written once, as a keyed legend line,
+    and the verdicts cite its key; no nested parentheses in a verdict; each interval names its number; the
+    interval method is said once; one minus sign (U+2212) in the prose; "1 seed", never "1 seeds"."""
+    import re
+
+    from lppa_jax import report
+
+    s, a = synth(seeds=3, L=500, falls=-0.5)
+    hand(s, seeds=3)
+    text = report.render(s, a, [], {"world": "toy", "seeds": 3, "interactions": 1000, "bootstrap": 500})
+    legend = [line for line in text.splitlines() if re.match(r"- \*\*R\d\*\*: ", line)]
+    reasons = [line.split(": ", 1)[1] for line in legend]
+    assert len(reasons) == len(set(reasons)) >= 2
+    for reason in reasons:
+        assert text.count(reason) == 1, reason
+    assert "needs ≥ 6 seeds, and this run has 3." in reasons
+    rows = {line.split(" | ")[0][2:]: line for line in text.splitlines() if line.startswith("| Fig") or
+            line.startswith("| §")}
+    for cid, claim, v in V.all_verdicts(s, a, "toy"):
+        row = rows[claim]
+        assert re.search(r"\((R\d)\)", row), row
+        if v.interval is not None:
+            assert f"`{v.interval_of}` [" in row and v.interval_of in v.numbers, (cid, row)
+        assert not re.search(r"\([^()]*\(", v.verdict), v.verdict                 # no nested parentheses
+    assert text.count("**Intervals.**") == 1 and "is cut at that range" in text
+    prose = "\n".join(line for line in text.splitlines() if not line.startswith("Rule:"))
+    assert not re.search(r"(?<![\w`])-\d", prose), re.findall(r".{30}(?<![\w`])-\d.{10}", prose)
+    assert "−" in text
+    one = report.render(*synth(seeds=1), [], {"world": "robot", "seeds": 1, "interactions": 3000, "bootstrap": 500})
+    assert "1 seeds" not in one and "World `robot`, 1 seed," in one
+
+
+def test_words_say_rise_or_fall_and_runs_that_disagree_are_given_per_run():
+    """A negative error drop reads as a rise; the relative gap's interval stays ≥ 0 (a gap cannot be
+    negative); where runs split grasp first in one and push first in another, their leads are stated run by
+    run, not averaged (the issue's [919, never], [never, 929] gave a "mean lead" of 5)."""
+    s, a = synth(falls=-0.5)
+    v = V.error_falls(s, a)
+    assert v.numbers["lppa_drop"] < 0 and "LPPA rose by " in v.explanation and "−" not in v.explanation
+    s, a = synth(falls=0.5)
+    assert "LPPA fell by " in V.error_falls(s, a).explanation
+    hand(s, seeds=S)
+    rng = np.random.default_rng(3)
+    he = s["strategies"]["lppa"]["hand_error"]
+    he["per_seed_push"] = (np.asarray(he["per_seed_grasp"]) * (1 + rng.normal(0, 0.02, np.shape(he["per_seed_grasp"])))).tolist()
+    v = V.hand_error_order(s, a)
+    assert v.numbers["late_rel_gap_ci"][0] >= 0.0 and v.interval_of == "rel_fall_grasp_minus_push"
+    s, a = synth(L=500)                  # the run ends at t = 1000: "never" is t = 1001
+    lppa = np.flatnonzero(a["run_strategy"] == 0)
+    a["split_n"][lppa] = 1
+    a["split_t"][lppa[0], 0], a["split_family"][lppa[0], 0] = 919, 1      # grasp at 919, push never
+    a["split_t"][lppa[1:], 0], a["split_family"][lppa[1:], 0] = 929, 0    # push at 929, grasp never
+    v = V.grasp_splits_first(s, a)
+    assert "mean_lead_interactions" not in v.numbers
+    assert v.numbers["grasp_lead_per_run"] == ["> 81"] + ["< −71"] * (S - 1)
+    a["split_t"][lppa[1:], 0], a["split_family"][lppa[1:], 0] = 900, 1    # all grasp first: a mean means something
+    assert "grasp_lead_per_run" not in V.grasp_splits_first(s, a).numbers

@@ -45,14 +45,14 @@ from lppa_jax.verdicts.region_claims import (RATIO_FACTOR, RATIO_TARGET, RULE_CL
                                              clusters_ratio, error_falls, exploration_order, grasp_splits_first,
                                              lp_crossover, lppa_below_variance)
 from lppa_jax.verdicts.runs import EARLY_FRAC, LATE_FRAC, NOT_PER_RUN, point_arrays, strategy_rows, timeline, windows
-from lppa_jax.verdicts.stats import (INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, SHARE, _r, clopper_pearson, combine,
-                                     decide, t_interval, t_quantile)
+from lppa_jax.verdicts.stats import (AT_LEAST_ZERO, INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, SHARE, _r,
+                                     clopper_pearson, combine, decide, num, seeds, t_interval, t_quantile)
 from lppa_jax.verdicts.verdict import Verdict
 
 __all__ = [
     "STRATEGY_IDS",
     # stats
-    "REPRODUCED", "NOT_REPRODUCED", "INCONCLUSIVE", "SHARE", "t_quantile", "t_interval", "clopper_pearson",
+    "REPRODUCED", "NOT_REPRODUCED", "INCONCLUSIVE", "SHARE", "AT_LEAST_ZERO", "num", "seeds", "t_quantile", "t_interval", "clopper_pearson",
     "decide", "combine", "_r",
     # verdict
     "Verdict",

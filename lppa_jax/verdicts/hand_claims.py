@@ -3,13 +3,12 @@
 (§9.4).  One pure function per claim, its rule text beside it."""
 from __future__ import annotations
 
-import math
 import warnings
 
 import numpy as np
 
 from lppa_jax.verdicts.runs import EARLY_FRAC, LATE_FRAC, _missing, strategy_rows, windows
-from lppa_jax.verdicts.stats import _r, combine, decide, t_interval
+from lppa_jax.verdicts.stats import AT_LEAST_ZERO, _r, combine, decide, num, seeds, t_interval
 from lppa_jax.verdicts.verdict import Verdict, _inconclusive
 from lppa_jax.world.config import DEFAULT
 
@@ -70,13 +69,14 @@ def hand_error_order(summary: dict, arrays: dict | None = None) -> Verdict:
         warnings.simplefilter("ignore", RuntimeWarning)
         gap = np.nanmean(np.abs(p[:, late] - g[:, late]) / (0.5 * (p[:, late] + g[:, late])), axis=1)
     ma, ca, n = t_interval(fall_g - fall_p)
-    mb, cb, _ = t_interval(gap)
+    mb, cb, _ = t_interval(gap, AT_LEAST_ZERO)          # a relative gap is ≥ 0
     v = combine([decide(ca, 0.0), decide(cb, MEET_REL_GAP, above=False)])
     nums = {"rel_fall_grasp_minus_push": _r(ma, 3), "rel_fall_ci": _r(ca, 3),
             "late_rel_gap": _r(mb, 3), "late_rel_gap_ci": _r(cb, 3), "seeds": n}
+    larger = "grasp's" if ma > 0 else "push's" if ma < 0 else "neither"
     return Verdict("9.1", v, nums, _r(ca, 3),
-                   f"early relative fall grasp − push {ma:+.2f}; late relative gap {mb:.2f} (mean of {n} seeds)",
-                   RULE_HAND)
+                   f"early relative fall grasp − push {num(ma, '+.2f')}, {larger} the larger; late relative gap "
+                   f"{mb:.2f} (mean of {seeds(n)})", RULE_HAND, interval_of="rel_fall_grasp_minus_push")
 
 
 RULE_HAND_LPPA = ("per seed, LPPA's (relative fall grasp − relative fall push, as in 9.1 part a) minus random "
@@ -101,8 +101,8 @@ def hand_order_is_lppas(summary: dict, arrays: dict | None = None) -> Verdict:
     mr, _, _ = t_interval(gaps["random"])
     nums = {"lppa_gap": _r(ml, 3), "random_gap": _r(mr, 3), "lppa_minus_random": _r(m, 3), "seeds": n}
     return Verdict("9.1-lppa", decide(ci, 0.0), nums, _r(ci, 3),
-                   f"grasp − push relative fall: LPPA {ml:+.2f}, random {mr:+.2f}, paired difference {m:+.2f} "
-                   f"(mean of {n} seeds)", RULE_HAND_LPPA)
+                   f"grasp − push relative fall: LPPA {num(ml, '+.2f')}, random {num(mr, '+.2f')}, paired difference "
+                   f"{num(m, '+.2f')} (mean of {seeds(n)})", RULE_HAND_LPPA, interval_of="lppa_minus_random")
 
 
 RULE_FAR = ("LPPA: per seed, far-side share = share of interactions whose approach position lies beyond the "
@@ -150,9 +150,11 @@ def far_side_die_out(summary: dict, arrays: dict, object_xy=DEFAULT_OBJECT_XY) -
     if rows.size == 0:
         return _inconclusive("9.4", "no LPPA runs in this sweep", RULE_FAR)
     boot, late, ratio = far_side_shares(arrays, rows, object_xy)
-    m, ci, n = t_interval(ratio, (0.0, math.inf))
+    m, ci, n = t_interval(ratio, AT_LEAST_ZERO)
     nums = {"far_share_bootstrap": _r(float(boot.mean()), 3), "far_share_late": _r(float(late.mean()), 3),
             "late_over_bootstrap": _r(m, 3), "seeds": n}
+    boot_share, late_share = nums["far_share_bootstrap"], nums["far_share_late"]
+    went = "rose" if late_share > boot_share else "fell" if late_share < boot_share else "stayed the same"
     return Verdict("9.4", decide(ci, FAR_SIDE_RATIO, above=False), nums, _r(ci, 3),
-                   f"far-side share {nums['far_share_bootstrap']} in the bootstrap → {nums['far_share_late']} late "
-                   f"(ratio {m:.2f}, mean of {n} LPPA seeds; rule < 0.5)", RULE_FAR)
+                   f"far-side share {went}: {boot_share} in the bootstrap, {late_share} late (ratio {m:.2f}, mean "
+                   f"of {seeds(n, 'LPPA')}; rule < 0.5)", RULE_FAR, interval_of="late_over_bootstrap")

@@ -93,25 +93,26 @@ def seed_count(summary: dict, arrays: dict) -> int | None:
 
 def judgement_label(v: Verdict, summary: dict, arrays: dict) -> Verdict:
     """``v`` marked "too short to judge (…)" / "too few seeds to judge (…)" where this run cannot speak to
-    its claim; the rule's own verdict stays in ``numbers["rule_verdict"]``."""
-    why, label = [], None
+    its claim, each (label, reason) also apart in ``unjudged`` (the report's legend gives each reason once);
+    the rule's own verdict stays in ``numbers["rule_verdict"]``."""
+    why = []
     if "step_t" in arrays and np.asarray(arrays["step_t"]).size:
         b, L = timeline(arrays)
         need = needed_end(v.claim, b)
         if need is not None and b + L < need:
             f, T = THESIS_TIMES[v.claim]
             window = "the run's end" if f == 1.0 else f"its window t ≥ b + {f:g} L"
-            why.append(f"needs t ≥ {need} ({window} must reach the thesis's t ≈ {T}); this run ends at t = {b + L}")
-            label = TOO_SHORT
+            why.append((TOO_SHORT, f"needs t ≥ {need}: {window} must reach the thesis's t ≈ {T}, and this run "
+                                   f"ends at t = {b + L}"))
     seeds = seed_count(summary, arrays)
     if seeds is not None and seeds < MIN_SEEDS:
-        why.append(f"needs ≥ {MIN_SEEDS} seeds; this run has {seeds}")
-        label = label or TOO_FEW_SEEDS
-    if label is None:
+        why.append((TOO_FEW_SEEDS, f"needs ≥ {MIN_SEEDS} seeds, and this run has {seeds}"))
+    if not why:
         return v
-    reason = "; ".join(why)
-    return dataclasses.replace(v, verdict=f"{label} ({reason})", numbers={**v.numbers, "rule_verdict": v.verdict},
-                               explanation=f"On these data the rule gives {v.verdict}: {v.explanation}")
+    reason = "; ".join(text for _, text in why)
+    return dataclasses.replace(v, verdict=f"{why[0][0]} ({reason})", numbers={**v.numbers, "rule_verdict": v.verdict},
+                               explanation=f"On these data the rule gives {v.verdict}: {v.explanation}",
+                               unjudged=tuple(why))
 
 
 def judged(v: Verdict) -> bool:

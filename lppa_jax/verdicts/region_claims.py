@@ -11,7 +11,7 @@ from lppa_jax.labels import Family
 from lppa_jax.verdicts.runs import (EARLY_FRAC, _families_present, _lppa_rows_with_both_families, _missing, late_errors_paired,
                                     strategy_rows, timeline, windows)
 from lppa_jax.verdicts.stats import (INCONCLUSIVE, NOT_REPRODUCED, REPRODUCED, SHARE, _r, clopper_pearson, combine,
-                                     decide, t_interval)
+                                     decide, num, seeds, t_interval)
 from lppa_jax.verdicts.verdict import Verdict, _inconclusive
 
 RATIO_TARGET, RATIO_FACTOR = 2.0, 1.5   # "push ≈ 2 × grasp": ratio within a factor 1.5 of 2 → [1.33, 3]
@@ -46,7 +46,8 @@ def clusters_ratio(summary: dict, arrays: dict | None = None) -> Verdict:
     else:
         v = INCONCLUSIVE
     return Verdict("7.2", v, nums, _r(ci_r, 3),
-                   f"push/grasp cluster sizes {ratio:.2f}× (geometric mean over {n} seeds; thesis ≈ 2×)", RULE_CLUSTERS)
+                   f"push/grasp cluster sizes {ratio:.2f}× (geometric mean over {seeds(n)}; thesis ≈ 2×)", RULE_CLUSTERS,
+                   interval_of="ratio_push_over_grasp")
 
 
 RULE_SPLITS = ("LPPA runs with at least one split: the share whose first grasp-family split comes before their "
@@ -86,10 +87,25 @@ def grasp_splits_first(summary: dict, arrays: dict) -> Verdict:
     k = sum(tg < tp for tg, tp in first)
     ci = clopper_pearson(k, len(first))
     nums["share_grasp_first"] = _r(k / len(first), 3)
-    nums["mean_lead_interactions"] = _r(float(np.mean([tp - tg for tg, tp in first])), 1)
+    leads = [tp - tg for tg, tp in first]
+    if any(d > 0 for d in leads) and any(d < 0 for d in leads):    # runs went opposite ways: no mean of them
+        nums["grasp_lead_per_run"] = [_lead(tg, tp, end) for tg, tp in first]
+    else:
+        nums["mean_lead_interactions"] = _r(float(np.mean(leads)), 1)
     return Verdict("8.2", decide(ci, 0.5), nums, _r(ci, 3),
                    f"grasp split first in {k} of the {len(first)} LPPA runs that split"
-                   + ("" if len(first) == n_both else f" (of {n_both} LPPA runs with both families)"), RULE_SPLITS)
+                   + ("" if len(first) == n_both else f" (of {n_both} LPPA runs with both families)"), RULE_SPLITS,
+                   interval_of="share_grasp_first")
+
+
+def _lead(tg: int, tp: int, end: int):
+    """How many interactions one run's first grasp split came before its first push split (negative: after);
+    a family that never split (``end``) bounds it: "> 81" for a push that never split, "< −71" for a grasp."""
+    if tp == end:
+        return f"> {end - 1 - tg}"
+    if tg == end:
+        return f"< {num(tp - (end - 1), 'd')}"
+    return tp - tg
 
 
 RULE_EXPLORATION = ("LPPA: mean over seeds of the share of steps drawn from grasp-family regions in EARLY "
@@ -121,8 +137,8 @@ def exploration_order(summary: dict, arrays: dict) -> Verdict:
             "push_share_late": _r(mp, 3), "push_share_late_ci": _r(cp, 3), "seeds": n,
             "early_t": _r(w["early"], 0), "late_t": _r(w["late"], 0)}
     return Verdict("8.7a", v, nums, _r(cg, 3),
-                   f"grasp share early {mg:.2f}, push share late {mp:.2f} (mean of {n} LPPA seeds; thesis > 0.5 both)",
-                   RULE_EXPLORATION)
+                   f"grasp share early {mg:.2f}, push share late {mp:.2f} (mean of {seeds(n, 'LPPA')}; thesis > 0.5 both)",
+                   RULE_EXPLORATION, interval_of="grasp_share_early")
 
 
 RULE_LP = ("LPPA: per seed, D = mean over steps of (push-family LP − grasp-family LP) at selection; mean D < 0 in "
@@ -154,8 +170,8 @@ def lp_crossover(summary: dict, arrays: dict) -> Verdict:
     nums = {"D_early": _r(me, 5), "D_early_ci": _r(ce, 5), "D_late": _r(ml, 5), "D_late_ci": _r(cl, 5),
             "crossover_t_per_seed": cross, "seeds": n}
     return Verdict("8.7b", v, nums, _r(cl, 5),
-                   f"push−grasp LP early {me:+.4f}, late {ml:+.4f} (mean of {n} LPPA seeds; thesis < 0 then > 0)",
-                   RULE_LP)
+                   f"push−grasp LP early {num(me, '+.4f')}, late {num(ml, '+.4f')} (mean of {seeds(n, 'LPPA')}; thesis < 0 "
+                   f"then > 0)", RULE_LP, interval_of="D_late")
 
 
 RULE_ERROR_BELOW = ("paired by seed: mean over evaluations at t ≥ b+0.4L (thesis 1500) of (variance-based error − "
@@ -182,9 +198,11 @@ def lppa_below_variance(summary: dict, arrays: dict) -> Verdict:
     nums = {"variance_minus_lppa": _r(m, 4), "lppa_error": _r(float(el.mean()), 4),
             "variance_error": _r(float(ev.mean()), 4), "seeds": n,
             "from_t": int(w["b"] + EARLY_FRAC * w["L"])}
+    side = "below" if m > 0 else "above" if m < 0 else "equal to"
     return Verdict("8.8", decide(ci, 0.0), nums, _r(ci, 4),
-                   f"after t={nums['from_t']} variance − LPPA test error = {m:+.4f} scaled units (mean of {n} paired seeds)",
-                   RULE_ERROR_BELOW)
+                   f"after t = {nums['from_t']} LPPA's test error is {abs(m):.4f} scaled units {side} variance's: "
+                   f"variance − LPPA = {num(m, '+.4f')}, mean of {seeds(n, 'paired')}", RULE_ERROR_BELOW,
+                   interval_of="variance_minus_lppa")
 
 
 RULE_ERROR_FALLS = ("for LPPA and for variance-based splitting: per seed, error at the first evaluation (end of "
@@ -213,5 +231,13 @@ def error_falls(summary: dict, arrays: dict) -> Verdict:
         nums[f"{name}_drop"], nums[f"{name}_drop_ci"] = _r(m, 4), _r(ci, 4)
         cis[name] = ci
     return Verdict("8.8-falls", combine(parts), nums, _r(cis.get("lppa"), 4),
-                   f"error drop first→late: LPPA {nums.get('lppa_drop')}, variance {nums.get('variance_drop')} "
-                   "scaled units (mean over seeds; thesis > 0 both)", RULE_ERROR_FALLS)
+                   f"error first→late: LPPA {_change(nums.get('lppa_drop'))}, variance "
+                   f"{_change(nums.get('variance_drop'))} scaled units (mean over seeds; thesis: it falls for both)",
+                   RULE_ERROR_FALLS, interval_of="lppa_drop")
+
+
+def _change(drop: float | None) -> str:
+    """A mean drop (first − late) in words: "fell by 0.03", "rose by 0.03" (a negative drop), "unchanged"."""
+    if drop is None:
+        return "not measured"
+    return f"fell by {drop}" if drop > 0 else f"rose by {-drop}" if drop < 0 else "unchanged"

@@ -42,6 +42,17 @@ def t_interval(values, bounds: tuple[float, float] | None = None) -> tuple[float
 
 
 SHARE = (0.0, 1.0)   # the range of a share (``t_interval``'s bounds)
+AT_LEAST_ZERO = (0.0, math.inf)   # the range of a ratio or a relative gap
+
+
+def seeds(n: int, kind: str = "") -> str:
+    """"1 seed", "3 LPPA seeds": a count of seeds in words."""
+    return " ".join(w for w in (str(n), kind, "seed" if n == 1 else "seeds") if w)
+
+
+def num(x, spec: str = ".4g") -> str:
+    """``x`` formatted by ``spec`` for prose, its minus sign "−" (U+2212), as every report line writes it."""
+    return format(x, spec).replace("-", "−")
 
 
 def clopper_pearson(k: int, n: int) -> tuple[float, float] | None:

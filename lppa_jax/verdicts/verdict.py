@@ -16,6 +16,8 @@ class Verdict:
     interval: tuple | None         # 95 % interval over seeds of the main number (None where none applies)
     explanation: str               # one line
     rule: str = ""                 # the rule, one line
+    interval_of: str = ""          # the key in ``numbers`` of the number ``interval`` is the interval of
+    unjudged: tuple = ()           # (label, reason) pairs where the run cannot judge the claim (judgement_label)
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
