@@ -23,11 +23,14 @@ from lppa_jax.learner import LearnerParams
 from lppa_jax.names import PURE_WORLDS, THESIS_STRATEGIES
 from lppa_jax.world.config import WORLDS
 
+SEED_MAX = (2**32 - 1 - 999) // 1000    # ExperimentConfig.validate's bound on --seed (a test holds them equal)
+
 # name: (default, type, help).  The single table behind the parser, the config file and --resume.
 OPTIONS: dict[str, tuple] = {
-    "seeds": (10, int, "independent runs per strategy, each with its own bootstrap sample (§8.2: 10)"),
-    "interactions": (3000, int, "interactions per run, bootstrap included (§8.2: t = 1 … 3000)"),
-    "bootstrap": (500, int, "uniformly random bootstrap interactions per run (§8.1.1: 500)"),
+    "seeds": (10, int, "independent runs per strategy, each with its own bootstrap sample (§8.2: 10); in [1, 1000]"),
+    "interactions": (3000, int, "interactions per run, bootstrap included (§8.2: t = 1 … 3000); more than "
+                                "--bootstrap"),
+    "bootstrap": (500, int, "uniformly random bootstrap interactions per run (§8.1.1: 500); ≥ 10"),
     "strategies": (",".join(THESIS_STRATEGIES), str,
                    "comma-separated subset of lppa,random,variance (§8.2.2) and the peers riac (R-IAC, Baranes & "
                    "Oudeyer 2009) and alpgmm (ALP-GMM, Portelas et al. 2019; docs/design/peers.md), all vmapped "
@@ -50,7 +53,8 @@ OPTIONS: dict[str, tuple] = {
     "out": (None, str, "output directory (default: runs/sweep-<world>-<time>)"),
     "test": (1000, int, "held-out uniform interactions for the generalisation error (§8.2.2, Fig. 8.8)"),
     "chunk": (100, int, "steps between test-error evaluations, progress updates and family-share windows"),
-    "seed": (0, int, "master random seed (≥ 0)"),
+    "seed": (0, int, f"master random seed, in [0, {SEED_MAX}]: seed s of the sweep clusters its bootstrap with "
+                     f"seed · 1000 + s, which must fit scikit-learn's 32 bits"),
     "hand_interval": (250, int, "interactions between hand-LSTM retraining points (§8.3, Fig. 9.1); 0: no hand models"),
     "hand_models": ("family", str, "hand LSTM granularity (§6.2.2): family (one per push/grasp family; cheap on "
                                    "CPU) or leaf (one per region slot)"),
@@ -73,14 +77,30 @@ OPTIONS: dict[str, tuple] = {
 # One flag per traced learner parameter, generated from LearnerParams' fields (so they cannot drift apart);
 # None = the learner's default.  The help texts; a field without one still gets its flag.
 PARAM_HELP = {
-    "epsilon": "ε of the ε-greedy region choice (§6.3)",
-    "tau": "τ, the learning-progress time window in a region's own interactions (§6.3, eq. 6.1)",
-    "omega": "ω, the learning-progress smoothing window (§6.3, eq. 6.1: ω + 1 values per mean)",
-    "pos_tol": "position tolerance of a correct prediction (γ, §6.3), m",
-    "tilt_tol": "tilt tolerance of a correct prediction (γ, §6.3), rad",
-    "ridge": "ridge penalty of the regions' local linear forward models (§6.2.1)",
-    "split_threshold": "split a region when more interactions than this were sampled from it (§6.4)",
-    "min_child": "interactions each child of a split must own (degenerate-child guard)",
+    "epsilon": "ε of the ε-greedy region choice (§6.3), in [0, 1]",
+    "tau": "τ, the learning-progress time window in a region's own interactions (§6.3, eq. 6.1), ≥ 1 and "
+           "τ + ω + 1 ≤ 64, the γ history's length",
+    "omega": "ω, the learning-progress smoothing window (§6.3, eq. 6.1: ω + 1 values per mean), ≥ 0",
+    "pos_tol": "position tolerance of a correct prediction (γ, §6.3), m, > 0",
+    "tilt_tol": "tilt tolerance of a correct prediction (γ, §6.3), rad, > 0",
+    "ridge": "ridge penalty of the regions' local linear forward models (§6.2.1), > 0",
+    "split_threshold": "split a region when more interactions than this were sampled from it (§6.4); ≥ 2 · "
+                       "--min-child and < 1024, a region's capacity",
+    "min_child": "interactions each child of a split must own (degenerate-child guard), ≥ 1",
+    # the readings of what §6.2–§6.4 leave open (docs/design/learner.md, "Open readings", A–D; "What γ is")
+    "boot_weight": "reading A, in [0, 1]: the weight of the bootstrap interactions in a region's forward model "
+                   "and its split scoring; 1: fitted on them, 0: on the loop's own interactions only, between: a "
+                   "weak prior that the loop's interactions outweigh",
+    "gamma_clock": "reading B, 0 or 1: the clock of a region's γ history; 0: one entry per visit of the region, "
+                   "1: one per interaction of the run, a region not visited repeating its last value",
+    "lp_partial": "reading C, 0 or 1: the LP of a region whose γ history is shorter than τ + ω + 1; 0: LP = 0, "
+                  "1: both means over the entries that exist",
+    "sampling": "reading D, 0 or 1: how an action is drawn from a region; 0: uniform actions whose latent image "
+                "falls in its box, 1: the candidate nearest a latent point uniform in the box",
+    "gamma_estimator": "0, 1 or 2: what one γ value is; 0: the executed interaction's prediction, correct or not; "
+                       "1: the region's model re-scored on every interaction the region explored; 2: that model "
+                       "scored on the held-out interactions in the region, an oracle the robot could not have",
+    "lp_abs": "0 or 1: the region chosen by the signed LP of eq. 6.1 (0) or by |LP|, IAC's interest (1)",
 }
 
 
@@ -90,7 +110,7 @@ def _param_options() -> dict[str, tuple]:
         if f.name == "strategy":        # set by --strategies
             continue
         integer = isinstance(f.default, (int, np.integer)) and not isinstance(f.default, bool)
-        shown = "set by the object size (lppa_jax.effects.object_units)" if f.default is None else f.default
+        shown = "set by the object size: lppa_jax.effects.object_units" if f.default is None else f.default
         text = PARAM_HELP.get(f.name, f"learner parameter {f.name} (lppa_jax.learner.LearnerParams)")
         out[f.name] = (None, int if integer else float, f"{text} (default: the learner's, {shown})")
     return out
@@ -141,6 +161,24 @@ CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mjx-
            "alpgmm_criterion": ("aic", "bic")}
 
 
+# The groups of --help: (title, what they have in common, option names).  A learner parameter's flag is in
+# the learner's group and a peer's in the peers' group without being listed; any other option not listed is
+# in "what to run".
+HELP_GROUPS = [
+    ("what to run", None, ("config", "seeds", "interactions", "bootstrap", "strategies", "test", "chunk", "seed",
+                           "grid")),
+    ("the learner's parameters and readings", "LPPA's hyper-parameters (thesis §6.3–§6.4) and the readings of "
+     "what the text leaves open (docs/design/learner.md, 'Open readings'); each also a --grid axis", ()),
+    ("peer strategies", "R-IAC's and ALP-GMM's parameters (docs/design/peers.md); for --strategies riac / alpgmm "
+     "only", ()),
+    ("world", None, ("world", "backend")),
+    ("hand models", "the hand LSTMs of Fig. 9.1 (§8.3)", ("hand_interval", "hand_models", "hand_steps",
+                                                          "hand_hidden", "hand_warm_steps")),
+    ("output and resume", None, ("out", "resume", "checkpoint_every", "no_figures")),
+    ("performance", "how much is simulated per loop step", ("batch",)),
+]
+
+
 class UsageError(ValueError):
     """A bad input: printed as one line, exit status 2."""
 
@@ -164,26 +202,35 @@ def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
         description="Run LPPA and its comparison strategies (thesis §8.2) for several seeds, vmapped together: "
                     "bootstrap (§8.1), developmental loop (§6.2–6.4), generalisation error (Fig. 8.8), hand "
                     "LSTMs (Fig. 9.1). Precedence: defaults < --config FILE < flags.",
-        epilog="Outputs: OUT/config.json, summary.json, runs.npz, checkpoints/. A killed sweep continues with "
-               "--resume OUT (same results as an uninterrupted run).",
+        epilog="Outputs in OUT: config.json, summary.json, runs.npz, evidence.npz, verdicts.json, figures/*.png "
+               "and report.md (these two not with --no-figures), checkpoints/. A killed sweep continues with "
+               "--resume OUT, with the same results as an uninterrupted run.",
     )
-    p.add_argument("--config", metavar="FILE", default=argparse.SUPPRESS if not defaults else None,
-                   help="JSON object of option values (keys as below, with _ or -); flags given on the command "
-                        "line override them (default: none)")
-    p.add_argument("--resume", metavar="DIR", default=argparse.SUPPRESS if not defaults else None,
-                   help="continue the killed sweep in DIR from its newest usable checkpoint, with the configuration "
-                        "of DIR/config.json; other flags may be given only if they agree with it (default: none)")
+    groups = {title: p.add_argument_group(title, text) for title, text, _ in HELP_GROUPS}
+    group_of = {name: title for title, _, names in HELP_GROUPS for name in names}
+    group_of.update({name: "the learner's parameters and readings" for name in PARAM_OPTIONS})
+    group_of.update({name: "peer strategies" for name in PEER_OPTIONS})
+    groups["what to run"].add_argument(
+        "--config", metavar="FILE", default=argparse.SUPPRESS if not defaults else None,
+        help="JSON object of option values (keys as below, with _ or -); flags given on the command line override "
+             "them (default: none)")
+    groups["output and resume"].add_argument(
+        "--resume", metavar="DIR", default=argparse.SUPPRESS if not defaults else None,
+        help="continue the killed sweep in DIR from its newest usable checkpoint, with the configuration of "
+             "DIR/config.json; other flags may be given only if they agree with it (default: none)")
     for name, (default, typ, text) in OPTIONS.items():
+        group = groups[group_of.get(name, "what to run")]
         kw = {"type": typ, "help": text if default is None else f"{text} (default: {default})"}
         if name in CHOICES:
             kw["choices"] = CHOICES[name]
         kw["default"] = default if defaults else argparse.SUPPRESS
-        p.add_argument(flag(name), dest=name, **kw)
+        group.add_argument(flag(name), dest=name, **kw)
         for old in (old for old, new in formats.RENAMED.items() if new == name):   # its former name: read, not shown
-            p.add_argument(flag(old), dest=name, type=typ, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
-    p.add_argument("--no-figures", action="store_true", default=False if defaults else argparse.SUPPRESS,
-                   help="do not draw OUT/figures/*.png and OUT/report.md at the end (redraw any time with "
-                        "python -m experiments.plot OUT)")
+            group.add_argument(flag(old), dest=name, type=typ, default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    groups["output and resume"].add_argument(
+        "--no-figures", action="store_true", default=False if defaults else argparse.SUPPRESS,
+        help="do not draw OUT/figures/*.png and OUT/report.md at the end (redraw any time with python -m "
+             "experiments.plot OUT)")
     return p
 
 

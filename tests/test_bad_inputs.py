@@ -423,3 +423,27 @@ def test_an_emptied_checkpoint_metadata_file_is_one_warning_and_the_previous_ste
     assert len(warnings) == 1 and "checkpoint 80" in warnings[0] and "_CHECKPOINT_METADATA is 0 bytes" in warnings[0]
     assert not [r for r in caplog.records if "json parse" in r.getMessage()]
     assert "json parse" not in capfd.readouterr().err
+
+
+def test_sweep_help_is_grouped_and_states_the_ranges_it_enforces():
+    """--help in groups; every flag the README's findings rest on says what it does and what it accepts (no
+    bare "learner parameter X"); --seed states the bound ExperimentConfig.validate enforces; the epilog lists
+    every output."""
+    from lppa_jax.experiment import ExperimentConfig
+
+    text = options.build_parser().format_help()
+    for title, _, _ in options.HELP_GROUPS:
+        assert f"\n{title}:\n" in text, title
+    assert "learner parameter " not in text      # the fallback help of a field without its own
+    for name in ("boot_weight", "gamma_clock", "lp_partial", "sampling", "gamma_estimator", "lp_abs"):
+        assert options.PARAM_HELP[name].split(": ")[0].endswith(("0 or 1", "0, 1 or 2", "in [0, 1]")), name
+    for name in options.PARAM_OPTIONS:
+        assert name in options.PARAM_HELP, name
+    assert f"in [0, {options.SEED_MAX}]" in text
+    ExperimentConfig(seed=options.SEED_MAX).validate()
+    with pytest.raises(ValueError, match=f"must be in \\[0, {options.SEED_MAX}\\]"):
+        ExperimentConfig(seed=options.SEED_MAX + 1).validate()
+    epilog = options.build_parser().epilog
+    for output in ("config.json", "summary.json", "runs.npz", "evidence.npz", "verdicts.json", "figures/",
+                   "report.md", "checkpoints/"):
+        assert output in epilog, output
