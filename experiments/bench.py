@@ -1,4 +1,4 @@
-"""Throughput benchmarks: ``python -m experiments.bench {world,split,hand,sweep} [--json FILE]``.
+"""Throughput benchmarks: ``python -m experiments.bench {world,split,hand,sweep,physics,peers} [--json FILE]``.
 
 Each subcommand lives in its own module (experiments/bench_<name>.py) exposing ``main(argv)``.
 Timings are printed as tables and ratios measured in the same run; tests never assert them.
@@ -14,15 +14,17 @@ SUBCOMMANDS = {
     "hand": "hand-model LSTM training against the matrix products it is made of",
     "sweep": "targets T1–T4 of the speed-and-scale work",
     "physics": "where a physics step's time goes; candidate cuts judged by their rule",
+    "peers": "ALP-GMM's mixture refit: EM in JAX against scikit-learn on the host",
 }
 
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     if not argv or argv[0] in ("-h", "--help") or argv[0] not in SUBCOMMANDS:
-        print("usage: python -m experiments.bench {world,split,hand,sweep,physics} [--json FILE] [options]\n")
+        print(f"usage: python -m experiments.bench {{{','.join(SUBCOMMANDS)}}} [--json FILE] [options]\n")
         for name, what in SUBCOMMANDS.items():
-            print(f"  {name:6s} {what}")
+            print(f"  {name:7s} {what}")
+        print("\neach is also python -m experiments.bench_NAME, e.g. python -m experiments.bench_peers")
         if argv and argv[0] not in ("-h", "--help"):
             print(f"\nerror: unknown benchmark {argv[0]!r}", file=sys.stderr)
             return 2

@@ -58,7 +58,7 @@ def main(argv=None) -> int:
 
     from lppa_jax.peers import alpgmm
 
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m experiments.bench_peers", description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", default="1,30", help="comma-separated run counts R (default 1,30)")
     parser.add_argument("--window", type=int, default=250, help="rows per fit, N (default 250)")
     parser.add_argument("--repeats", type=int, default=5, help="timed repeats (default 5)")

@@ -83,3 +83,20 @@ def test_world_refuses_an_output_it_cannot_write_before_simulating(tmp_path):
         assert unwritable(world.Path(path)) is not None
     assert unwritable(tmp_path / "ok.json") is None and not list(tmp_path.iterdir())   # the probe is gone
     assert_one_line_refusal(as_typed("experiments.world", ["--n", "200", "--json", "/proc/x.json"]), "/proc")
+
+
+def test_bench_lists_every_benchmark_and_bench_peers_names_its_command(capsys):
+    import pathlib
+
+    import pytest
+
+    assert bench.main(["--help"]) == 0
+    text = capsys.readouterr().out
+    here = pathlib.Path(bench.__file__).parent
+    for module in sorted(here.glob("bench_*.py")):
+        assert f"  {module.stem[len('bench_'):]} " in text, module.stem
+    from experiments import bench_peers
+
+    with pytest.raises(SystemExit):
+        bench_peers.main(["--help"])
+    assert capsys.readouterr().out.startswith("usage: python -m experiments.bench_peers")
