@@ -231,6 +231,10 @@ def build_parser(defaults: bool = True) -> argparse.ArgumentParser:
         "--no-figures", action="store_true", default=False if defaults else argparse.SUPPRESS,
         help="do not draw OUT/figures/*.png and OUT/report.md at the end (redraw any time with python -m "
              "experiments.plot OUT)")
+    p.add_argument("--force", action="store_true", default=False if defaults else argparse.SUPPRESS,
+                   help="start afresh in an --out that holds a sweep's checkpoints or files: they are deleted "
+                        "first (checkpoints/, config.json, summary.json, runs.npz, evidence.npz, verdicts.json, "
+                        "report.md, figures/*.png; nothing else); without it such an --out is refused")
     return p
 
 
@@ -350,11 +354,15 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
     # --no-figures is a choice of this invocation, not of the sweep's configuration: never stored, never
     # compared on --resume (a resumed sweep draws its figures unless told not to, like a fresh one).
     no_figures = given.pop("no_figures", False)
+    force = given.pop("force", False)       # likewise: what this invocation may delete
     config_file = given.pop("config", None)
     values = {name: spec[0] for name, spec in OPTIONS.items()}
     if resume is not None:
         if config_file is not None:
             raise UsageError("--config cannot be combined with --resume (the sweep keeps its own configuration)")
+        if force:
+            raise UsageError(f"--force starts a sweep afresh and --resume continues one; give one of them "
+                             f"(to start {resume} afresh: its command with --force)")
         path = os.path.join(resume, "config.json")
         if not os.path.isdir(resume):
             raise UsageError(f"--resume {resume}: no such directory")
@@ -387,6 +395,6 @@ def resolve_args(argv: list[str] | None) -> tuple[argparse.Namespace, str | None
         if config_file is not None:
             values.update(load_config_file(config_file))
         values.update(given)
-    return argparse.Namespace(**values, no_figures=no_figures), resume
+    return argparse.Namespace(**values, no_figures=no_figures, force=force), resume
 
 

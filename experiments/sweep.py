@@ -15,6 +15,11 @@ an invalid one gives a one-line ``error: ...`` on stderr and exit status 2, and 
 """
 from __future__ import annotations
 
+if __name__ == "__main__":      # a stop is handled from the command's first line on, imports included
+    from experiments import stopping
+
+    stopping.install()
+
 # Offscreen rendering (Fig. 8.6) must pick its GL back end before mujoco is first imported.
 from lppa_jax.gl import prefer_egl
 
@@ -36,6 +41,12 @@ from experiments.options import UsageError, resolve_args, schedule_notes, valida
 from lppa_jax import formats, host
 from lppa_jax.driver import build
 
+from experiments import stopping
+from experiments.progress_bar import Progress, runs_label  # noqa: F401 - runs_label: the bar's words
+
+# What a sweep writes into --out: a directory holding any of them is not written into without --force.
+RECORD = ("config.json", "summary.json", "runs.npz", "evidence.npz", "verdicts.json", "report.md", "figures")
+
 
 def check_out(out: str) -> None:
     """``out`` can be created (or is a directory) and written, checked by creating and removing an empty
@@ -55,6 +66,55 @@ def check_out(out: str) -> None:
         raise UsageError(f"--out {out}: cannot create or write a directory in {probe} ({err.strerror})") from None
 
 
+def finished_steps(out: str) -> list[int]:
+    """The finished checkpoint steps in OUT/checkpoints (a step being written has another name)."""
+    ckpt = os.path.join(out, "checkpoints")
+    return sorted(int(n) for n in os.listdir(ckpt) if n.isdigit()) if os.path.isdir(ckpt) else []
+
+
+def check_fresh_out(out: str, force: bool) -> list[str]:
+    """A fresh sweep into ``out``: refused where ``out`` holds a sweep's checkpoints or files (``RECORD``)
+    unless ``force``; returns what ``force`` will replace (paths)."""
+    held = [name for name in RECORD if os.path.exists(os.path.join(out, name))]
+    steps = finished_steps(out)
+    if steps and not force:
+        raise UsageError(f"--out {out} already holds checkpoints (the newest at t = {steps[-1]}): continue it with "
+                         f"--resume {out}, or start it afresh with --force (deletes its checkpoints and files), "
+                         f"or choose another --out")
+    if held and not force:
+        raise UsageError(f"--out {out} already holds a sweep's files ({', '.join(held)}): choose another --out, "
+                         f"or add --force to replace them")
+    ckpt = os.path.join(out, "checkpoints")
+    return [os.path.join(out, name) for name in held] + ([ckpt] if os.path.isdir(ckpt) else []) if force else []
+
+
+def remove_record(out: str, paths: list[str]) -> None:
+    """--force: the old sweep's checkpoints and files go before anything new is written (figures/: its
+    PNGs; the directory only if nothing else is in it), and a line says so."""
+    import glob
+    import shutil
+
+    for path in paths:
+        if os.path.basename(path) == "figures" and os.path.isdir(path):
+            for png in glob.glob(os.path.join(path, "*.png")):
+                os.remove(png)
+            if not os.listdir(path):
+                os.rmdir(path)
+        elif os.path.isdir(path):
+            shutil.rmtree(path)
+        elif os.path.exists(path):
+            os.remove(path)
+    print(f"--force: deleted {', '.join(os.path.relpath(p, out) for p in paths)} in {out}", file=sys.stderr)
+
+
+def write_atomic(path: str, write) -> None:
+    """``write(f)`` into PATH.tmp, then renamed to PATH: the file is whole or the previous one."""
+    tmp = path + ".tmp"
+    with open(tmp, "wb") as f:
+        write(f)
+    os.replace(tmp, path)
+
+
 def check_resume(resume: str, cfg) -> None:
     """``resume``'s checkpoint directory holds a checkpoint, written by ``cfg`` (its config digest)."""
     from lppa_jax.checkpoint import CheckpointStore
@@ -64,7 +124,8 @@ def check_resume(resume: str, cfg) -> None:
     steps = store.steps() if store is not None else []
     if not steps:
         raise UsageError(f"--resume {resume}: no checkpoint in {ckpt_dir} (killed before the first one?); "
-                         f"start the sweep again without --resume, after deleting {resume} or into another --out")
+                         f"start the sweep afresh by running its command with --force (which deletes {resume}'s "
+                         f"files first) or into another --out")
     digests = set()
     for step in steps:
         try:
@@ -81,17 +142,22 @@ def _fmt(x, spec=".3f"):
     return "n/a" if x is None else format(x, spec)
 
 
-def headline_table(summary: dict) -> str:
-    """Per strategy: final test error mean ± std, leaf regions, grasp share in the last window, hand error."""
+def headline_table(summary: dict, world: str | None = None) -> str:
+    """Per strategy: final test error mean ± std, leaf regions, grasp share in the last window, hand error:
+    in cm on a robot world, in the world's own units on an analytic one (``world``: its name), which has no cm."""
     import numpy as np
 
-    rows = [("strategy", "test error (final)", "leaves", "grasp share (last)", "hand err grasp/push (cm)")]
+    from lppa_jax.names import PURE_WORLDS
+
+    analytic = world in PURE_WORLDS
+    scale, spec, unit = (1.0, ".4f", "world units") if analytic else (100.0, ".2f", "cm")
+    rows = [("strategy", "test error (final)", "leaves", "grasp share (last)", f"hand err grasp/push ({unit})")]
     for name, s in summary["strategies"].items():
         te = s["test_error"]
         he = s["hand_error"]
         hand = "off" if not he["t"] else (
-            f"{_fmt(None if he['grasp'][-1] is None else 100 * he['grasp'][-1], '.2f')} / "
-            f"{_fmt(None if he['push'][-1] is None else 100 * he['push'][-1], '.2f')}")
+            f"{_fmt(None if he['grasp'][-1] is None else scale * he['grasp'][-1], spec)} / "
+            f"{_fmt(None if he['push'][-1] is None else scale * he['push'][-1], spec)}")
         rows.append((name, f"{te['mean'][-1]:.3f} ± {te['std'][-1]:.3f}",
                      f"{np.mean(s['counts']['leaves']):.1f}",
                      f"{s['family_share']['grasp'][-1]:.2f} ± {s['family_share']['grasp_std'][-1]:.2f}", hand))
@@ -101,156 +167,47 @@ def headline_table(summary: dict) -> str:
     b = summary["bootstrap"]
     lines.append(f"bootstrap (mean over seeds): grasp {b['grasp_fraction']:.3f}  push {b['push_fraction']:.3f}  "
                  f"miss {b['miss_fraction']:.3f}  invalid {b['invalid_fraction']:.3f}   "
-                 f"(test error in scaled units: 1 = the object radius and its rim tilt, the default tolerance)")
+                 + ("(test error in scaled units: 1 = the default tolerance; this analytic world has no physical "
+                    "units)" if analytic else
+                    "(test error in scaled units: 1 = the object radius and its rim tilt, the default tolerance)"))
     return "\n".join(lines)
 
 
-class Interrupted(Exception):
-    """SIGINT or SIGTERM during a sweep (``signum``)."""
-
-    def __init__(self, signum: int):
-        super().__init__(signum)
-        self.signum = signum
-
-
-_STOPPED: list[int] = []   # signals received: an exception raised inside a callback (a GC hook) is swallowed,
-                           # so the sweep also checks this at every chunk boundary
-
-
-def _interrupt(signum, frame):
-    _STOPPED.append(signum)
-    raise Interrupted(signum)
-
-
-def _quiet_stop(unraisable) -> None:
-    """``sys.unraisablehook`` during a sweep: a stop that lands inside a callback (jax's GC hook) is recorded in
-    ``_STOPPED`` and acted on at the next chunk boundary, so Python's "Exception ignored in …" report of it
-    is noise on the one line a stopped sweep prints; anything else is reported as usual."""
-    if not isinstance(unraisable.exc_value, Interrupted):
-        sys.__unraisablehook__(unraisable)
-
-
-def _check_stopped() -> None:
-    if _STOPPED:
-        raise Interrupted(_STOPPED[0])
-
-
-def interrupted_line(out: str | None, signum: int, checkpoint_every: int | None) -> str:
-    """The one line a stopped sweep prints: where its newest checkpoint is and how to continue it."""
-    import signal
-
-    name = signal.Signals(signum).name
-    ckpt = None if out is None else os.path.join(out, "checkpoints")
-    steps = sorted(int(n) for n in os.listdir(ckpt) if n.isdigit()) if ckpt and os.path.isdir(ckpt) else []
-    if steps:
-        return (f"stopped by {name}; the newest checkpoint is {os.path.join(ckpt, str(steps[-1]))} (t = {steps[-1]}): "
-                f"continue with python -m experiments.sweep --resume {out}")
-    every = f" (one is written every {checkpoint_every} loop steps)" if checkpoint_every else ""
-    return f"stopped by {name} before the first checkpoint{every}; nothing to resume: run the command again"
-
-
-def runs_label(cfg) -> str:
-    """What the runs of a sweep are, in the user's words: "9 runs (3 strategies × 3 seeds)"."""
-    parts = [f"{len(cfg.strategies)} strateg{'y' if len(cfg.strategies) == 1 else 'ies'}",
-             f"{cfg.n_seeds} seed{'s' * (cfg.n_seeds != 1)}"]
-    if len(cfg.points) > 1:
-        parts.append(f"{len(cfg.points)} grid points")
-    return f"{cfg.n_runs} run{'s' * (cfg.n_runs != 1)} ({' × '.join(parts)})"
-
-
-class ProgressBar:
-    """The sweep's ``progress(steps)`` callback on a tqdm bar that counts each run's interactions t (all runs
-    advance in lockstep), from the bootstrap's end to ``--interactions``; its note says what is happening
-    while nothing moves ("compiling the loop …" until the first chunk is done) and then the rate over all
-    runs."""
-
-    def __init__(self, bar, cfg):
-        self.bar, self.cfg, self.calls, self.since = bar, cfg, 0, None
-
-    def __call__(self, steps: int) -> None:
-        _check_stopped()
-        t = self.cfg.n_bootstrap + steps
-        now = time.perf_counter()
-        if self.calls == 0:             # where the loop starts (the bootstrap's end, or the resumed t)
-            self.bar.n = self.bar.initial = t
-            self.bar.set_postfix_str("compiling the loop …" if t < self.cfg.n_interactions else "done")
-        else:
-            self.bar.update(t - self.bar.n)
-            if self.since is None:      # the first chunk, compile included: the rate is measured from here
-                self.bar.set_postfix_str("compiled; measuring the rate …", refresh=False)
-                self.since = (steps, now)
-            else:                       # mean since the first chunk, boundaries (test error, hand models) included
-                rate = self.cfg.n_runs * (steps - self.since[0]) / max(now - self.since[1], 1e-9)
-                self.bar.set_postfix_str(f"{rate:,.0f} interactions/s over all runs", refresh=False)
-        self.bar.refresh()
-        self.calls += 1
-
-
 def main(argv: list[str] | None = None) -> int:
-    """The sweep command: 0 done, 2 bad input, 130 / 143 stopped by SIGINT / SIGTERM (one line, no traceback;
-    a sweep stopped after its first checkpoint continues with --resume)."""
-    import signal
-
-    where: dict = {}
-    handlers = {}
-    _STOPPED.clear()
-    if threading_main():
-        handlers = {s: signal.signal(s, _interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-    hook, sys.unraisablehook = sys.unraisablehook, _quiet_stop
-    try:
-        return _main(argv, where)
-    except Exception as err:        # a stop raised inside an import or a C extension arrives wrapped in
-        if not (_STOPPED or isinstance(err, Interrupted)):      # its error (ImportError "initialization
-            raise                                               # failed"): once a signal came, it is the stop
-        signum = err.signum if isinstance(err, Interrupted) else _STOPPED[0]
-        return _stopped(where, signum)
-    except KeyboardInterrupt:
-        return _stopped(where, signal.SIGINT)
-    finally:
-        sys.unraisablehook = hook
-        for s, h in handlers.items():
-            signal.signal(s, h)
+    """The sweep command: 0 done, 2 bad input.  Run as a command, a SIGINT / SIGTERM ends it at once from
+    experiments.stopping: one line, 130 / 143, the newest checkpoint kept (a stopped sweep continues with
+    --resume)."""
+    stopping.context.clear()
+    return _main(argv)
 
 
-def _stopped(where: dict, signum: int) -> int:
-    if where.get("bar") is not None:
-        where["bar"].close()
-    print(interrupted_line(where.get("out"), signum, where.get("checkpoint_every")), file=sys.stderr)
-    return 128 + int(signum)
-
-
-def threading_main() -> bool:
-    import threading
-    return threading.current_thread() is threading.main_thread()
-
-
-def _main(argv: list[str] | None, where: dict) -> int:
+def _main(argv: list[str] | None) -> int:
     try:
         args, resume = resolve_args(argv)
         strategies = validate(args)
         cfg = build.experiment_config(args, strategies)
+        replaced: list[str] = []
         if resume is not None:
             check_resume(resume, cfg)
             out = resume
         else:
             out = args.out if args.out is not None else \
                 os.path.join("runs", f"sweep-{args.world}-{time.strftime('%Y%m%d-%H%M%S')}")
-            if os.path.isdir(os.path.join(out, "checkpoints")) and os.listdir(os.path.join(out, "checkpoints")):
-                raise UsageError(f"--out {out} already holds checkpoints; continue it with --resume {out} "
-                                 f"or choose another --out")
-            held = [f for f in ("config.json", "summary.json", "runs.npz", "evidence.npz")
-                    if os.path.isfile(os.path.join(out, f))]
-            if held:
-                raise UsageError(f"--out {out} already holds a sweep's files ({', '.join(held)}); choose another "
-                                 f"--out, or delete them to run it again")
+            replaced = check_fresh_out(out, args.force)
             check_out(out)
         stored = None
         if resume is not None:
             stored = formats.read_config(resume).get("engine")
         world, device, engine = build.world(args, cfg, stored)
         backend = engine["backend"]
+        if resume is None:               # what a stop before the first checkpoint removes again
+            stopping.context["created"] = [p for p in (out, os.path.join(out, "config.json"),
+                                                       os.path.join(out, "checkpoints"))
+                                           if not os.path.exists(p) or p in replaced]
+        stopping.context.update(out=out, checkpoint_every=cfg.checkpoint_every)
+        if replaced:
+            remove_record(out, replaced)
         os.makedirs(out, exist_ok=True)   # the first thing written, after every check
-        where.update(out=out, checkpoint_every=cfg.checkpoint_every)
     except (ValueError, RuntimeError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
@@ -258,9 +215,7 @@ def _main(argv: list[str] | None, where: dict) -> int:
         print(f"error: --out {out}: cannot create it ({err.strerror})", file=sys.stderr)
         return 2
 
-    from tqdm import tqdm
-
-    from lppa_jax import experiment
+    from lppa_jax import experiment, timing
     from lppa_jax.checkpoint import NoCheckpointError
 
     note = build.mjx_on_cpu_note(backend, device)
@@ -278,32 +233,29 @@ def _main(argv: list[str] | None, where: dict) -> int:
             "learner": {k: v for k, v in dataclasses.asdict(cfg.resolved_learner()).items() if k != "world"},
             "params": {f.name: np.asarray(getattr(cfg.params, f.name)).tolist() for f in dataclasses.fields(cfg.params)},
             "hand": None if cfg.hand is None else dict(dataclasses.asdict(cfg.hand), models=cfg.hand_models),
-            "args": {**{k: v for k, v in vars(args).items() if k != "no_figures"}, "out": out},
+            "args": {**{k: v for k, v in vars(args).items() if k not in ("no_figures", "force")}, "out": out},
         }
-        with open(os.path.join(out, "config.json"), "w") as f:
-            json.dump(resolved, f, indent=2)
+        write_atomic(os.path.join(out, "config.json"), lambda f: f.write(json.dumps(resolved, indent=2).encode()))
 
     n_steps = cfg.n_interactions - cfg.n_bootstrap
-    bar = tqdm(total=cfg.n_interactions, desc=runs_label(cfg), unit=" interactions", dynamic_ncols=True,
-               bar_format="{desc}: t = {n_fmt}/{total_fmt} {bar} [{elapsed}<{remaining}{postfix}]")
-    bar.set_postfix_str(f"setting up: {cfg.n_bootstrap} bootstrap and {cfg.n_test} test interactions "
-                        f"per seed, compiling …" if resume is None else "restoring the checkpoint, compiling …")
-    where["bar"] = bar
-    progress = ProgressBar(bar, cfg)
+    progress = Progress(cfg, resumed=resume is not None, checkpoints=cfg.checkpoint_every > 0)
+    stopping.context["display"] = progress
+    import jax.monitoring
 
-    def report(line):
-        bar.write(line, file=sys.stderr)
-
+    jax.monitoring.register_event_time_span_listener(progress.compiled)
     try:
-        result = experiment.run_experiment(cfg, world, progress=progress, checkpoint_dir=ckpt_dir,
-                                           resume=resume is not None, report=report)
+        with timing.listening(progress.listen):
+            result = experiment.run_experiment(cfg, world, progress=progress, checkpoint_dir=ckpt_dir,
+                                               resume=resume is not None, report=progress.write)
     except NoCheckpointError as err:
-        bar.close()
-        again = f"; to start this sweep again from the beginning, delete {out} (or run it into another --out)" \
-            if resume is not None else ""
+        progress.close()
+        again = (f"; start this sweep afresh by running its command with --force (which deletes {out}'s "
+                 f"checkpoints and files first) or into another --out") if resume is not None else ""
         print(f"error: {err}{again}", file=sys.stderr)
         return 2
-    bar.close()
+    finally:
+        jax.monitoring.unregister_event_time_span_listener(progress.compiled)
+    progress.close()
     summary = experiment.summarize(result)
     summary["timing"] = {
         "wall_s": result.wall_s, "loop_s": result.loop_s,
@@ -311,14 +263,15 @@ def _main(argv: list[str] | None, where: dict) -> int:
         "device": device, "backend": backend, "resumed_from": result.resumed_from, "devices": result.n_devices,
         "phases": result.phases,   # wall time per phase of this process (lppa_jax.timing)
         "finished": host.utc_now(),   # the date every figure carries
+        "progress": [{"t": t, "loop_s": s, "left_s": left} for t, s, left in progress.history],  # the bar's estimates
     }
-    with open(os.path.join(out, "summary.json"), "w") as f:
-        json.dump(summary, f, indent=1)
     arrays = experiment.run_arrays(result)
-    np.savez_compressed(os.path.join(out, "runs.npz"), **arrays)
     from lppa_jax import evidence
-    evidence.write(out, arrays)
-    print(headline_table(summary))
+    with timing.phase("output/record"):      # each file whole or absent, and a stop waits for them (stopping)
+        write_atomic(os.path.join(out, "summary.json"), lambda f: f.write(json.dumps(summary, indent=1).encode()))
+        write_atomic(os.path.join(out, "runs.npz"), lambda f: np.savez_compressed(f, **arrays))
+        evidence.write(out, arrays)
+    print(headline_table(summary, args.world))
     print(f"wrote {out}/config.json, summary.json, runs.npz, {evidence.FILE}  ({result.wall_s:.1f} s"
           f"{'' if result.resumed_from is None else f', resumed from t = {result.resumed_from}'})")
     from lppa_jax.report import write_report, write_verdicts
@@ -336,8 +289,4 @@ def _main(argv: list[str] | None, where: dict) -> int:
 
 
 if __name__ == "__main__":
-    code = main()
-    if code in (130, 143):       # stopped: leave without the interpreter's teardown of JAX's and XLA's threads
-        sys.stdout.flush(), sys.stderr.flush()
-        os._exit(code)
-    sys.exit(code)
+    sys.exit(main())

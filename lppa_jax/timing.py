@@ -12,6 +12,11 @@ does nothing outside one), so a run's table holds that run's time only, two runs
 nothing here is read by any computation: timing never changes a result.  Only host code is timed: a phase that launches device work
 must wait for it (``block_until_ready``) inside the ``with``, or its time shows up in the next phase that
 waits.  The driver's phases block where the next step would wait anyway, so timing costs nothing.
+
+``listening(callback)`` also tells ``callback(name, seconds)`` (``seconds`` None as a phase begins) of every
+phase, inside a recording or not: the sweep's progress display follows the set-up and the chunk boundaries
+through it without the driver knowing of any display.  ``open_phases()`` names the phases open now, in any
+thread: a stop waits for a checkpoint being written (experiments/stopping.py).
 """
 from __future__ import annotations
 
@@ -80,12 +85,47 @@ def active() -> Phases | None:
     return _RECORDING[-1] if _RECORDING else None
 
 
+_LISTENING: list = []      # callbacks told of every phase's beginning and end
+_OPEN: list[str] = []      # the phases open now (list.append and list.remove are atomic under the GIL)
+
+
+def open_phases() -> tuple[str, ...]:
+    """The names of the phases open now, outermost first."""
+    return tuple(_OPEN)
+
+
+@contextlib.contextmanager
+def listening(callback):
+    """Call ``callback(name, None)`` as each ``phase`` begins and ``callback(name, seconds)`` as it ends
+    (a phase that raises included) inside this block; host side only, like the timing itself."""
+    _LISTENING.append(callback)
+    try:
+        yield callback
+    finally:
+        _LISTENING.remove(callback)
+
+
 @contextlib.contextmanager
 def phase(name: str):
-    """Time this block as ``name`` into the innermost recording; outside any recording, just run it."""
-    phases = active()
-    if phases is None:
-        yield
-        return
-    with phases(name):
-        yield
+    """Time this block as ``name`` into the innermost recording (outside any recording, just run it), and
+    tell the ``listening`` callbacks."""
+    phases, listeners = active(), tuple(_LISTENING)
+    _OPEN.append(name)
+    try:
+        if phases is None and not listeners:
+            yield
+            return
+        for listener in listeners:
+            listener(name, None)
+        start = time.perf_counter()
+        try:
+            if phases is None:
+                yield
+            else:
+                with phases(name):
+                    yield
+        finally:
+            for listener in listeners:
+                listener(name, time.perf_counter() - start)
+    finally:
+        _OPEN.remove(name)

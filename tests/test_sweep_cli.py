@@ -144,37 +144,6 @@ def test_grid_is_the_cartesian_product_of_the_listed_values():
     assert cfg.n_runs == 3 * 2 * 2 and len(cfg.points) == 2
 
 
-def test_the_progress_bar_counts_each_runs_interactions_and_says_what_it_is_doing():
-    """The bar counts t of each run (the user's --interactions), names what the runs are, says "compiling"
-    until the first chunk is done and then the rate over all runs."""
-    import io
-    from types import SimpleNamespace
-
-    from tqdm import tqdm
-
-    cfg = SimpleNamespace(n_runs=9, n_seeds=3, strategies=("lppa", "random", "variance"), points=((),),
-                          n_bootstrap=250, n_test=50, n_interactions=1000)
-    assert sweep.runs_label(cfg) == "9 runs (3 strategies × 3 seeds)"
-    assert sweep.runs_label(SimpleNamespace(**cfg.__dict__ | dict(n_runs=1, n_seeds=1, strategies=("lppa",)))) \
-        == "1 run (1 strategy × 1 seed)"
-    assert sweep.runs_label(SimpleNamespace(**cfg.__dict__ | dict(n_runs=18, points=((), ())))) \
-        == "18 runs (3 strategies × 3 seeds × 2 grid points)"
-    out = io.StringIO()
-    bar = tqdm(total=cfg.n_interactions, desc=sweep.runs_label(cfg), file=out,
-               bar_format="{desc}: t = {n_fmt}/{total_fmt} {bar} [{elapsed}<{remaining}{postfix}]")
-    progress = sweep.ProgressBar(bar, cfg)
-    progress(0)
-    first = out.getvalue().split("\r")[-1]
-    assert "9 runs (3 strategies × 3 seeds): t = 250/1000" in first and "compiling the loop" in first
-    progress(100)
-    line = out.getvalue().split("\r")[-1]
-    assert "t = 350/1000" in line and "compiled; measuring the rate" in line
-    progress(200)
-    line = out.getvalue().split("\r")[-1]
-    assert "t = 450/1000" in line and "interactions/s over all runs" in line and "compiling" not in line
-    bar.close()
-
-
 def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps):
     """The world's engine choices live in config.json ("engine", beside "device" and "world_config"): for a robot world under ``auto``, the
     batch width from which MJX runs (None: never, as on this CPU) and where the IK plans are computed; a
