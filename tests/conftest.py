@@ -28,7 +28,7 @@ if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0.3")
 
 
-# --- the small toy sweep shared by tests/test_sweep_cli.py and tests/test_plots.py -----------------------
+# --- the small toy sweep shared by the sweep-CLI, plot, evidence and results-command tests ----------------
 import signal  # noqa: E402
 import subprocess  # noqa: E402
 import sys  # noqa: E402
@@ -50,7 +50,9 @@ def steps(out):
 @pytest.fixture(scope="session")
 def sweeps(tmp_path_factory):
     """A: uninterrupted (in-process, figures and report drawn); B: subprocess SIGKILLed once its first
-    checkpoint exists, then resumed without figures (its arrays are what the resume tests compare).  Shared by the sweep-CLI and the plot tests (one toy sweep, not two)."""
+    checkpoint exists, then resumed without figures (its arrays are what the resume tests compare).  Shared by
+    the sweep-CLI, plot and evidence tests and by the results commands' tests (multiverse, robustness, the
+    γ-estimator record's commands), which read A as their fixture in place of a committed record."""
     root = tmp_path_factory.mktemp("sweeps")
     out_a, out_b = str(root / "a"), str(root / "b")
     env = dict(os.environ, PYTHONPATH=os.getcwd())
@@ -112,6 +114,7 @@ def mjx_runs(mjx_started):
 # The heaviest groups go first so that no long file is left to run alone at the end.  (A custom scheduler
 # rather than `--dist loadgroup`, whose group marks pytest 9 no longer sees.)
 SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps", "test_evidence": "sweeps",
+                 "test_multiverse": "sweeps", "test_robustness": "sweeps", "test_gamma_commands": "sweeps",
                  "test_world_engines": "mjx_runs", "test_world_fused": "mjx_runs"}
 HEAVY_FIRST = ("mjx_runs", "test_sharding", "sweeps", "test_preliminary",
                "test_experiment", "test_driver_fingerprint", "test_learner_peers", "test_hand_model")

@@ -72,11 +72,14 @@ def test_en_route_contacts_on_real_reaches():
 
 
 def test_bad_input_is_one_line(tmp_path, capsys):
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    np.savez(sweep / "runs.npz", **_sweep())
     out = ["--out", str(tmp_path / "links")]
     assert far_side.main([f"robot={tmp_path}", *out]) == 2
-    assert far_side.main(["nowhere=docs/results/robot-seeds10", *out]) == 2
-    assert far_side.main(["robot=docs/results/robot-seeds10", "--n", "1", *out]) == 2
-    assert far_side.main(["robot=docs/results/robot-seeds10", "--out", "/nonexistent/dir/x"]) == 2
+    assert far_side.main([f"nowhere={sweep}", *out]) == 2
+    assert far_side.main([f"robot={sweep}", "--n", "1", *out]) == 2
+    assert far_side.main([f"robot={sweep}", "--out", "/nonexistent/dir/x"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 4 and all(line.startswith("error: ") for line in err)
 

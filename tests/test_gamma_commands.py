@@ -1,6 +1,8 @@
 """The γ-estimator record's commands: the noise model (experiments.lp_noise), the switch time of the
-multiverse table, the readings figure and the learning-curve command, on known answers and bad input."""
+multiverse table, the readings figure and the learning-curve command, on known answers, the suite's tiny toy
+sweep (tests/conftest.py) and bad input; one test checks the committed record (its noise-model.json)."""
 import json
+import shutil
 
 import numpy as np
 import pytest
@@ -36,6 +38,8 @@ def test_the_noise_model_on_known_leaves():
 
 
 def test_the_noise_model_reads_the_committed_inputs_and_remakes_its_prediction(tmp_path):
+    """Reads the committed record docs/results/gamma-estimator: its random-curves evidence gives the
+    control-curves entry of its noise-model.json exactly."""
     out = tmp_path / "nm"
     assert lp_noise.main([f"control-curves={RECORD}/random-curves", "--out", str(out)]) == 0
     got = json.loads((tmp_path / "nm.json").read_text())["control-curves"]
@@ -43,22 +47,27 @@ def test_the_noise_model_reads_the_committed_inputs_and_remakes_its_prediction(t
     assert got == want
 
 
-def test_bad_inputs_are_one_line(tmp_path, capsys):
+def test_bad_inputs_are_one_line(tmp_path, capsys, sweeps):
+    sweep = sweeps[0]
     assert lp_noise.main([f"x={tmp_path}/nowhere"]) == 2
-    assert lp_noise.main([f"x={RECORD}/random-curves", "--replicas", "3"]) == 2
+    assert lp_noise.main([f"x={sweep}", "--replicas", "3"]) == 2
     assert readings_plot.main([str(tmp_path), "--out", str(tmp_path / "f.png")]) == 2
-    assert readings_plot.main([f"{RECORD}/toy", "--out", str(tmp_path / "f.txt")]) == 2
-    assert readings_plot.main([f"{RECORD}/toy", "--out", str(tmp_path / "f.png"), "--reading", "nothing=1"]) == 2
+    assert readings_plot.main([sweep, "--out", str(tmp_path / "f.txt")]) == 2
+    assert readings_plot.main([sweep, "--out", str(tmp_path / "f.png"), "--reading", "nothing=1"]) == 2
     assert curves.main(["--out", str(tmp_path / "c"), "--repeats", "0"]) == 2
     err = [line for line in capsys.readouterr().err.strip().splitlines()]
     assert len(err) == 6 and all(line.startswith("error: ") for line in err)
 
 
-def test_the_readings_figure_from_committed_evidence(tmp_path):
+def test_the_readings_figure_from_evidence_alone(tmp_path, sweeps):
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    for f in ("config.json", "summary.json", "evidence.npz"):        # as a record is committed: no runs.npz
+        shutil.copy(f"{sweeps[0]}/{f}", sweep)
     out = tmp_path / "timelines.png"
-    assert readings_plot.main([f"{RECORD}/toy", "--out", str(out), "--reading", "default",
+    assert readings_plot.main([str(sweep), "--out", str(out), "--reading", "default",
                                "--reading", "gamma_estimator=2"]) == 0
-    assert out.stat().st_size > 10_000
-    (label, t, lppa, rand, lp), = [p for p in readings_plot.panels(f"{RECORD}/toy") if p[0] == "default"]
+    assert out.stat().st_size > 5_000
+    (label, t, lppa, rand, lp), = [p for p in readings_plot.panels(str(sweep)) if p[0] == "default"]
     assert lppa.shape == rand.shape == t.shape and lp.shape == t.shape + (2,)
     assert np.all((lppa >= 0) & (lppa <= 1))

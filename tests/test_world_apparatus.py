@@ -132,7 +132,8 @@ def test_every_named_world_is_offered_by_the_commands():
 
 
 def test_named_worlds_are_the_committed_calibration_result():
-    """The presets in lppa_jax/world/config.py are what `python -m experiments.calibrate` chose."""
+    """The presets in lppa_jax/world/config.py are what `python -m experiments.calibrate` chose: reads the
+    committed record docs/results/calibration/calibration.json (a consistency check of that record)."""
     import json
     from pathlib import Path
 
