@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import os
+import shlex
 import zipfile
 
 import numpy as np
@@ -61,13 +62,14 @@ def compact(arrays: dict) -> dict[str, np.ndarray]:
 
 
 def _command(directory: str) -> str:
-    """The command of a sweep directory, from its config.json's argv ('' where none is recorded)."""
+    """The command of a sweep directory, from its config.json's argv, quoted as a shell reads it ('' where none
+    is recorded)."""
     try:
         with open(os.path.join(directory, "config.json")) as f:
             argv = json.load(f).get("argv")
     except (OSError, ValueError):
         return ""
-    return "python -m experiments.sweep " + " ".join(argv) if isinstance(argv, list) else ""
+    return shlex.join(["python", "-m", "experiments.sweep", *map(str, argv)]) if isinstance(argv, list) else ""
 
 
 def write(directory: str, arrays: dict | None = None) -> str:
