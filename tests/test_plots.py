@@ -99,7 +99,7 @@ def test_every_figure_carries_its_command_hardware_and_date(sweep_dir, tmp_path,
     for name in ("config.json", "summary.json", "runs.npz"):
         shutil.copy(sweep_dir / name, tmp_path / name)
     lines = []
-    monkeypatch.setattr(common, "stamp", lambda fig, line: lines.append(line))
+    monkeypatch.setattr(common, "stamp", lambda fig, line: lines.append(line) or 0.0)   # 0.0: the height it takes
     drawn = [r for r in draw_all(tmp_path) if not r.skipped]
     run = common.load_run(tmp_path)
     line = common.provenance(run)
@@ -128,3 +128,46 @@ def test_a_command_figure_states_its_command_machine_and_now():
     line = command_provenance("python -m experiments.world", ["--n", "20", "--plot", "a b.png"], "CPU X, cpu")
     assert re.fullmatch(r"python -m experiments\.world --n 20 --plot 'a b\.png' · CPU X, cpu · "
                         r"20\d\d-\d\d-\d\d \d\d:\d\d UTC", line), line
+
+
+def test_a_long_provenance_line_is_wrapped_inside_a_narrow_figure(tmp_path):
+    """Fig. 8.2's split tree is as narrow as 4 inches; its provenance line is wrapped at its spaces, so no
+    part of it lies beyond the figure's left edge."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from lppa_jax.plots.common import stamp
+
+    line = ("python -m experiments.sweep --world toy --seeds 3 --interactions 1000 --out runs/a-long-directory-name "
+            "--hand-interval 250 · AMD EPYC 7B13, 2 cores; CPU · 2026-12-25T10:00:00Z")
+    fig = plt.figure(figsize=(4.0, 2.0))
+    stamp(fig, line)
+    fig.canvas.draw()
+    text = fig.texts[-1]
+    box = text.get_window_extent(fig.canvas.get_renderer())
+    assert box.x0 >= 0 and box.x1 <= fig.bbox.width + 1, (box, fig.bbox)
+    assert text.get_text().replace("\n", " ") == line
+    plt.close(fig)
+
+
+def test_fig_8_8_quotes_robot_units_on_a_robot_world_only_and_counts_one_seed(tmp_path, monkeypatch):
+    """The footnote of Fig. 8.8 gives the reference world's cm and rad on a robot world only (an analytic world
+    has no physical units); a legend counts "1 seed"."""
+    from lppa_jax.plots import errors
+    from lppa_jax.plots.common import Run
+
+    summary = {"strategies": {"lppa": {"test_error": {"t": [120, 200], "mean": [1.0, 0.9], "std": [0.0, 0.0],
+                                                      "per_seed": [[1.0, 0.9]]}}}}
+    drawn = {}
+
+    def keep(fig, path, line, caption=None, dpi=None):
+        drawn[path] = (caption, fig.axes[0].get_legend_handles_labels()[1])
+
+    monkeypatch.setattr(errors, "save", keep)
+    for world in ("toy", "control", "robot"):
+        errors.fig_8_8(Run(tmp_path, {"world": world}, summary, {}), world)
+    for world in ("toy", "control"):
+        assert "cm" not in drawn[world][0] and "no physical units" in drawn[world][0]
+    assert "3.5 cm" in drawn["robot"][0]
+    assert drawn["toy"][1] == ["lppa (1 seed)"]

@@ -204,3 +204,15 @@ def test_hand_budget_replays_the_sweeps_hand_models_bit_for_bit_and_applies_the_
     monkeypatch.setattr(worlds, "hand_key", lambda cfg: jax.random.fold_in(key(cfg), 1))
     with pytest.raises(SystemExit, match="the replay is not the sweep"):
         hand_budget.main([sweeps[0], "--budgets", "2"])
+
+
+def test_console_table_quotes_cm_on_a_robot_world_only():
+    """The hand error in cm on a robot world; on an analytic one, which has no cm, in the world's own units."""
+    strategy = {"test_error": {"mean": [1.2, 1.0], "std": [0.1, 0.1]}, "counts": {"leaves": [3, 5]},
+                "hand_error": {"t": [120, 200], "grasp": [0.05, 0.031], "push": [0.06, 0.042]},
+                "family_share": {"grasp": [0.5, 0.4], "grasp_std": [0.1, 0.1]}}
+    summary = {"strategies": {"lppa": strategy}, "bootstrap": {"grasp_fraction": 0.3, "push_fraction": 0.6,
+                                                               "miss_fraction": 0.05, "invalid_fraction": 0.05}}
+    robot, toy = sweep.headline_table(summary, "robot"), sweep.headline_table(summary, "toy")
+    assert "hand err grasp/push (cm)" in robot and "3.10 / 4.20" in robot and "object radius" in robot
+    assert "cm" not in toy and "(world units)" in toy and "0.0310 / 0.0420" in toy and "no physical units" in toy

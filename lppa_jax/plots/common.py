@@ -101,18 +101,35 @@ def _command(prog: str, argv) -> str:
     return " ".join([prog, *(shlex.quote(str(a)) for a in argv)])
 
 
-def stamp(fig, line: str) -> None:
-    """``line`` in small grey type along the figure's bottom edge."""
-    fig.text(0.995, 0.004, line, ha="right", va="bottom", fontsize=5, color="0.4")
+STAMP_POINTS = 5      # the provenance line's type size
+
+
+def stamp_lines(fig, line: str) -> list[str]:
+    """``line`` broken at its spaces into lines that each fit the figure's width at the stamp's type size
+    (an average character is taken as 0.6 of the type size wide), so that a narrow figure shows all of it."""
+    import textwrap
+
+    width = max(20, int(0.98 * fig.get_figwidth() * 72 / (0.6 * STAMP_POINTS)))
+    return textwrap.wrap(line, width, break_long_words=True, break_on_hyphens=False) or [""]
+
+
+def stamp(fig, line: str) -> float:
+    """``line`` in small grey type along the figure's bottom edge, wrapped to its width and right-aligned;
+    returns the height it takes, as a fraction of the figure's."""
+    lines = stamp_lines(fig, line)
+    fig.text(0.995, 0.004, "\n".join(lines), ha="right", va="bottom", fontsize=STAMP_POINTS, color="0.4",
+             linespacing=1.15)
+    return len(lines) * 1.15 * STAMP_POINTS / (72 * fig.get_figheight())
 
 
 def save(fig, path, line: str, caption: str | None = None, dpi: int = DPI) -> None:
     """Lay out, write and close ``fig`` with its provenance ``line`` (``provenance(run)``,
     ``command_provenance``); ``caption``: a small note under the axes (one or two lines)."""
+    stamp_height = stamp(fig, line)
     if caption:
-        fig.text(0.5, 0.035, caption, ha="center", va="bottom", fontsize=6.5)
-    stamp(fig, line)
-    fig.tight_layout(rect=(0, 0.12 if caption else 0.035, 1, 1))
+        fig.text(0.5, 0.035 + max(0.0, stamp_height - 0.03), caption, ha="center", va="bottom", fontsize=6.5)
+    bottom = (0.12 if caption else 0.035) + max(0.0, stamp_height - 0.03)
+    fig.tight_layout(rect=(0, bottom, 1, 1))
     write_png(fig, path, dpi)
     plt.close(fig)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from lppa_jax.plots.common import FAMILY_COLOURS, FAMILY_NAMES, Run, Skip, band, plt, provenance, save
+from lppa_jax.verdicts.stats import seeds
 
 WINDOW = 100
 
@@ -52,7 +53,7 @@ def fig_8_7(run: Run, path) -> str:
     n_seeds = len(s.get("test_error", {}).get("per_seed", [])) or "?"
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, title=f"LPPA, mean ± std, {n_seeds} seeds", title_fontsize=7)
+        ax.legend(fontsize=7, title=f"LPPA, mean ± std, {seeds(n_seeds)}", title_fontsize=7)
     save(fig, path, provenance(run),
          caption="(a) solid: share drawn from each family's regions; dashed: share that lifted the object.\n"
          "(b) LP < 0: that family's predictions are becoming less accurate; a leaf with negative LP is chosen "
@@ -106,7 +107,7 @@ def fig_gamma(run: Run, path) -> str:
     ax.set_title("(c) γ per family: correct predictions per window", fontsize=9)
     ax.grid(alpha=0.3)
     n_seeds = len(s.get("test_error", {}).get("per_seed", [])) or "?"
-    ax.legend(fontsize=7, title=f"LPPA, mean ± std, {n_seeds} seeds", title_fontsize=7)
+    ax.legend(fontsize=7, title=f"LPPA, mean ± std, {seeds(n_seeds)}", title_fontsize=7)
     chosen = (f"chosen region's LP > 0 / = 0 / < 0 at {sign['positive']:.0%} / {sign['zero']:.0%} / "
               f"{sign['negative']:.0%} of selections" if sign else
               f"some leaf's LP ≠ 0 at {lp_share:.1%} of selections" if lp_share is not None else "")
@@ -136,7 +137,7 @@ def fig_9_4(run: Run, path) -> str:
         far = far_side_share(actions[rows]).astype(float)                         # (seeds, M)
         per = np.stack([far[:, lo:hi].mean(axis=1) for lo, hi in zip(edges[:-1], edges[1:])], axis=1)
         band(ax, (edges[:-1] + edges[1:]) / 2, per.mean(axis=0), per.std(axis=0), STRATEGY_COLOURS.get(name),
-             f"{name} ({rows.size} seeds)")
+             f"{name} ({seeds(rows.size)})")
         if name == "lppa":
             boot_share = float(far[:, :b].mean())
     ax.axvline(b, color="k", lw=0.5)
