@@ -13,10 +13,13 @@ Two stretches, each in the user's units:
 The time left (``Estimate``) is a model of the phases still to come, fitted to those measured so far:
 the loop's remaining steps at its mean seconds per step, compiles apart; each remaining test-error
 evaluation, hand-model retraining and checkpoint at the mean of its kind, compiles apart; and the
-compiles still to come at what the measured ones took (on the scanned driver the first chunk of each new
-chunk length compiles; with a warm start the first warm retraining does, with fewer Adam steps than the
-cold one at t = bootstrap).  Compile time is what jax reports through ``jax.monitoring`` (tracing,
-lowering, XLA), overlaps counted once.  So a run of fast chunks between two retraining points does not read
+compiles still to come at what the measured ones took: on the scanned driver the first chunk of each new
+chunk length lowers and compiles the chunk again (its trace is kept), as the first chunk did; with a warm
+start the first warm retraining compiles its own program, and a warm point trains ``--hand-warm-steps``
+of the cold point's ``--hand-steps``, both taken as that share of the cold point's training and compile
+(on the quick toy run its compile measured 0.37–0.49 of the cold one's, its training 0.42–0.58, against a
+share of 0.5: docs/PERFORMANCE.md, "The progress estimate").  Compile time is what jax reports through
+``jax.monitoring`` (tracing, lowering, XLA), overlaps counted once.  So a run of fast chunks between two retraining points does not read
 as the rate, nor a retraining as a collapse of it.
 
 Where stderr is a terminal with a size, a tqdm bar; elsewhere (a pipe, a file, ``COLUMNS=0``) one plain line
@@ -31,7 +34,8 @@ import time
 
 from lppa_jax.driver.config import schedule
 
-COMPILE_EVENTS = ("/jax/core/compile/jaxpr_trace_duration", "/jax/core/compile/jaxpr_to_mlir_module_duration",
+TRACE_EVENT = "/jax/core/compile/jaxpr_trace_duration"
+COMPILE_EVENTS = (TRACE_EVENT, "/jax/core/compile/jaxpr_to_mlir_module_duration",
                   "/jax/core/compile/backend_compile_duration")
 
 
@@ -80,11 +84,12 @@ class Estimate:
         """A boundary phase ended: "test error", "hand first" (t = bootstrap), "hand" or "checkpoint"."""
         self.kinds.setdefault(kind, []).append((seconds, min(compile_s, seconds)))
 
-    def chunk(self, steps: int, seconds: float, compile_s: float) -> None:
-        """A chunk of ``steps`` loop steps took ``seconds`` (boundaries excluded), ``compile_s`` of it compiling."""
+    def chunk(self, steps: int, seconds: float, compile_s: float, recompile_s: float | None = None) -> None:
+        """A chunk of ``steps`` loop steps took ``seconds`` (boundaries excluded), ``compile_s`` of it compiling;
+        ``recompile_s``: what another chunk length would compile again (lowering and XLA: jax keeps the traces)."""
         self.loop_s += max(seconds - compile_s, 0.0)
         self.loop_steps += steps
-        self.chunk_compile.setdefault(steps, compile_s)
+        self.chunk_compile.setdefault(steps, compile_s if recompile_s is None else recompile_s)
 
     def _run(self, kind: str) -> float | None:
         got = self.kinds.get(kind)
@@ -116,7 +121,7 @@ class Estimate:
                 elif not self.warm:                  # the program of the first point, compiled
                     left += cold_run
                 else:                                # warm: fewer steps, and the first of them compiles
-                    left += cold_run * self.warm_share + (0.0 if warm_compiled else cold_compile)
+                    left += (cold_run + (0.0 if warm_compiled else cold_compile)) * self.warm_share
                     warm_compiled = True
             if b in self.ckpt_t:
                 got = self.kinds.get("checkpoint")
@@ -146,12 +151,11 @@ class Progress:
         self.reaches = 0 if resumed else cfg.n_test + cfg.n_seeds * cfg.n_bootstrap
         self.done_reaches, self.seeds_done, self.seed_ends = 0, 0, []
         self.started = self.clock()
-        self.loop_start = self.last = None
+        self.loop_start = self.last = self.first_t = None
         self.t = None
         self.compile_spans: list[tuple[float, float]] = []
         self.open: dict[str, float] = {}         # boundary phase → when it began
-        self.since = [0.0, 0.0]                  # boundary seconds and their compile seconds since the last update
-        self.busy = 0.0                          # loop seconds since the loop started, compiles apart
+        self.since = [0.0, 0.0, 0.0]             # boundary seconds, their compile seconds, those without tracing
         self.tenth = -1
         self.history: list[tuple[int, float, float | None]] = []
         self.stopped = False
@@ -173,12 +177,13 @@ class Progress:
     def compiled(self, event: str, start: float, end: float, **_) -> None:
         """The ``jax.monitoring`` time-span listener: compile spans."""
         if event in COMPILE_EVENTS:
-            self.compile_spans.append((start, end))
+            self.compile_spans.append((start, end, event))
 
-    def compile_between(self, a: float, b: float) -> float:
-        """Seconds of [a, b] spent compiling (the union of the spans: nested ones count once)."""
+    def compile_between(self, a: float, b: float, traces: bool = True) -> float:
+        """Seconds of [a, b] spent compiling (the union of the spans: nested ones count once), tracing
+        included or not."""
         total, reach = 0.0, a
-        for start, end in sorted(self.compile_spans):
+        for start, end, _ in sorted(s for s in self.compile_spans if traces or s[2] != TRACE_EVENT):
             start, end = max(start, reach), min(end, b)
             if end > start:
                 total += end - start
@@ -210,6 +215,7 @@ class Progress:
             self.estimate.boundary(kind, seconds, compile_s)
             self.since[0] += seconds
             self.since[1] += compile_s
+            self.since[2] += self.compile_between(began, now, traces=False)
         elif name == "setup/test set":
             self._reached(self.cfg.n_test, f"the test set of {self.cfg.n_test} reaches done")
         elif name == "setup/bootstrap world":
@@ -222,8 +228,8 @@ class Progress:
     def __call__(self, steps: int) -> None:
         now, t = self.clock(), self.cfg.n_bootstrap + steps
         if self.loop_start is None:               # where the loop starts: the bootstrap's end, or the resumed t
-            self.loop_start, self.last, self.t = now, now, t
-            self.since = [0.0, 0.0]
+            self.loop_start, self.last, self.t, self.first_t = now, now, t, t
+            self.since = [0.0, 0.0, 0.0]
             self.compile_spans = [s for s in self.compile_spans if s[1] > now]
             done = t >= self.cfg.n_interactions
             self._loop_bar(t, "done" if done else "compiling the loop …")
@@ -232,12 +238,12 @@ class Progress:
                            f"{self.cfg.n_interactions}, " + ("done" if done else "compiling the loop …"))
             return
         compile_s = self.compile_between(self.last, now) - self.since[1]
-        self.estimate.chunk(t - self.t, now - self.last - self.since[0], compile_s)
-        self.busy += max(now - self.last - compile_s - self.since[1], 0.0)
+        recompile_s = self.compile_between(self.last, now, traces=False) - self.since[2]
+        self.estimate.chunk(t - self.t, now - self.last - self.since[0], compile_s, recompile_s)
         left = self.estimate.remaining(t)
         self.history.append((t, now - self.loop_start, left))
         self.compile_spans = [s for s in self.compile_spans if s[1] > now]
-        self.last, self.t, self.since = now, t, [0.0, 0.0]
+        self.last, self.t, self.since = now, t, [0.0, 0.0, 0.0]
         note = self._loop_note(t, left)
         if self.bar is not None:
             with self.lock:
@@ -280,9 +286,11 @@ class Progress:
     def _loop_note(self, t: int, left: float | None) -> str:
         if t >= self.cfg.n_interactions:
             return f"done in {clock_text(self.clock() - self.loop_start)}"
-        rate = self.cfg.n_runs * self.estimate.loop_steps / max(self.busy, 1e-9)
-        text = f"{rate:,.0f} interactions/s over all runs, boundaries included"
-        return text + ("" if left is None else f", about {clock_text(left)} left")
+        if left is None:
+            return "measuring …"
+        whole = self.clock() - self.loop_start + left          # the loop's time, as now estimated
+        rate = self.cfg.n_runs * (self.cfg.n_interactions - self.first_t) / max(whole, 1e-9)
+        return f"about {clock_text(left)} left ({rate:,.0f} interactions/s over all runs and the whole loop)"
 
     def _reached(self, reaches: int, text: str | None) -> None:
         self.done_reaches += reaches
