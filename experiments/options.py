@@ -33,8 +33,9 @@ OPTIONS: dict[str, tuple] = {
     "bootstrap": (500, int, "uniformly random bootstrap interactions per run (§8.1.1: 500); ≥ 10"),
     "strategies": (",".join(THESIS_STRATEGIES), str,
                    "comma-separated subset of lppa,random,variance (§8.2.2) and the peers riac (R-IAC, Baranes & "
-                   "Oudeyer 2009) and alpgmm (ALP-GMM, Portelas et al. 2019; docs/design/peers.md), all vmapped "
-                   "in one sweep; in a config file also a list"),
+                   "Oudeyer 2009) and alpgmm (ALP-GMM, Portelas et al. 2019; docs/design/peers.md), or any strategy "
+                   "registered with lppa_jax.registry.register, all vmapped in one sweep; in a config file also a "
+                   "list"),
     "world": ("robot", str, "robot (UR10 + gripper simulation, §7; the reference world, calibrated to the thesis's "
                             "grasp : push), robot-literal (θ uniform as §7.2 draws it), robot-datasheet (datasheet "
                             "values, uncalibrated), robot-between (θ concentration 0.6, grasp share between "
@@ -123,7 +124,8 @@ OPTIONS.update(PARAM_OPTIONS)
 # fields: --riac-window, --alpgmm-fit-window, …  option name → (peer, field).  The papers' values are the
 # defaults (docs/design/peers.md, "Parameters").
 PEER_HELP = {
-    "riac_window": "R-IAC ζ: last scored interactions per region in its interest (≤ 256, the node history)",
+    "riac_window": "R-IAC ζ: last scored interactions per region in its interest (≤ --riac-history)",
+    "riac_history": "R-IAC: scored interactions kept per region node, the buffer its interest reads (≥ 3)",
     "riac_p_random": "R-IAC: share of uniformly random actions (its mode 2)",
     "riac_p_near_error": "R-IAC: share of actions near a chosen region's worst-predicted interaction (mode 3)",
     "riac_near_spread": "R-IAC: half-width of the box around that interaction, latent units (mode 3)",

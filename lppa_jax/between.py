@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lppa_jax.names import STRATEGY_IDS
+from lppa_jax.registry import names as strategy_names
 from lppa_jax.verdicts.runs import NOT_PER_RUN, contrast, late_error  # noqa: F401 (late_error: public here too)
 from lppa_jax.verdicts.stats import t_interval
 
@@ -37,7 +37,7 @@ def same_runs(a: dict, b: dict) -> dict:
     per-run shape; NaNs compare equal.  Also ``{"_runs": n}``: how many runs were compared."""
     ia, ib = _run_index(a), _run_index(b)
     common = sorted(set(ia) & set(ib))
-    names = {v: k for k, v in STRATEGY_IDS.items()}
+    names = dict(enumerate(strategy_names()))
     out = {"_runs": len(common)}
     for key in sorted(set(a) & set(b)):
         if key in NOT_PER_RUN or not key.startswith(LEARNER_PREFIXES):

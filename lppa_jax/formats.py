@@ -15,8 +15,9 @@ History:
    ``readings`` where none was traced, a hand configuration's ``warm_steps`` while None.  config.json's
    ``args`` of sweeps before 2026-12-17 also held ``no_figures``, a choice of one invocation.
 2. ``tilt_tol`` everywhere; the digest is the SHA-256 of the configuration as canonical JSON, every field
-   in (so a field added since, such as the γ estimator's ``gamma_estimator`` and ``lp_abs``, changes every
-   digest: a checkpoint written before it holds another state, and is refused as another configuration's).
+   in (so a field added since, such as the γ estimator's ``gamma_estimator`` and ``lp_abs``, or the
+   strategies as values of the learner's configuration, changes every digest: a checkpoint written before it
+   holds another state, and is refused as another configuration's).
 """
 from __future__ import annotations
 
@@ -153,13 +154,20 @@ _PARAMS_AFTER_V1 = {"gamma_estimator", "lp_abs"}      # LearnerParams fields for
 
 
 def _repr_v1(cfg) -> str:
-    """Format 1's digest text: ``repr`` as ``dataclasses`` writes it, with its exceptions (above), under
-    format 1's names."""
+    """Format 1's digest text: ``repr`` as ``dataclasses`` wrote it for format 1's fields, with its exceptions
+    (above), under format 1's names.  Format 1's configuration held the peers' parameters as two fields of
+    the experiment (``riac``, ``alpgmm``), their names as the learner's ``peers`` and R-IAC's node history as
+    the learner's ``riac_history``, where the strategies and their parameters are now."""
     from lppa_jax.hand_config import HandModelConfig
     from lppa_jax.learner_config import LearnerConfig, LearnerParams
+    from lppa_jax.names import PEER_STRATEGIES
 
     resolved = cfg.resolved_learner()
-    skip = (set() if resolved.peers else _PEER_FIELDS_V1) | (set() if resolved.readings else {"readings"})
+    peers = tuple(s.name for s in resolved.strategies if s.name in PEER_STRATEGIES)
+    skip = (set() if peers else _PEER_FIELDS_V1) | (set() if resolved.readings else {"readings"})
+    riac, alpgmm = cfg.params_of("riac"), cfg.params_of("alpgmm")
+    v1_riac = "RiacParams(" + ", ".join(f"{f.name}={getattr(riac, f.name)!r}" for f in dataclasses.fields(riac)
+                                        if f.name != "history") + ")"
 
     def text(obj, skip):
         def value(v):
@@ -170,9 +178,20 @@ def _repr_v1(cfg) -> str:
             if isinstance(v, HandModelConfig) and v.warm_steps is None:
                 return text(v, {"warm_steps"})
             return repr(v)
-        return f"{type(obj).__qualname__}(" + ", ".join(
-            f"{f.name}={value(getattr(obj, f.name))}" for f in dataclasses.fields(obj)
-            if f.repr and f.name not in skip) + ")"
+
+        def fields():
+            for f in dataclasses.fields(obj):
+                if not f.repr:
+                    continue
+                if isinstance(obj, LearnerConfig) and f.name == "strategies":
+                    yield "peers", repr(tuple(s.name for s in obj.strategies if s.name in PEER_STRATEGIES))
+                    yield "riac_history", repr(riac.history)
+                elif f.name == "strategy_params" and not isinstance(obj, LearnerConfig):
+                    yield "riac", v1_riac
+                    yield "alpgmm", repr(alpgmm)
+                else:
+                    yield f.name, value(getattr(obj, f.name))
+        return f"{type(obj).__qualname__}(" + ", ".join(f"{name}={v}" for name, v in fields() if name not in skip) + ")"
 
     out = text(cfg, skip)
     for old, new in RENAMED.items():

@@ -18,10 +18,14 @@ a ``WorldConfig`` is the robot's reach), so every shape follows from the task's 
 Interactions live in a global per-run memory (row = time: bootstrap rows 0..N−1, then one row per
 ``tell``); regions own interactions through index buffers (see ``regions``).
 
-This module holds ``ask`` and ``tell`` (record, split, peers' refits); the rest is one module each, and
-re-exported here: ``learner_config`` (``LearnerConfig``, ``LearnerParams``, the readings' values),
-``learner_state`` (``Memory``, ``LearnerState``, ``init``), ``learner_models`` (each region's forward model,
-γ history and learning progress).
+A strategy is a value (``strategy.Strategy``): the config's static tuple ``LearnerConfig.strategies`` holds
+the strategies a batch may run, a run's traced ``params.strategy`` indexes it, and ``ask`` / ``tell``
+dispatch on it with ``lax.switch`` (``_switch``), so only the strategies in the tuple are traced.
+
+This module holds ``ask`` and ``tell`` (record, split, refits); the rest is one module each:
+``learner_config`` (``LearnerConfig``, ``LearnerParams``), ``learner_state`` (``Memory``, ``LearnerState``,
+``init``), ``learner_models`` (each region's forward model, γ history and learning progress, re-exported
+here as the learner's read functions).
 """
 from __future__ import annotations
 
@@ -30,75 +34,60 @@ import jax.numpy as jnp
 
 from lppa_jax import effects
 from lppa_jax import forward_model as fm
-from lppa_jax import strategies
-from lppa_jax.learner_config import LATENT_UNIFORM
-from lppa_jax.learner_models import (gamma_value, predict, region_data, region_interest, region_lp, region_model,
-                                     region_weights, units)
-from lppa_jax.learner_state import LearnerState
-from lppa_jax.names import STRATEGY_IDS
+from lppa_jax.learner_config import LearnerConfig, LearnerParams
+from lppa_jax.learner_models import (family_lp, gamma_histories, gamma_value, predict, region_data, region_interest,
+                                     region_lp, region_model, region_weights, units)
+from lppa_jax.learner_state import LearnerState, Memory, init
 from lppa_jax.outcome import Outcome
 from lppa_jax.peers.common import prediction_error
-from lppa_jax.peers.registry import PEERS
-from lppa_jax.regions import append_index, assign, sample_in_box, subtree, to_latent
+from lppa_jax.readings import LATENT_UNIFORM, TRACED_READINGS
+from lppa_jax.regions import LatentMap, append_index, assign, sample_in_box, subtree, to_latent
 from lppa_jax.splitting import apply_split, choose_cut, score_candidates, split_candidates
+from lppa_jax.strategy import Strategy
 
-# The learner's other parts, one module each, re-exported here so that ``lppa_jax.learner`` is the whole API.
-from lppa_jax.learner_config import (ACTION_UNIFORM, GAMMA_ESTIMATORS, GAMMA_HELDOUT, GAMMA_PREDICTION,
-                                     GAMMA_RESCORED, INTERACTION_CLOCK, MIN_CHILD, SPLIT_THRESHOLD, TRACED_READINGS,
-                                     VISIT_CLOCK, LearnerConfig, LearnerParams)
-from lppa_jax.learner_models import family_lp, gamma_histories
-from lppa_jax.learner_state import Holdout, Memory, init
-from lppa_jax.regions import LatentMap
+__all__ = ["LearnerConfig", "LearnerParams", "LearnerState", "Memory", "Strategy", "init", "ask", "ask_runs", "tell",
+           "tell_runs", "current_leaf", "region_lp", "family_lp", "gamma_histories", "predict"]
 
-__all__ = [
-    # learner_config
-    "ACTION_UNIFORM", "GAMMA_ESTIMATORS", "GAMMA_HELDOUT", "GAMMA_PREDICTION", "GAMMA_RESCORED", "INTERACTION_CLOCK",
-    "LATENT_UNIFORM", "MIN_CHILD", "SPLIT_THRESHOLD", "TRACED_READINGS", "VISIT_CLOCK", "LearnerConfig",
-    "LearnerParams",
-    # learner_state
-    "Holdout", "LatentMap", "LearnerState", "Memory", "init",
-    # learner_models
-    "family_lp", "gamma_histories", "gamma_value", "predict", "region_data", "region_interest", "region_lp",
-    "region_model", "region_weights", "units",
-    # this module: ask and tell
-    "choose_region", "ask", "ask_runs", "record", "best_split", "split", "maybe_split", "refitting", "refit_due",
-    "refit", "maybe_refit", "tell", "tell_runs", "current_leaf",
-]
+
+def _switch(state: LearnerState, branches: list):
+    """``lax.switch`` on the run's strategy index over one branch per strategy of the config (a plain call
+    where the tuple holds one)."""
+    if len(branches) == 1:
+        return branches[0]()
+    return jax.lax.switch(jnp.clip(state.params.strategy, 0, len(branches) - 1), branches)
+
+
+def _own(state: LearnerState, strategy: Strategy):
+    return state.strategy_state.get(strategy.name)
 
 
 # ---------------------------------------------------------------------------------------------------
 # ask
 
-def choose_region(state: LearnerState, key: jax.Array) -> jax.Array:
-    """ε-greedy (§6.3): a uniformly random leaf with probability ε (always for ``random``), else the leaf of
-    highest LP (|LP| where ``params.lp_abs`` is 1: ``region_interest``); ties broken uniformly at random."""
-    key_eps, key_any, key_tie = jax.random.split(key, 3)
-    leaf = state.regions.leaf
-    lp = jnp.where(leaf, region_interest(state), -jnp.inf)
-    any_leaf = jnp.argmax(jnp.where(leaf, jax.random.uniform(key_any, leaf.shape), -1.0))
-    best = leaf & (lp >= jnp.max(lp))
-    greedy = jnp.argmax(jnp.where(best, jax.random.uniform(key_tie, leaf.shape), -1.0))
-    explore = strategies.chooses_randomly(state.params.strategy) | (jax.random.uniform(key_eps) < state.params.epsilon)
-    return jnp.where(explore, any_leaf, greedy).astype(jnp.int32)
-
-
 def ask(key: jax.Array, state: LearnerState) -> tuple[jax.Array, jax.Array]:
-    """(action (A,), region ()): the next interaction of this run (§6.3); for R-IAC and ALP-GMM runs their
-    own choice (``Peer.ask`` of ``peers.registry.PEERS``: their plan keys folded from ``key``, their uniform
-    candidates those of ``key_action``), selected by the traced strategy.  The region is always a leaf:
-    the one that predicts and owns the action."""
+    """(action (A,), region ()): the next interaction of this run (§6.3).  A strategy that chooses a region
+    (``Strategy.choose``: LPPA's ε-greedy LP, random's uniform leaf) has its action sampled in the region's
+    box; one that proposes the action itself (``Strategy.propose``: R-IAC, ALP-GMM) gets the run's key folded
+    with its index and the in-box sampling's candidate key.  The region is always a leaf: the one that
+    predicts and owns the action."""
     key_region, key_action = jax.random.split(key)
-    region = choose_region(state, key_region)
-    action, _ = sample_in_box(key_action, state.regions.lo[region], state.regions.hi[region], state.latent_map,
-                              state.config.task, state.config.sample_attempts,
-                              latent_uniform=("sampling" in state.config.readings
-                                              and state.params.sampling == LATENT_UNIFORM))
-    for name, g in state.peers.items():     # static: only the peers this sweep includes
-        strategy = STRATEGY_IDS[name]
-        a, r = PEERS[name].ask(g, jax.random.fold_in(key, strategy), key_action, state)
-        chosen = state.params.strategy == strategy
-        action, region = jnp.where(chosen, a, action), jnp.where(chosen, r, region)
-    return action, region
+    strategies = state.config.strategies
+    proposers = [i for i, s in enumerate(strategies) if s.propose is not None]
+    action = region = None
+    if len(proposers) < len(strategies):    # static: some strategy chooses a region, its action sampled there
+        unused = lambda: jnp.zeros((), jnp.int32)     # a proposer's branch: its own action replaces this one
+        region = _switch(state, [unused if s.choose is None else (lambda s=s: s.choose(_own(state, s), key_region, state))
+                                 for s in strategies])
+        action, _ = sample_in_box(key_action, state.regions.lo[region], state.regions.hi[region], state.latent_map,
+                                  state.config.task, state.config.sample_attempts,
+                                  latent_uniform=("sampling" in state.config.readings
+                                                  and state.params.sampling == LATENT_UNIFORM))
+    if not proposers:
+        return action, region
+    chosen = lambda: (action, region)
+    return _switch(state, [chosen if s.propose is None else
+                           (lambda i=i, s=s: s.propose(_own(state, s), jax.random.fold_in(key, i), key_action, state))
+                           for i, s in enumerate(strategies)])
 
 
 def ask_runs(keys: jax.Array, states: LearnerState) -> tuple[jax.Array, jax.Array]:
@@ -133,13 +122,14 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
     )
     if mem.gamma is not None:           # static: a sweep that traces the γ estimator
         memory = memory.replace(gamma=w(mem.gamma, jnp.where(valid, gamma_value(state, region, model, correct), 0.0)))
-    peer_states = state.peers
-    if mem.error is not None:           # static: a sweep with peers (their competence, and their records)
+    error = None
+    if mem.error is not None:           # static: a strategy reads the competence (the peers)
         error = jnp.where(valid, prediction_error(predicted, observed, units(state)), 0.0)
         memory = memory.replace(error=w(mem.error, error))
-        peer_states = {name: g if PEERS[name].record is None else PEERS[name].record(g, state, action, region, i,
-                                                                                     error, valid)
-                       for name, g in state.peers.items()}
+    # Each stateful strategy records into its own state on every run (only its own runs read that state).
+    own = {s.name: state.strategy_state[s.name] if s.record is None else
+           s.record(state.strategy_state[s.name], state, action, region, i, error, valid)
+           for s in state.config.stateful}
     reg = state.regions
     add = lambda buf: jnp.where(valid, buf.at[region].set(append_index(buf[region], i)), buf)
     count = valid.astype(jnp.int32)
@@ -147,7 +137,7 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
                           n_owned=reg.n_owned.at[region].add(count), n_sampled=reg.n_sampled.at[region].add(count))
     inside = jnp.all((z >= reg.lo[region]) & (z <= reg.hi[region]))
     state = state.replace(
-        memory=memory, regions=regions, t=jnp.where(room, i + 1, i), peers=peer_states,
+        memory=memory, regions=regions, t=jnp.where(room, i + 1, i), strategy_state=own,
         n_invalid=state.n_invalid + (room & ~jnp.asarray(outcome.valid, bool)).astype(jnp.int32),
         n_fallback=state.n_fallback + (room & ~inside).astype(jnp.int32),
         n_dropped=state.n_dropped + (~room).astype(jnp.int32),
@@ -159,7 +149,8 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
 
 def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
     """(dim, value, admissible) of the best of the L · n_cuts candidate cuts of ``region`` (the thesis's
-    2-D latent: 60; one batched call)."""
+    2-D latent: 60, scored in one batched call) by the run's strategy's rule (``Strategy.cut``; LPPA's: the
+    children's prediction accuracy)."""
     rows, mask, target = region_data(state, region)
     key = jax.random.fold_in(state.key, state.t)
     dims, values = split_candidates(key, state.regions.lo[region], state.regions.hi[region], state.config.n_cuts)
@@ -167,30 +158,29 @@ def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.A
                               fm.design_matrix(state.memory.actions[rows], state.scaler, state.config.task),
                               target, region_weights(state, rows, mask), state.params.pos_tol, state.params.tilt_tol,
                               state.params.ridge, units(state))
-    best, ok = choose_cut(scores, state.params.min_child, strategies.splits_by_variance(state.params.strategy))
-    for name, g in state.peers.items():     # static: a peer that cuts by its own rule (R-IAC: the interest gap)
-        if PEERS[name].cut is not None:
-            best_peer, ok_peer = PEERS[name].cut(g, state, region, dims, values)
-            chosen = state.params.strategy == STRATEGY_IDS[name]
-            best, ok = jnp.where(chosen, best_peer, best), jnp.where(chosen, ok_peer, ok)
+    by_accuracy = lambda: choose_cut(scores, state.params.min_child, False)
+    best, ok = _switch(state, [by_accuracy if s.cut is None else
+                               (lambda s=s: s.cut(_own(state, s), state, region, dims, values, scores))
+                               for s in state.config.strategies])
     return dims[best], values[best], ok
 
 
 def split(state: LearnerState, region: jax.Array) -> LearnerState:
-    """Split ``region`` by its best admissible cut (unchanged state if there is none)."""
+    """Split ``region`` by its best admissible cut (unchanged state if there is none); each stateful
+    strategy's state gives the children their part (``Strategy.inherit``; R-IAC: its histories)."""
     dim, value, ok = best_split(state, region)
     regions, log = apply_split(state.regions, state.splits, region, dim, value, state.memory.latent, state.t - 1)
     pick = lambda a, b: jnp.where(ok, a, b)
     out = state.replace(regions=jax.tree.map(pick, regions, state.regions),
                         splits=jax.tree.map(pick, log, state.splits))
-    inheriting = [name for name in state.peers if PEERS[name].inherit is not None]
-    if inheriting:                      # static: what a peer's state gives the children (R-IAC: its histories)
+    inheriting = [s for s in state.config.stateful if s.inherit is not None]
+    if inheriting:
         children = state.regions.n_nodes + jnp.arange(2, dtype=jnp.int32)
-        new = dict(state.peers)
-        for name in inheriting:
-            g = state.peers[name]
-            new[name] = jax.tree.map(pick, PEERS[name].inherit(g, state, region, children, dim, value), g)
-        out = out.replace(peers=new)
+        own = dict(state.strategy_state)
+        for s in inheriting:
+            g = own[s.name]
+            own[s.name] = jax.tree.map(pick, s.inherit(g, state, region, children, dim, value), g)
+        out = out.replace(strategy_state=own)
     return out
 
 
@@ -198,24 +188,20 @@ def maybe_split(state: LearnerState, region: jax.Array, need: jax.Array) -> Lear
     return jax.lax.cond(need, split, lambda s, r: s, state, region)
 
 
-def refitting(state: LearnerState) -> tuple[str, ...]:
-    """The peers of this state with work done only at some steps (``Peer.refit``; static)."""
-    return tuple(name for name in state.peers if PEERS[name].refit is not None)
+def _refitting(config: LearnerConfig) -> list[tuple[int, Strategy]]:
+    """(index, strategy) of the strategies with work done only at some steps (``Strategy.refit``)."""
+    return [(i, s) for i, s in enumerate(config.strategies) if s.refit is not None]
 
 
-def refit_due(state: LearnerState, name: str) -> jax.Array:
-    """() bool: a run of peer ``name`` whose last told interaction makes it refit (ALP-GMM: it completes a fit
-    window, ``hooks.refit_due``)."""
-    return (state.params.strategy == STRATEGY_IDS[name]) & PEERS[name].refit_due(state.peers[name], state)
+def _refit_due(state: LearnerState, i: int, s: Strategy) -> jax.Array:
+    """() bool: a run of strategy ``i`` whose last told interaction makes it refit (ALP-GMM: it completes a
+    fit window)."""
+    return (state.params.strategy == i) & s.refit_due(state.strategy_state[s.name], state)
 
 
-def refit(state: LearnerState, name: str) -> LearnerState:
-    """The state with peer ``name`` refitted (ALP-GMM: its mixture on its last N history entries)."""
-    return state.replace(peers={**state.peers, name: PEERS[name].refit(state.peers[name], state)})
-
-
-def maybe_refit(state: LearnerState, due: jax.Array, name: str) -> LearnerState:
-    return jax.lax.cond(due, lambda s: refit(s, name), lambda s: s, state)
+def _maybe_refit(state: LearnerState, due: jax.Array, s: Strategy) -> LearnerState:
+    refit = lambda st: st.with_strategy_state(s.name, s.refit(st.strategy_state[s.name], st))
+    return jax.lax.cond(due, refit, lambda st: st, state)
 
 
 def tell(state: LearnerState, action: jax.Array, region: jax.Array, outcome: Outcome) -> LearnerState:
@@ -223,8 +209,8 @@ def tell(state: LearnerState, action: jax.Array, region: jax.Array, outcome: Out
     ALP-GMM the mixture's refit when the interaction completes a fit window."""
     state, need = record(state, action, region, outcome)
     state = maybe_split(state, region, need)
-    for name in refitting(state):
-        state = maybe_refit(state, refit_due(state, name), name)
+    for i, s in _refitting(state.config):
+        state = _maybe_refit(state, _refit_due(state, i, s), s)
     return state
 
 
@@ -237,10 +223,10 @@ def tell_runs(states: LearnerState, actions: jax.Array, regions: jax.Array, outc
     for the ALP-GMM runs only."""
     states, need = jax.vmap(record)(states, actions, regions, outcomes)
     states = jax.lax.cond(jnp.any(need), lambda s: jax.vmap(maybe_split)(s, regions, need), lambda s: s, states)
-    for name in refitting(states):
-        due = jax.vmap(lambda s: refit_due(s, name))(states)
-        states = jax.lax.cond(jnp.any(due), lambda s: jax.lax.map(lambda a: maybe_refit(*a, name), (s, due)),
-                              lambda s: s, states)
+    for i, s in _refitting(states.config):
+        due = jax.vmap(lambda st: _refit_due(st, i, s))(states)
+        states = jax.lax.cond(jnp.any(due), lambda st: jax.lax.map(lambda a: _maybe_refit(*a, s), (st, due)),
+                              lambda st: st, states)
     return states
 
 

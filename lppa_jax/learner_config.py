@@ -13,29 +13,19 @@ import numpy as np
 from flax import struct
 
 from lppa_jax import forward_model as fm
-from lppa_jax import progress, strategies
+from lppa_jax import progress
 from lppa_jax.config_error import ConfigError
-from lppa_jax.names import PEER_STRATEGIES, THESIS_STRATEGIES
+from lppa_jax.readings import (ACTION_UNIFORM, GAMMA_ESTIMATORS, GAMMA_HELDOUT, GAMMA_PREDICTION, GAMMA_RESCORED,
+                               INTERACTION_CLOCK, LATENT_UNIFORM, TRACED_READINGS, VISIT_CLOCK)
 from lppa_jax.splitting import N_CUTS
+from lppa_jax.strategies import THESIS
+from lppa_jax.strategy import Strategy
 from lppa_jax.task import Task, as_task
 from lppa_jax.world.config import DEFAULT, WorldConfig
 
 __all__ = ["VISIT_CLOCK", "INTERACTION_CLOCK", "ACTION_UNIFORM", "LATENT_UNIFORM", "GAMMA_PREDICTION", "GAMMA_RESCORED",
            "GAMMA_HELDOUT", "GAMMA_ESTIMATORS", "TRACED_READINGS", "MIN_CHILD", "SPLIT_THRESHOLD", "LearnerConfig",
            "LearnerParams"]
-
-# The γ clock (LearnerParams.gamma_clock) and the in-box sampling (LearnerParams.sampling): see
-# docs/design/learner.md, "Open readings".
-VISIT_CLOCK, INTERACTION_CLOCK = 0, 1
-ACTION_UNIFORM, LATENT_UNIFORM = 0, 1
-# What one γ value is (LearnerParams.gamma_estimator; docs/design/learner.md, "What γ is"): the executed
-# interaction's prediction, correct or not; the ratio of correct predictions of the region's model re-scored
-# on every interaction the region has explored; that model scored on the held-out interactions in the region
-# (an oracle the robot of §6.3 could not have).
-GAMMA_PREDICTION, GAMMA_RESCORED, GAMMA_HELDOUT = 0, 1, 2
-GAMMA_ESTIMATORS = {GAMMA_PREDICTION: "prediction", GAMMA_RESCORED: "rescored", GAMMA_HELDOUT: "held-out oracle"}
-TRACED_READINGS = {"gamma_clock": VISIT_CLOCK, "sampling": ACTION_UNIFORM,   # field: its default
-                   "gamma_estimator": GAMMA_PREDICTION}
 
 # Samples a child must own for its local linear fit to count: 10 per parameter of the reach's fit (6 features
 # + bias; see design).  A task with another feature count F may set min_child = 10 (F + 1) in LearnerParams.
@@ -55,15 +45,30 @@ class LearnerConfig:
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
     world: WorldConfig | Task = DEFAULT  # the world's task (lppa_jax.task); a WorldConfig: the robot's reach
-    # Peer strategies whose state every run carries (PEER_STRATEGIES): () for a sweep of
-    # the thesis's three, which then traces none of the peers' work.  ExperimentConfig sets it from its
-    # strategies.
-    peers: tuple[str, ...] = ()
-    riac_history: int = 256      # R-IAC: scored interactions kept per node (≥ its window ζ)
+    # The strategies a run's params.strategy indexes (lppa_jax.strategy): only these are traced.  The default,
+    # the thesis's three; ExperimentConfig sets them from its strategies' names (lppa_jax.registry).
+    strategies: tuple[Strategy, ...] = THESIS
     # The costly open readings (LearnerParams fields in TRACED_READINGS) whose other value some run takes:
     # only those trace their alternative, so a sweep of the default reading runs the default program.
     # ExperimentConfig sets it from its params and grid.
     readings: tuple[str, ...] = ()
+
+    @property
+    def stateful(self) -> tuple[Strategy, ...]:
+        """The strategies with a state of their own, which every run carries (``LearnerState.strategy_state``)."""
+        return tuple(s for s in self.strategies if s.stateful)
+
+    @property
+    def reads_error(self) -> bool:
+        """Whether the memory keeps the prediction-error column (``Memory.error``): some strategy reads it."""
+        return any(s.reads_error for s in self.strategies)
+
+    def index(self, name: str) -> int:
+        """The ``LearnerParams.strategy`` of the strategy named ``name``; ValueError naming the others."""
+        names = [s.name for s in self.strategies]
+        if name not in names:
+            raise ValueError(f"unknown strategy {name!r}; this learner has {', '.join(names)}")
+        return names.index(name)
 
     @property
     def max_splits(self) -> int:
@@ -81,11 +86,13 @@ class LearnerConfig:
                 raise ConfigError("learner config: {} must be ≥ 1", (name, getattr(self, name)))
         if self.max_regions < 2:
             raise ConfigError("learner config: {} must be ≥ 2", ("max_regions", self.max_regions))
-        if not isinstance(self.peers, tuple) or any(p not in PEER_STRATEGIES for p in self.peers):
-            raise ConfigError(f"learner config: {{}} must be a tuple of {', '.join(PEER_STRATEGIES)}",
-                              ("peers", repr(self.peers)))
-        if self.riac_history < 2:
-            raise ConfigError("learner config: {} must be ≥ 2", ("riac_history", self.riac_history))
+        if (not isinstance(self.strategies, tuple) or not self.strategies
+                or any(not isinstance(s, Strategy) for s in self.strategies)):
+            raise ConfigError("learner config: {} must be a non-empty tuple of lppa_jax.strategy.Strategy values",
+                              ("strategies", repr(self.strategies)))
+        if len({s.name for s in self.strategies}) != len(self.strategies):
+            raise ConfigError("learner config: {} names a strategy twice",
+                              ("strategies", ",".join(s.name for s in self.strategies)))
         if not isinstance(self.readings, tuple) or any(r not in TRACED_READINGS for r in self.readings):
             raise ConfigError(f"learner config: {{}} must be a tuple of {', '.join(TRACED_READINGS)}",
                               ("readings", repr(self.readings)))
@@ -104,7 +111,7 @@ class LearnerParams:
     ridge: jax.Array = fm.RIDGE
     split_threshold: jax.Array = SPLIT_THRESHOLD   # split when interactions sampled from a region exceed this
     min_child: jax.Array = MIN_CHILD               # degenerate-child guard
-    strategy: jax.Array = strategies.LPPA          # strategies.LPPA / RANDOM / VARIANCE / RIAC / ALPGMM
+    strategy: jax.Array = 0                        # index into LearnerConfig.strategies (0: the first, LPPA)
     # The readings of what §6.2–§6.4 leave open (docs/design/learner.md, "Open readings"); the defaults are
     # the pre-registered reading.  Each is traced, so a --grid over them is one vmapped sweep.
     boot_weight: jax.Array = 1.0   # weight of the bootstrap interactions in a region's forward model and its
@@ -135,11 +142,7 @@ class LearnerParams:
         """ValueError naming the first out-of-range field (host-side, concrete values)."""
         resolved = self.resolve(config)
         v = {f.name: np.asarray(getattr(resolved, f.name)) for f in dataclasses.fields(self)}
-        allowed_names = list(THESIS_STRATEGIES) + list(config.peers)
-        allowed = [strategies.strategy_id(p) for p in allowed_names]
-        named = ", ".join(f"{i} ({p})" for i, p in zip(allowed, allowed_names))
-        peers_note = "" if len(config.peers) == len(PEER_STRATEGIES) else (
-            "; a peer strategy needs LearnerConfig.peers to name it")
+        named = ", ".join(f"{i} ({s.name})" for i, s in enumerate(config.strategies))
         checks = [
             ("epsilon", np.all((v["epsilon"] >= 0) & (v["epsilon"] <= 1)), "in [0, 1]"),
             ("tau", np.all(v["tau"] >= 1), "≥ 1"),
@@ -151,7 +154,8 @@ class LearnerParams:
             ("min_child", np.all(v["min_child"] >= 1), "≥ 1"),
             ("split_threshold", np.all(v["split_threshold"] >= 2 * v["min_child"]), "≥ 2 · min_child"),
             ("split_threshold", np.all(v["split_threshold"] < config.capacity), f"< capacity={config.capacity}"),
-            ("strategy", np.all(np.isin(v["strategy"], allowed)), f"one of {named}{peers_note}"),
+            ("strategy", np.all(np.isin(v["strategy"], np.arange(len(config.strategies)))),
+             f"an index into LearnerConfig.strategies: {named}"),
             ("boot_weight", np.all((v["boot_weight"] >= 0) & (v["boot_weight"] <= 1)), "in [0, 1]"),
             ("gamma_clock", np.all(np.isin(v["gamma_clock"], [VISIT_CLOCK, INTERACTION_CLOCK])),
              "0 (per visit) or 1 (per interaction)"),

@@ -12,7 +12,7 @@ from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax import progress
 from lppa_jax.labels import Family
-from lppa_jax.learner_config import GAMMA_HELDOUT, GAMMA_RESCORED, INTERACTION_CLOCK
+from lppa_jax.readings import GAMMA_HELDOUT, GAMMA_RESCORED, INTERACTION_CLOCK
 from lppa_jax.regions import assign
 
 if TYPE_CHECKING:                    # the state's module imports this one (init fits the initial regions)

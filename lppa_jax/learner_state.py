@@ -1,5 +1,5 @@
 """The learner's state (thesis §6.1–§6.4): a run's interaction ``Memory``, the ``LearnerState`` pytree
-(memory, regions, split log, latent map, traced params, peers' states) and ``init``, its host-side
+(memory, regions, split log, latent map, traced params, the strategies' own states) and ``init``, its host-side
 constructor from a bootstrap result.
 """
 from __future__ import annotations
@@ -13,10 +13,7 @@ from lppa_jax import forward_model as fm
 from lppa_jax.config_error import ConfigError
 from lppa_jax.learner_config import LearnerConfig, LearnerParams
 from lppa_jax.learner_models import region_data, units
-from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.common import competence_cap, prediction_error
-from lppa_jax.peers.registry import PEERS
-from lppa_jax.peers.riac import RiacParams
 from lppa_jax.regions import LatentMap, Regions, make_regions, to_latent
 from lppa_jax.splitting import SplitLog, empty_log
 
@@ -36,7 +33,7 @@ class Memory:
     region: jax.Array    # (M,) int32 region drawn for / initial cluster region; −1 none
     family: jax.Array    # (M,) int32 family of that region; −1 none
     # (M,) float32 the peers' competence: ‖scaled (prediction − effect)‖ of the scored prediction
-    # (peers.prediction_error), 0 where not scored; None unless LearnerConfig.peers is non-empty
+    # (peers.prediction_error), 0 where not scored; None unless a strategy of LearnerConfig.strategies reads it
     error: jax.Array | None = None
     # (M,) float32 the γ value of a scored interaction under the run's ``params.gamma_estimator`` (0 where not
     # scored); None unless LearnerConfig.readings traces "gamma_estimator" (then γ histories read this, not
@@ -68,38 +65,26 @@ class LearnerState:
     n_invalid: jax.Array     # () int32 invalid interactions observed after bootstrap
     n_fallback: jax.Array    # () int32 proposals whose action fell outside its region box
     n_dropped: jax.Array     # () int32 observations beyond memory_size (not recorded)
-    # one state per peer strategy that config.peers names (``peers.registry.PEERS``), by name; empty for a sweep
-    # of the thesis's three
-    peers: dict = struct.field(default_factory=dict)
+    # the own state of each strategy of config.strategies that has one (``Strategy.init``), by name; empty for
+    # the thesis's three
+    strategy_state: dict = struct.field(default_factory=dict)
     holdout: Holdout | None = None   # None unless LearnerConfig.readings traces "gamma_estimator"
     config: LearnerConfig = struct.field(pytree_node=False, default=LearnerConfig())
 
-    @property
-    def riac(self):
-        """R-IAC's state (params, node histories, cap), or None."""
-        return self.peers.get("riac")
-
-    @property
-    def alpgmm(self):
-        """ALP-GMM's state (params, history, mixture, cap), or None."""
-        return self.peers.get("alpgmm")
-
-    def with_peer(self, name: str, peer_state) -> "LearnerState":
-        """The state with peer ``name``'s state replaced."""
-        return self.replace(peers={**self.peers, name: peer_state})
+    def with_strategy_state(self, name: str, own) -> "LearnerState":
+        """The state with strategy ``name``'s own state replaced."""
+        return self.replace(strategy_state={**self.strategy_state, name: own})
 
 
 # ---------------------------------------------------------------------------------------------------
 # init (host)
 
 def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = LearnerParams(),
-         riac: RiacParams = RiacParams(), alpgmm: AlpGmmParams = AlpGmmParams(),
-         peer_params: dict | None = None, holdout=None) -> LearnerState:
+         strategy_params: dict | None = None, holdout=None) -> LearnerState:
     """Learner state from a ``bootstrap.BootstrapResult`` (host-side; values validated here).  ``key``: the
     run's own PRNG key (its splits' candidates, its peers' refits), first as everywhere; no default, so that
-    two runs never share a stream by accident.  ``riac`` / ``alpgmm``: the peers' parameters, used only where
-    ``config.peers`` names them; ``peer_params``: any peer's parameters by name (a plug-in's; default its
-    ``Peer.params()``); ``holdout``: held-out interactions (an ``evaluation.TestSet``: actions, raw effects,
+    two runs never share a stream by accident.  ``strategy_params``: parameters of the stateful strategies of
+    ``config.strategies`` by name (default each one's ``Strategy.params``); ``holdout``: held-out interactions (an ``evaluation.TestSet``: actions, raw effects,
     valid), required where ``config.readings`` traces "gamma_estimator" (the held-out estimator scores on them)."""
     config.validate()
     params.validate(config)
@@ -107,11 +92,15 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
     m = config.memory_size
     if n > m:
         raise ConfigError(f"learner config: {{}} smaller than the {n} bootstrap interactions", ("memory_size", m))
-    peer_params = {"riac": riac, "alpgmm": alpgmm, **(peer_params or {})}
-    peer_params = {name: peer_params[name] if name in peer_params else PEERS[name].params() for name in config.peers}
-    for name in config.peers:
-        if PEERS[name].validate is not None:
-            PEERS[name].validate(peer_params[name], config, m - n)
+    given = dict(strategy_params or {})
+    unknown = sorted(set(given) - {s.name for s in config.stateful})
+    if unknown:
+        raise ConfigError(f"learner init: {{}} for {', '.join(unknown)}, which config.strategies holds no state for",
+                          ("strategy_params", ",".join(unknown)))
+    own_params = {s.name: given.get(s.name, s.params) for s in config.stateful}
+    for s in config.stateful:
+        if s.validate is not None:
+            s.validate(own_params[s.name], config, m - n)
     if len(boot.region_family) > config.max_regions:
         raise ConfigError(f"learner config: {{}} < {len(boot.region_family)} initial regions",
                           ("max_regions", config.max_regions))
@@ -128,7 +117,7 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
         valid=jnp.asarray(pad(boot.valid, False, bool)),
         scored=jnp.zeros((m,), bool), correct=jnp.zeros((m,), bool),
         region=jnp.asarray(pad(labels, -1, np.int32)), family=jnp.asarray(pad(fam, -1, np.int32)),
-        error=jnp.zeros((m,), jnp.float32) if config.peers else None,
+        error=jnp.zeros((m,), jnp.float32) if config.reads_error else None,
         gamma=jnp.zeros((m,), jnp.float32) if "gamma_estimator" in config.readings else None,
     )
     held = None
@@ -148,12 +137,12 @@ def init(key: jax.Array, config: LearnerConfig, boot, params: LearnerParams = Le
         memory=memory, regions=regions, splits=empty_log(config.max_splits), latent_map=latent_map,
         scaler=fm.FeatureScaler(mean=jnp.asarray(boot.feature_mean), std=jnp.asarray(boot.feature_std)),
         params=params.resolve(config).as_arrays(), key=key, t=jnp.asarray(n, jnp.int32), n_invalid=zero, n_fallback=zero,
-        n_dropped=zero, peers={}, holdout=held, config=config,
+        n_dropped=zero, strategy_state={}, holdout=held, config=config,
     )
-    if not config.peers:
+    if not config.stateful:
         return state
     cap = competence_cap(*_bootstrap_errors(state, jnp.arange(k)))
-    return state.replace(peers={name: PEERS[name].init(peer_params[name], config, n, cap) for name in config.peers})
+    return state.replace(strategy_state={s.name: s.init(own_params[s.name], config, n, cap) for s in config.stateful})
 
 
 @jax.jit

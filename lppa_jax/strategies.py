@@ -1,49 +1,60 @@
-"""The exploration strategies, as configurations of one loop: the three compared in §8.2.2 and two
-peers from the learning-progress literature (docs/design/peers.md).
-
-A strategy is an int32 *traced* value in the learner's parameters, so runs of different strategies are
-rows of one vmapped batch:
+"""The three strategies §8.2.2 compares, as values of ``strategy.Strategy``:
 
 * ``LPPA``     — ε-greedy choice of the region with the highest learning progress; split by the
                  children's prediction accuracy (§6.3, §6.4).
 * ``RANDOM``   — region chosen uniformly at random among the leaves; LPPA splitting.
 * ``VARIANCE`` — LP choice as LPPA; split minimising the size-weighted variance of the children's
                  (scaled) effects, the IAC criterion of Oudeyer et al. (2007).
-* ``RIAC``     — R-IAC (Baranes & Oudeyer 2009): a node of the whole region tree ∝ its interest
-                 |Δ prediction error|, with random and near-error modes; split by the largest interest gap
-                 between the children (``lppa_jax.peers.riac``).
-* ``ALPGMM``   — ALP-GMM (Portelas et al. 2019): actions from a Gaussian mixture over (action features,
-                 absolute learning progress), refitted every N interactions; LPPA splitting for the forward
-                 models (``lppa_jax.peers.alpgmm``).
 
-The peers are plug-ins with state of their own (``lppa_jax.peers.plugin.Peer``, registered in
-``lppa_jax.peers.registry``, named by ``LearnerConfig.peers``); it exists
-only in sweeps that include them, so a sweep of the thesis's three strategies computes exactly what it did
-before they were added.  The names and ids live in ``lppa_jax.names`` (no imports).
+The two peers from the learning-progress literature, R-IAC and ALP-GMM, are ``lppa_jax.peers.hooks.RIAC`` /
+``ALPGMM`` (docs/design/peers.md).  ``THESIS`` is the learner's default tuple; its indices 0, 1, 2 are the
+``LearnerParams.strategy`` of these three in every sweep.
 """
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
 
-from lppa_jax.names import STRATEGY_IDS, STRATEGY_NAMES
+from lppa_jax.learner_models import region_interest
+from lppa_jax.splitting import choose_cut
+from lppa_jax.strategy import Strategy
 
-LPPA, RANDOM, VARIANCE, RIAC, ALPGMM = (STRATEGY_IDS[n] for n in STRATEGY_NAMES)
-
-
-def strategy_id(name: str) -> int:
-    """Integer id of a strategy name; ValueError naming the allowed ones otherwise."""
-    try:
-        return STRATEGY_IDS[name]
-    except KeyError:
-        raise ValueError(f"unknown strategy {name!r}; choose from {', '.join(STRATEGY_NAMES)}") from None
+__all__ = ["LPPA", "RANDOM", "VARIANCE", "THESIS", "choose_by_lp", "choose_uniformly", "cut_by_variance"]
 
 
-def chooses_randomly(strategy: jax.Array) -> jax.Array:
-    """True where regions are chosen uniformly instead of by learning progress."""
-    return jnp.asarray(strategy) == RANDOM
+def _keys(key: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
+    key_eps, key_any, key_tie = jax.random.split(key, 3)
+    return key_eps, key_any, key_tie
 
 
-def splits_by_variance(strategy: jax.Array) -> jax.Array:
-    """True where the cut minimises effect variance instead of maximising prediction accuracy."""
-    return jnp.asarray(strategy) == VARIANCE
+def _any_leaf(key_any: jax.Array, leaf: jax.Array) -> jax.Array:
+    return jnp.argmax(jnp.where(leaf, jax.random.uniform(key_any, leaf.shape), -1.0)).astype(jnp.int32)
+
+
+def choose_by_lp(own, key: jax.Array, state) -> jax.Array:
+    """ε-greedy (§6.3): a uniformly random leaf with probability ε, else the leaf of highest LP (|LP| where
+    ``params.lp_abs`` is 1: ``learner_models.region_interest``); ties broken uniformly at random."""
+    key_eps, key_any, key_tie = _keys(key)
+    leaf = state.regions.leaf
+    lp = jnp.where(leaf, region_interest(state), -jnp.inf)
+    best = leaf & (lp >= jnp.max(lp))
+    greedy = jnp.argmax(jnp.where(best, jax.random.uniform(key_tie, leaf.shape), -1.0))
+    explore = jax.random.uniform(key_eps) < state.params.epsilon
+    return jnp.where(explore, _any_leaf(key_any, leaf), greedy).astype(jnp.int32)
+
+
+def choose_uniformly(own, key: jax.Array, state) -> jax.Array:
+    """A leaf uniformly at random (the leaf ``choose_by_lp`` explores with the same key)."""
+    _, key_any, _ = _keys(key)
+    return _any_leaf(key_any, state.regions.leaf)
+
+
+def cut_by_variance(own, state, region, dims, values, scores) -> tuple[jax.Array, jax.Array]:
+    """The candidate cut of lowest size-weighted variance of the children's scaled effects (IAC)."""
+    return choose_cut(scores, state.params.min_child, True)
+
+
+LPPA = Strategy("lppa", choose=choose_by_lp)
+RANDOM = Strategy("random", choose=choose_uniformly)
+VARIANCE = Strategy("variance", choose=choose_by_lp, cut=cut_by_variance)
+THESIS = (LPPA, RANDOM, VARIANCE)

@@ -11,7 +11,7 @@ import numpy as np
 
 from lppa_jax import formats, hand_model
 from lppa_jax.labels import FAMILY_NAMES, Family
-from lppa_jax.strategies import strategy_id
+from lppa_jax.registry import strategy_id
 
 if TYPE_CHECKING:
     from lppa_jax.driver.state import ExperimentResult
@@ -149,7 +149,7 @@ def peer_summary(result: ExperimentResult, rows: np.ndarray) -> dict:
     with np.errstate(invalid="ignore", divide="ignore"):
         per_run = np.where(scored, error, 0.0).sum(1) / scored.sum(1)
     out = {"prediction_error_per_seed": _none_for_nan(per_run)}
-    g = result.states.alpgmm
+    g = result.states.strategy_state.get("alpgmm")
     if g is not None:
         out["alpgmm_fits"] = np.asarray(g.n_fits)[rows].tolist()
         out["alpgmm_last_fit_t"] = np.asarray(g.fit_t)[rows].tolist()

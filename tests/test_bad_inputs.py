@@ -252,7 +252,7 @@ def test_validate_names_fields_and_the_cli_names_flags():
     lib, cli = refusal(lambda: ExperimentConfig(grid=((("epsilon", 1.5),),)).validate())
     assert lib == "grid point epsilon 1.5: learner params: epsilon=1.5 out of range; must be in [0, 1]"
     assert cli == "--grid point epsilon 1.5: learner params: epsilon=1.5 out of range; must be in [0, 1]"
-    lib, cli = refusal(lambda: ExperimentConfig(strategies=("lppa", "alpgmm"), alpgmm=AlpGmmParams(k_min=5)).validate())
+    lib, cli = refusal(lambda: ExperimentConfig(strategies=("lppa", "alpgmm"), strategy_params={"alpgmm": AlpGmmParams(k_min=5)}).validate())
     assert lib.startswith("strategies=lppa,alpgmm: alpgmm params: k_min=5 out of range")
     assert cli.startswith("--strategies lppa,alpgmm: --alpgmm-k-min 5 out of range")
     assert options.flag_words(ValueError("any other refusal")) == "any other refusal"
@@ -263,7 +263,7 @@ def test_validate_names_fields_and_the_cli_names_flags():
     dict(hand=None),
     dict(hand_models="leaf", batch=2, grid=((("epsilon", 0.1),), (("epsilon", 0.2),))),
     dict(hand_dtype="float32", chunk=30, strategies=("lppa",)),
-    dict(strategies=("lppa", "riac", "alpgmm"), alpgmm=AlpGmmParams(fit_window=40, k_max=4)),   # the peers' state
+    dict(strategies=("lppa", "riac", "alpgmm"), strategy_params={"alpgmm": AlpGmmParams(fit_window=40, k_max=4)}),   # the peers' state
 ])
 def test_memory_estimate_is_the_state_template_size(kw):
     """The parts that refuse oversized runs count every array of the sweep's state exactly once (grouped from
@@ -313,7 +313,7 @@ def test_every_peer_parameter_has_a_flag_that_reaches_the_config():
     expected.update({f"alpgmm_{f.name}": ("alpgmm", f.name) for f in dataclasses.fields(AlpGmmParams)})
     assert options.PEER_FIELDS == expected
     help_text = options.build_parser().format_help()
-    values = {"riac_window": "150", "riac_p_random": "0.3", "riac_p_near_error": "0.05", "riac_near_spread": "0.2",
+    values = {"riac_window": "150", "riac_history": "160", "riac_p_random": "0.3", "riac_p_near_error": "0.05", "riac_near_spread": "0.2",
               "alpgmm_random_share": "0.1", "alpgmm_reg_covar": "1e-5", "alpgmm_fit_window": "200",
               "alpgmm_k_min": "3", "alpgmm_k_max": "6", "alpgmm_criterion": "bic", "alpgmm_em_iters": "50"}
     assert set(values) == set(expected)
@@ -324,11 +324,12 @@ def test_every_peer_parameter_has_a_flag_that_reaches_the_config():
     args, _ = options.resolve_args(argv)
     cfg = build.experiment_config(args, options.validate(args))
     for name, (peer, field) in expected.items():
-        got = getattr(getattr(cfg, peer), field)
+        got = getattr(cfg.params_of(peer), field)
         assert (got == values[name]) if isinstance(got, str) else float(got) == pytest.approx(float(values[name]))
     args, _ = options.resolve_args(["--world", "toy", "--strategies", "riac,alpgmm"])
     cfg = build.experiment_config(args, options.validate(args))
-    assert cfg.riac == RiacParams() and cfg.alpgmm == AlpGmmParams()       # no flag: the papers' values
+    assert cfg.params_of("riac") == RiacParams() and cfg.params_of("alpgmm") == AlpGmmParams()   # no flag: the papers'
+    assert cfg.strategy_params == ()
 
 
 def test_names_world_configs_and_verdicts_import_without_jax():

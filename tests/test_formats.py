@@ -13,6 +13,7 @@ import pytest
 from lppa_jax import experiment as ex
 from lppa_jax import formats, toy_world
 from lppa_jax.checkpoint import CheckpointStore, NoCheckpointError
+from lppa_jax.peers.riac import RiacParams
 from lppa_jax.driver.build import parse_grid
 from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.learner import LearnerConfig, LearnerParams
@@ -42,13 +43,14 @@ def test_format_2_digests_every_field_but_the_checkpoint_interval():
     d = formats.config_digest
     assert d(base) == d(dataclasses.replace(base, checkpoint_every=7))
     changed = [dataclasses.replace(base, params=LearnerParams(tilt_tol=0.4)),
-               dataclasses.replace(base, riac=dataclasses.replace(base.riac, window=30)),
+               dataclasses.replace(base, strategies=("lppa", "riac"), strategy_params={"riac": RiacParams(window=30)}),
+               dataclasses.replace(base, strategies=("lppa", "riac")),
                dataclasses.replace(base, hand=HandModelConfig(warm_start=True, warm_steps=150)),
                dataclasses.replace(base, n_seeds=3)]
     assert len({d(c) for c in changed} | {d(base)}) == len(changed) + 1
-    # pinned: a change of the state or the world must change it (last: LearnerParams.gamma_estimator and lp_abs,
-    # two leaves of every run's state)
-    assert d(base) == "7f71413154ac79bb"
+    # pinned: a change of the state or the world must change it (last: the strategies as values of the learner's
+    # configuration, LearnerConfig.strategies, where its peers' names and R-IAC's history length were)
+    assert d(base) == "7efac2c64e437bcb"
 
 
 def test_a_format_1_config_and_summary_read_as_format_2():

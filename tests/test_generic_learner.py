@@ -17,7 +17,8 @@ from lppa_jax.outcome import GRASP_LIFT_M, Outcome, categorize
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.protocols import typed_outcome
 from lppa_jax.regions import to_latent
-from lppa_jax.strategies import strategy_id
+from lppa_jax.peers.hooks import ALPGMM, RIAC
+from lppa_jax.strategies import THESIS
 from lppa_jax.world import action as reach
 from lppa_jax.world.config import DEFAULT
 
@@ -141,13 +142,14 @@ def test_an_outcome_of_effect_and_valid_only(states):
 
 
 def test_peers_run_on_the_task():
-    config = dataclasses.replace(CONFIG, peers=("riac", "alpgmm"))
+    config = dataclasses.replace(CONFIG, strategies=THESIS + (RIAC, ALPGMM))
     s = learner.init(jax.random.key(0), config, make_boot(0),
-                     dataclasses.replace(PARAMS, strategy=strategy_id("alpgmm")), alpgmm=AlpGmmParams(fit_window=20))
-    assert s.alpgmm.history.params.shape[-1] == F                     # ALP-GMM's parameter space: the features
+                     dataclasses.replace(PARAMS, strategy=config.index("alpgmm")),
+                     {"alpgmm": AlpGmmParams(fit_window=20)})
+    assert s.strategy_state["alpgmm"].history.params.shape[-1] == F                     # ALP-GMM's parameter space: the features
     run = jax.jit(lambda s0, ks: jax.lax.scan(step, s0, ks))
     out, (actions, _) = run(s, jax.random.split(jax.random.key(1), 25))
-    assert actions.shape == (25, A) and int(out.peers["alpgmm"].n_fits) >= 1
+    assert actions.shape == (25, A) and int(out.strategy_state["alpgmm"].n_fits) >= 1
     assert np.all(np.isfinite(np.asarray(out.memory.error)))
 
 

@@ -9,23 +9,27 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, PARAMS as SWEEP_PARAMS, boot
-from lppa_jax import experiment as ex, learner, strategies, toy_world
+from lppa_jax import experiment as ex, learner, names, toy_world
 from lppa_jax.peers import alpgmm, hooks, riac
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
-from lppa_jax.regions import assign, to_latent
+from lppa_jax.regions import assign, subtree, to_latent
+from lppa_jax.splitting import split_candidates
+from lppa_jax.strategies import THESIS
 from lppa_jax.world.action import sample_actions
 
 ALL = tuple(range(5))                                 # lppa, random, variance, riac, alpgmm
-PEER_CONFIG = dataclasses.replace(CONFIG, peers=("riac", "alpgmm"), riac_history=96)   # ≥ the 80 loop steps
-RIAC = RiacParams(window=40)
+PEER_CONFIG = dataclasses.replace(CONFIG, strategies=THESIS + (hooks.RIAC, hooks.ALPGMM))
+RIAC = RiacParams(window=40, history=96)   # a node history ≥ the 80 loop steps
 ALPGMM = AlpGmmParams(fit_window=20, k_max=3, em_iters=10)
 PARAMS = dataclasses.replace(SWEEP_PARAMS, split_threshold=30)   # splits within the 80 steps for every strategy
 STEPS = 80                                            # 120 bootstrap rows + 80 = CONFIG.memory_size − 60
+I_LPPA, I_RIAC, I_ALPGMM = (PEER_CONFIG.index(n) for n in ("lppa", "riac", "alpgmm"))
 
 
 def _batch(config, ids):
-    states = [learner.init(jax.random.key(0), config, boot(0), dataclasses.replace(PARAMS, strategy=s), RIAC, ALPGMM)
+    own = {s.name: {"riac": RIAC, "alpgmm": ALPGMM}[s.name] for s in config.stateful}
+    states = [learner.init(jax.random.key(0), config, boot(0), dataclasses.replace(PARAMS, strategy=s), own)
               for s in ids]
     return jax.tree.map(lambda *xs: jnp.stack(xs), *states)
 
@@ -56,9 +60,9 @@ def test_thesis_strategies_compute_the_same_numbers_beside_the_peers(runs):
     """LPPA, random and variance rows of a batch with peer state equal a batch without it, bit for bit, in
     every field the old state has (the peers' fields are extra leaves)."""
     peers, plain = runs
-    assert plain.riac is None and plain.alpgmm is None and plain.memory.error is None
+    assert plain.strategy_state == {} and plain.memory.error is None
     old = plain.replace(key=jax.random.key_data(plain.key))
-    new = peers.replace(key=jax.random.key_data(peers.key), peers={},
+    new = peers.replace(key=jax.random.key_data(peers.key), strategy_state={},
                         memory=peers.memory.replace(error=None))
     for (path, a), b in zip(jax.tree_util.tree_leaves_with_path(old), jax.tree.leaves(new)):
         np.testing.assert_array_equal(np.asarray(a), np.asarray(b)[:3], err_msg=jax.tree_util.keystr(path))
@@ -75,9 +79,9 @@ def test_prediction_error_column_is_the_scored_predictions_error(runs):
 
 def test_riac_records_each_interaction_to_its_leaf_and_every_ancestor(runs):
     peers, _ = runs
-    s = _row(peers, strategies.RIAC)
+    s = _row(peers, I_RIAC)
     assert int(s.splits.n) >= 1
-    hist, parent = np.asarray(s.riac.history), np.asarray(s.regions.parent)
+    hist, parent = np.asarray(s.strategy_state["riac"].history), np.asarray(s.regions.parent)
     rows = np.flatnonzero(np.asarray(s.memory.scored))
     for i in rows:                                        # nothing fell out: 80 rows ≤ 96 per node
         node = int(s.memory.region[i])
@@ -87,39 +91,39 @@ def test_riac_records_each_interaction_to_its_leaf_and_every_ancestor(runs):
     for child in np.flatnonzero(parent >= 0):             # a parent's history holds its children's
         assert set(hist[child][hist[child] >= 0]) <= set(hist[parent[child]][hist[parent[child]] >= 0])
     # the leaves of the other strategies' rows got their R-IAC records too (harmless, never read)
-    assert np.sum(np.asarray(peers.riac.history) >= 0) > 0
+    assert np.sum(np.asarray(peers.strategy_state["riac"].history) >= 0) > 0
 
 
 def test_riac_asks_by_interest_over_the_whole_tree(runs):
     """Only one node has interest (its competence fell): with no random or near-error share every ask
     lands in its subtree; with random share 1 the action is the first uniform candidate."""
     peers, _ = runs
-    s = _row(peers, strategies.RIAC)
+    s = _row(peers, I_RIAC)
     node = int(np.flatnonzero(np.asarray(s.regions.used) & ~np.asarray(s.regions.leaf))[0])   # a split parent
-    hist = s.riac.history[node]
+    hist = s.strategy_state["riac"].history[node]
     error = jnp.zeros_like(s.memory.error)
     entries = hist[hist >= 0]
     error = error.at[entries].set(jnp.linspace(2.0, 0.0, entries.shape[0]))   # only ``node``'s sequence varies
     others = jnp.asarray([n for n in range(s.regions.max_regions) if n != node])
-    history = s.riac.history.at[others].set(jnp.where(
-        jnp.isin(s.riac.history[others], entries), -1, s.riac.history[others]))   # its rows only there
-    s = s.replace(memory=s.memory.replace(error=error)).with_peer("riac", s.riac.replace(history=history))
+    history = s.strategy_state["riac"].history.at[others].set(jnp.where(
+        jnp.isin(s.strategy_state["riac"].history[others], entries), -1, s.strategy_state["riac"].history[others]))   # its rows only there
+    s = s.replace(memory=s.memory.replace(error=error)).with_strategy_state("riac", s.strategy_state["riac"].replace(history=history))
     keys = jax.random.split(jax.random.key(7), 64)
     action_keys = jax.random.split(jax.random.key(8), 64)
-    ask = jax.jit(jax.vmap(lambda k, ka, st: hooks.ask_riac(st.riac, k, ka, st), (0, 0, None)))
-    greedy = s.with_peer("riac", s.riac.replace(params=s.riac.params.replace(p_random=jnp.float32(0.0),
+    ask = jax.jit(jax.vmap(lambda k, ka, st: hooks.ask_riac(st.strategy_state["riac"], k, ka, st), (0, 0, None)))
+    greedy = s.with_strategy_state("riac", s.strategy_state["riac"].replace(params=s.strategy_state["riac"].params.replace(p_random=jnp.float32(0.0),
                                                                              p_near_error=jnp.float32(0.0))))
     actions, regions = ask(keys, action_keys, greedy)
-    subtree = np.flatnonzero(np.asarray(learner.subtree(s.regions, node)))
-    assert set(np.asarray(regions).tolist()) <= set(subtree.tolist())
+    below = np.flatnonzero(np.asarray(subtree(s.regions, node)))
+    assert set(np.asarray(regions).tolist()) <= set(below.tolist())
     assert np.all(np.asarray(s.regions.leaf)[np.asarray(regions)])
-    uniform = s.with_peer("riac", s.riac.replace(params=s.riac.params.replace(p_random=jnp.float32(1.0))))
+    uniform = s.with_strategy_state("riac", s.strategy_state["riac"].replace(params=s.strategy_state["riac"].params.replace(p_random=jnp.float32(1.0))))
     actions, regions = ask(keys, action_keys, uniform)
     first = jax.vmap(lambda k: sample_actions(k, CONFIG.sample_attempts, CONFIG.world)[0])(action_keys)
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
     # and the learner's ask hands R-IAC rows to R-IAC, with LPPA's candidate key
     a, r = jax.jit(learner.ask)(keys[0], s)                                # compiled, not op by op
-    want = jax.jit(hooks.ask_riac)(s.riac, jax.random.fold_in(keys[0], strategies.RIAC), jax.random.split(keys[0])[1], s)
+    want = jax.jit(hooks.ask_riac)(s.strategy_state["riac"], jax.random.fold_in(keys[0], I_RIAC), jax.random.split(keys[0])[1], s)
     np.testing.assert_array_equal(np.asarray(a), np.asarray(want[0]))
     assert int(r) == int(want[1])
 
@@ -127,21 +131,21 @@ def test_riac_asks_by_interest_over_the_whole_tree(runs):
 def test_riac_cuts_by_the_interest_gap(runs):
     """For an R-IAC row the learner's best split is riac.choose_split of the candidates' interest gaps; for
     an LPPA row the same state keeps LPPA's choice (the one a state without peers makes)."""
-    s = _row(runs[0], strategies.RIAC)
+    s = _row(runs[0], I_RIAC)
     region = jnp.int32(0)
     members = s.regions.members[0]                                    # an initial region's rows as its history
-    hist = jnp.concatenate([jnp.full((PEER_CONFIG.riac_history - members.shape[0],), -1, jnp.int32), members])
+    hist = jnp.concatenate([jnp.full((RIAC.history - members.shape[0],), -1, jnp.int32), members])
     error = jnp.asarray(np.random.default_rng(0).uniform(0, 3, s.memory.error.shape), jnp.float32)
-    s = s.replace(memory=s.memory.replace(error=error)).with_peer("riac", s.riac.replace(history=s.riac.history.at[0].set(hist)))
+    s = s.replace(memory=s.memory.replace(error=error)).with_strategy_state("riac", s.strategy_state["riac"].replace(history=s.strategy_state["riac"].history.at[0].set(hist)))
     best_split = jax.jit(learner.best_split)
     dim, value, ok = best_split(s, region)
     key = jax.random.fold_in(s.key, s.t)
-    dims, values = learner.split_candidates(key, s.regions.lo[0], s.regions.hi[0], CONFIG.n_cuts)
+    dims, values = split_candidates(key, s.regions.lo[0], s.regions.hi[0], CONFIG.n_cuts)
     rows = jnp.maximum(hist, 0)
     scores = riac.split_scores(dims, values, s.memory.latent[rows], error[rows], hist >= 0, RIAC.window)
     best, want_ok = riac.choose_split(scores, PARAMS.min_child)
     assert bool(ok) == bool(want_ok) and int(dim) == int(dims[best]) and float(value) == float(values[best])
-    lppa = s.replace(params=s.params.replace(strategy=jnp.int32(strategies.LPPA)))
+    lppa = s.replace(params=s.params.replace(strategy=jnp.int32(I_LPPA)))
     plain = learner.init(jax.random.key(0), CONFIG, boot(0), PARAMS).replace(
         memory=lppa.memory.replace(error=None), regions=lppa.regions, t=lppa.t, key=lppa.key)
     assert [float(x) for x in best_split(lppa, region)] == [float(x) for x in best_split(plain, region)]
@@ -149,24 +153,24 @@ def test_riac_cuts_by_the_interest_gap(runs):
 
 def test_alpgmm_refits_at_the_scheduled_steps_only(runs):
     peers, _ = runs
-    g = peers.alpgmm
+    g = peers.strategy_state["alpgmm"]
     # loop t = 120 … 199; windows of 20 complete at memory time 140, 160, 180, 200
     assert np.asarray(g.n_fits).tolist() == [0, 0, 0, 0, 4]
     assert np.asarray(g.fit_t).tolist() == [-1, -1, -1, -1, 200]
-    s = _row(peers, strategies.ALPGMM)
-    data, mask = alpgmm.fit_data(s.alpgmm.history, ALPGMM.fit_window)
+    s = _row(peers, I_ALPGMM)
+    data, mask = alpgmm.fit_data(s.strategy_state["alpgmm"].history, ALPGMM.fit_window)
     key = jax.random.fold_in(jax.random.fold_in(s.key, hooks.ALPGMM_KEY), 200)
-    want, _ = alpgmm.fit_best(key, data, mask, s.alpgmm.params)
-    for a, b in zip(jax.tree.leaves(want), jax.tree.leaves(s.alpgmm.mixture)):
+    want, _ = alpgmm.fit_best(key, data, mask, s.strategy_state["alpgmm"].params)
+    for a, b in zip(jax.tree.leaves(want), jax.tree.leaves(s.strategy_state["alpgmm"].mixture)):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-5, atol=1e-6)
-    assert int(s.alpgmm.history.n) == int(np.asarray(s.memory.scored).sum())   # every scored row, and only those
+    assert int(s.strategy_state["alpgmm"].history.n) == int(np.asarray(s.memory.scored).sum())   # every scored row, and only those
 
 
 def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
-    s = _row(_batch(PEER_CONFIG, (strategies.ALPGMM,)), 0)
+    s = _row(_batch(PEER_CONFIG, (I_ALPGMM,)), 0)
     keys = jax.random.split(jax.random.key(3), 16)
     candidate_keys = jax.random.split(jax.random.key(4), 16)
-    ask = jax.jit(jax.vmap(lambda k, kc, st: hooks.ask_alpgmm(st.alpgmm, k, kc, st), (0, 0, None)))
+    ask = jax.jit(jax.vmap(lambda k, kc, st: hooks.ask_alpgmm(st.strategy_state["alpgmm"], k, kc, st), (0, 0, None)))
     actions, regions = ask(keys, candidate_keys, s)
     first = jax.vmap(lambda k: sample_actions(k, CONFIG.sample_attempts, CONFIG.world)[0])(candidate_keys)
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
@@ -177,7 +181,7 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
     mixture = alpgmm.Mixture(weights=jnp.zeros(k).at[0].set(1.0), means=jnp.zeros((k, 7)).at[0].set(mean),
                              covariances=jnp.broadcast_to(1e-3 * jnp.eye(7), (k, 7, 7)),
                              active=jnp.arange(k) == 0, fitted=jnp.ones((), bool))
-    s = s.with_peer("alpgmm", s.alpgmm.replace(mixture=mixture, params=s.alpgmm.params.replace(random_share=jnp.float32(0.0))))
+    s = s.with_strategy_state("alpgmm", s.strategy_state["alpgmm"].replace(mixture=mixture, params=s.strategy_state["alpgmm"].params.replace(random_share=jnp.float32(0.0))))
     actions, regions = ask(keys, candidate_keys, s)
     for key, action, region in zip(candidate_keys, np.asarray(actions), np.asarray(regions)):
         cand = sample_actions(key, CONFIG.sample_attempts, CONFIG.world)
@@ -187,21 +191,21 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
 
 
 def test_peer_strategy_needs_its_state():
-    with pytest.raises(ValueError, match="strategy=.*LearnerConfig.peers"):
-        learner.init(jax.random.key(0), CONFIG, boot(0), dataclasses.replace(PARAMS, strategy=strategies.RIAC))
+    with pytest.raises(ValueError, match="strategy=3 out of range; must be an index into LearnerConfig.strategies"):
+        learner.init(jax.random.key(0), CONFIG, boot(0), dataclasses.replace(PARAMS, strategy=I_RIAC))
     cfg = ex.ExperimentConfig(strategies=("lppa", "alpgmm"), n_interactions=200, n_bootstrap=120,
-                              alpgmm=AlpGmmParams(fit_window=500))
+                              strategy_params={"alpgmm": AlpGmmParams(fit_window=500)})
     with pytest.raises(ValueError, match="strategies=lppa,alpgmm: alpgmm params: fit_window=500"):
         cfg.validate()
     assert ex.ExperimentConfig().strategies == ("lppa", "random", "variance")
-    assert ex.ExperimentConfig().resolved_learner().peers == ()
+    assert ex.ExperimentConfig().resolved_learner().stateful == ()
 
 
 # --- the five strategies in one toy sweep -------------------------------------------------------------
 
-SWEEP = ex.ExperimentConfig(n_seeds=1, strategies=strategies.STRATEGY_NAMES, n_interactions=200, n_bootstrap=120,
-                            n_test=60, chunk=40, learner=dataclasses.replace(CONFIG, riac_history=64), params=SWEEP_PARAMS,
-                            hand=None, riac=RIAC, alpgmm=ALPGMM)
+SWEEP = ex.ExperimentConfig(n_seeds=1, strategies=names.STRATEGY_NAMES, n_interactions=200, n_bootstrap=120,
+                            n_test=60, chunk=40, learner=CONFIG, params=SWEEP_PARAMS, hand=None,
+                            strategy_params={"riac": dataclasses.replace(RIAC, history=64), "alpgmm": ALPGMM})
 
 
 def _arrays(result):
@@ -233,7 +237,7 @@ def test_five_strategy_sweep_runs_and_summarises(sweep_scan):
     assert r.run_strategy.tolist() == list(ALL)
     assert np.all(np.isfinite(r.test_error))
     summary = ex.summarize(r)
-    assert list(summary["strategies"]) == list(strategies.STRATEGY_NAMES)
+    assert list(summary["strategies"]) == list(names.STRATEGY_NAMES)
     assert summary["strategies"]["alpgmm"]["peers"]["alpgmm_fits"] == [4]
     assert summary["strategies"]["lppa"]["peers"]["alpgmm_fits"] == [0]
     assert "memory_error" in ex.run_arrays(r)
@@ -245,14 +249,14 @@ def test_five_strategy_sweep_host_driver_equals_scan(sweep_scan):
 
 
 def test_the_verdicts_and_figures_find_every_strategys_rows(sweep_scan, tmp_path):
-    """The results layer knows all five strategies (one name table, ``lppa_jax.names``): Fig. 9.4, which
+    """The results layer knows all five strategies (one name table, ``lppa_jax.registry``): Fig. 9.4, which
     draws every strategy of a sweep, once failed on R-IAC's rows."""
     from lppa_jax import verdicts
     from lppa_jax.plots.common import Run
     from lppa_jax.plots.exploration import fig_9_4
 
     arrays = ex.run_arrays(sweep_scan)
-    assert [verdicts.strategy_rows(arrays, n).tolist() for n in strategies.STRATEGY_NAMES] == [[0], [1], [2], [3], [4]]
+    assert [verdicts.strategy_rows(arrays, n).tolist() for n in names.STRATEGY_NAMES] == [[0], [1], [2], [3], [4]]
     run = Run(tmp_path, {"world": "toy", "bootstrap": 120}, ex.summarize(sweep_scan), {k: np.asarray(v) for k, v in arrays.items()})
     fig_9_4(run, tmp_path / "fig9_4.png")
     assert (tmp_path / "fig9_4.png").stat().st_size > 0
@@ -276,4 +280,5 @@ def test_five_strategy_sweep_resumes_bit_identically(sweep_scan, tmp_path):
 def test_config_digest_names_the_peers_parameters():
     """A sweep with a peer digests its parameters: a checkpoint of another R-IAC window is not continued."""
     from lppa_jax.driver.codec import config_digest
-    assert config_digest(SWEEP) != config_digest(dataclasses.replace(SWEEP, riac=RiacParams(window=30)))
+    assert config_digest(SWEEP) != config_digest(dataclasses.replace(
+        SWEEP, strategy_params={"riac": RiacParams(window=30, history=64), "alpgmm": ALPGMM}))

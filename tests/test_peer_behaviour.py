@@ -148,9 +148,12 @@ def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
     from lppa_jax import forward_model as fm
     from lppa_jax.peers import prediction_error
 
-    cfg = dataclasses.replace(CONFIG, peers=("riac", "alpgmm"))
+    from lppa_jax.peers.hooks import ALPGMM, RIAC
+    from lppa_jax.strategies import THESIS
+
+    cfg = dataclasses.replace(CONFIG, strategies=THESIS + (RIAC, ALPGMM))
     state = learner.init(jax.random.key(0), cfg, boot(0), dataclasses.replace(PARAMS, boot_weight=0.0),
-                         alpgmm=alpgmm.AlpGmmParams(fit_window=20))
+                         {"alpgmm": alpgmm.AlpGmmParams(fit_window=20)})
     errors = []
     for r in range(2):
         rows, mask, target = (np.asarray(a) for a in learner.region_data(state, r))
@@ -159,5 +162,6 @@ def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
         e = prediction_error(fm.predict(model, design), target, effects.object_units(cfg.world))
         errors.append(np.asarray(e)[mask])
     want = np.percentile(np.concatenate(errors), 95)
-    assert float(state.riac.cap) == float(state.alpgmm.cap) and 0 < float(state.riac.cap) < np.inf
-    np.testing.assert_allclose(float(state.riac.cap), want, rtol=1e-5)
+    own = state.strategy_state
+    assert float(own["riac"].cap) == float(own["alpgmm"].cap) and 0 < float(own["riac"].cap) < np.inf
+    np.testing.assert_allclose(float(own["riac"].cap), want, rtol=1e-5)

@@ -1,73 +1,105 @@
-"""A sixth strategy added as a plug-in (lppa_jax/peers/plugin.py), the way a contributor adds one: a ``Peer`` with
-its state and hooks, its name beside the others (here registered for the test only).  "Busiest" always explores
-the leaf it has sampled most (a deliberately dull rule, so that what it does is easy to check).  It runs in
-one vmapped batch with LPPA under ``jit``, chooses by its own rule, and leaves LPPA's row bit for bit as a
-batch without it computes it."""
+"""A sixth strategy, added the way a contributor adds one: a ``Strategy`` value defined here and one public
+call, ``registry.register``; no module of the package is patched.  "Busiest" always explores the leaf it has
+sampled most (a deliberately dull rule, so that what it does is easy to check) and counts its asks in a state
+of its own.  It runs in one jitted batch with LPPA, chooses by its own rule, leaves LPPA's row bit for bit as a
+batch without it computes it, and runs through ``run_experiment`` and ``python -m experiments.sweep``."""
 import dataclasses
+import json
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 from flax import struct
 
 from learner_fixtures import CONFIG, PARAMS, boot
-from lppa_jax import learner, learner_config, names, toy_world
-from lppa_jax.peers import registry
-from lppa_jax.peers.plugin import Peer
-from lppa_jax.regions import sample_in_box
+from lppa_jax import experiment as ex, learner, registry, toy_world
+from lppa_jax.strategies import THESIS
+from lppa_jax.strategy import Strategy
 
 
 @struct.dataclass
-class BusiestState:
-    asked: jax.Array        # () int32 interactions this peer chose (its own bookkeeping, to show record runs)
+class Asked:
+    n: jax.Array            # () int32 interactions recorded (its own bookkeeping, to show record runs)
 
 
-@dataclasses.dataclass(frozen=True)
-class BusiestParams:
-    pass
+def busiest_leaf(own, key, state):
+    """The leaf with the most interactions sampled since it was made (ties: the lowest slot)."""
+    return jnp.argmax(jnp.where(state.regions.leaf, state.regions.n_sampled, -1)).astype(jnp.int32)
 
 
-def ask_busiest(g, key, key_action, state):
-    """The leaf with the most interactions sampled since it was made (ties: the lowest slot), an action in it."""
-    region = jnp.argmax(jnp.where(state.regions.leaf, state.regions.n_sampled, -1)).astype(jnp.int32)
-    action, _ = sample_in_box(key_action, state.regions.lo[region], state.regions.hi[region], state.latent_map,
-                              state.config.world, state.config.sample_attempts)
-    return action, region
+BUSIEST = Strategy("busiest", choose=busiest_leaf,
+                   init=lambda params, config, n, cap: Asked(n=jnp.zeros((), jnp.int32)),
+                   record=lambda own, state, action, region, row, error, valid: own.replace(n=own.n + 1))
+# A stateless rule is one line: no state, no params, no init.
+FIRST_LEAF = Strategy("first-leaf", choose=lambda own, key, state: jnp.argmax(state.regions.leaf).astype(jnp.int32))
 
 
-BUSIEST = Peer(name="busiest", params=BusiestParams, ask=ask_busiest,
-               record=lambda g, state, action, region, row, error, valid: g.replace(asked=g.asked + 1),
-               init=lambda params, config, n, cap: BusiestState(asked=jnp.zeros((), jnp.int32)))
+@pytest.fixture
+def registered():
+    ids = [registry.register(BUSIEST), registry.register(FIRST_LEAF)]
+    yield ids
+    registry.unregister("busiest")
+    registry.unregister("first-leaf")
 
 
-def test_a_sixth_strategy_is_one_plug_in(monkeypatch):
-    busiest = len(names.STRATEGY_NAMES)                                  # its id: the next one
-    monkeypatch.setitem(names.STRATEGY_IDS, "busiest", busiest)          # what a line in names.py gives it
-    monkeypatch.setattr(learner_config, "PEER_STRATEGIES", names.PEER_STRATEGIES + ("busiest",))   # its validation
-    monkeypatch.setitem(registry.PEERS, "busiest", BUSIEST)              # its registry line
+def test_registering_names_the_strategy_for_the_whole_package(registered):
+    assert registered == [len(registry.names()) - 2, len(registry.names()) - 1]
+    assert registry.get("busiest") is BUSIEST
+    with pytest.raises(ValueError, match="registered already"):
+        registry.register(BUSIEST)
+    with pytest.raises(ValueError, match="exactly one of choose"):
+        Strategy("neither")
 
-    config = dataclasses.replace(CONFIG, peers=("busiest",))
+
+def test_a_sixth_strategy_runs_beside_lppa_in_one_jitted_batch(registered):
+    config = dataclasses.replace(CONFIG, strategies=THESIS + (BUSIEST, FIRST_LEAF))
     params = dataclasses.replace(PARAMS, split_threshold=30)
 
-    def batch(cfg, ids):
-        states = [learner.init(jax.random.key(0), cfg, boot(0), dataclasses.replace(params, strategy=s)) for s in ids]
+    def batch(cfg, names):
+        states = [learner.init(jax.random.key(0), cfg, boot(0), dataclasses.replace(params, strategy=cfg.index(n)))
+                  for n in names]
         return jax.tree.map(lambda *xs: jnp.stack(xs), *states)
 
     ask, tell = jax.jit(learner.ask_runs), jax.jit(learner.tell_runs)
     world = jax.jit(jax.vmap(lambda key, a: toy_world.execute(key, a[None]), in_axes=(None, 0)))
-    mixed, plain = batch(config, (names.STRATEGY_IDS["lppa"], busiest)), batch(CONFIG, (names.STRATEGY_IDS["lppa"],))
+    mixed = batch(config, ("lppa", "busiest", "first-leaf"))
+    plain = batch(CONFIG, ("lppa",))
     for i in range(40):
-        keys = jax.random.split(jax.random.key(i), 2)
+        keys = jax.random.split(jax.random.key(i), 3)
         n_sampled, leaf = np.asarray(mixed.regions.n_sampled[1]), np.asarray(mixed.regions.leaf[1])
+        first = int(np.argmax(np.asarray(mixed.regions.leaf[2])))
         actions, regions = ask(keys, mixed)
         assert int(regions[1]) == int(np.argmax(np.where(leaf, n_sampled, -1)))    # its own rule, every step
+        assert int(regions[2]) == first
         outcome = jax.tree.map(lambda x: x[:, 0], world(jax.random.key(1000 + i), actions))
         mixed = tell(mixed, actions, regions, outcome)
         a, r = ask(keys[:1], plain)
         plain = tell(plain, a, r, jax.tree.map(lambda x: x[:1], outcome))
-    assert np.asarray(mixed.peers["busiest"].asked).tolist() == [40, 40]     # record ran for every row
-    # LPPA's row beside the plug-in is LPPA without it, bit for bit (the memory's error column aside)
+    assert np.asarray(mixed.strategy_state["busiest"].n).tolist() == [40, 40, 40]   # record ran for every row
+    assert set(mixed.strategy_state) == {"busiest"}                              # the stateless rule holds none
+    assert int(np.asarray(mixed.splits.n)[1]) >= 1                              # the plug-in's run split too
+    # LPPA's row beside the plug-ins is LPPA without them, bit for bit
     old = plain.replace(key=jax.random.key_data(plain.key))
-    new = mixed.replace(key=jax.random.key_data(mixed.key), peers={}, memory=mixed.memory.replace(error=None))
+    new = mixed.replace(key=jax.random.key_data(mixed.key), strategy_state={})
     for (path, x), y in zip(jax.tree_util.tree_leaves_with_path(old), jax.tree.leaves(new)):
         np.testing.assert_array_equal(np.asarray(x)[0], np.asarray(y)[0], err_msg=jax.tree_util.keystr(path))
+
+
+def test_a_registered_strategy_runs_through_run_experiment_and_the_sweep_command(registered, tmp_path):
+    from experiments import sweep
+
+    cfg = ex.ExperimentConfig(n_seeds=1, strategies=("lppa", "busiest"), n_interactions=200, n_bootstrap=120,
+                              n_test=60, chunk=40, learner=CONFIG, params=PARAMS, hand=None)
+    result = ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute))
+    assert result.run_strategy.tolist() == [0, registry.strategy_id("busiest")]
+    assert int(np.asarray(result.states.strategy_state["busiest"].n)[1]) == 80
+    assert list(ex.summarize(result)["strategies"]) == ["lppa", "busiest"]
+
+    out = tmp_path / "sweep"
+    code = sweep.main(["--world", "toy", "--strategies", "lppa,busiest", "--seeds", "1", "--interactions", "200",
+                       "--bootstrap", "120", "--test", "60", "--chunk", "40", "--hand-interval", "0", "--no-figures",
+                       "--out", str(out)])
+    assert code in (0, None)
+    summary = json.loads((out / "summary.json").read_text())
+    assert list(summary["strategies"]) == ["lppa", "busiest"]

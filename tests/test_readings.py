@@ -9,7 +9,7 @@ import pytest
 
 from lppa_jax import effects, learner, progress
 from lppa_jax import forward_model as fm
-from lppa_jax.learner import INTERACTION_CLOCK, LATENT_UNIFORM
+from lppa_jax.readings import INTERACTION_CLOCK, LATENT_UNIFORM
 from lppa_jax.regions import box_distance, sample_in_box, to_latent
 from lppa_jax.world.action import sample_actions
 from tests import learner_fixtures as lf

@@ -5,7 +5,8 @@ import numpy as np
 import pytest
 
 from lppa_jax import experiment as ex, toy_world
-from lppa_jax.learner import LATENT_UNIFORM, LearnerConfig
+from lppa_jax.learner import LearnerConfig
+from lppa_jax.readings import LATENT_UNIFORM
 
 # Hand models off: they never feed back into the learner (own key, own state), and the claims here are the
 # learner's; the default hand models would only add training time.

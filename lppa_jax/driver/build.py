@@ -114,7 +114,7 @@ def experiment_config(opts, strategies: tuple[str, ...] | None = None):
         if getattr(opts, name, None) is not None:
             peer[which][field] = getattr(opts, name)
     return experiment.ExperimentConfig(
-        riac=RiacParams(**peer["riac"]), alpgmm=AlpGmmParams(**peer["alpgmm"]),
+        strategy_params={name: PEER_PARAMS[name](**fields) for name, fields in peer.items() if fields},
         n_seeds=opts.seeds, strategies=strategies_of(opts) if strategies is None else tuple(strategies),
         n_interactions=opts.interactions, n_bootstrap=opts.bootstrap, n_test=opts.test, chunk=opts.chunk,
         seed=opts.seed, params=params, hand=hand, hand_models=opts.hand_models,
@@ -225,7 +225,7 @@ def memory_estimate(cfg) -> dict[str, int]:
     parts = {
         "interaction memory": nbytes(learners.memory),
         "region buffers": nbytes(learners.regions),
-        "split logs, keys, counters": nbytes(learners.replace(memory=None, regions=None, peers={}))
+        "split logs, keys, counters": nbytes(learners.replace(memory=None, regions=None, strategy_state={}))
                                       + nbytes(template.run_keys) + nbytes(template.t),
         "records": nbytes(template.records),
         "test set and errors": nbytes((template.test, template.test_error)),
@@ -233,8 +233,8 @@ def memory_estimate(cfg) -> dict[str, int]:
         # triangle indices and the affinity matrix (one seed at a time)
         "bootstrap clustering": 112 * cfg.n_bootstrap ** 2,
     }
-    if learners.peers:
-        parts["peer strategies"] = nbytes(learners.peers)
+    if learners.strategy_state:
+        parts["strategies' own states"] = nbytes(learners.strategy_state)
     if cfg.hand is not None:
         parts["hand buffers"] = nbytes((template.hand, template.test_hand))
         parts["hand models"] = nbytes((template.hand_params, template.hand_error))

@@ -61,8 +61,8 @@ def state_template(cfg: ExperimentConfig) -> ExperimentState:
     abstract_key = jax.eval_shape(jax.random.key, 0)      # shapes only: nothing is compiled or run
     sds = jax.ShapeDtypeStruct
     test = TestSet(actions=sds((T, A), np.float32), effect=sds((T, E), np.float32), valid=sds((T,), bool))
-    one = jax.eval_shape(lambda key, held: learner.init(key, lcfg, dummy, cfg.params, cfg.riac, cfg.alpgmm,
-                                                        holdout=held), abstract_key, test)
+    one = jax.eval_shape(lambda key, held: learner.init(key, lcfg, dummy, cfg.params,
+                                                        cfg.stateful_params(), holdout=held), abstract_key, test)
     runs = lambda tree: jax.tree.map(lambda x: jax.ShapeDtypeStruct((R,) + x.shape, x.dtype), tree)
     hand = cfg.hand is not None
     return jax.eval_shape(lambda *args: to_saveable(make_state(cfg, *args)), runs(one),

@@ -16,11 +16,10 @@ import numpy as np
 from lppa_jax import hand_model
 from lppa_jax.config_error import ConfigError
 from lppa_jax.hand_model import HandModelConfig
-from lppa_jax.learner import TRACED_READINGS, LearnerConfig, LearnerParams
-from lppa_jax.peers.alpgmm import AlpGmmParams
-from lppa_jax.peers.riac import RiacParams
-from lppa_jax.names import PEER_STRATEGIES, STRATEGY_NAMES, THESIS_STRATEGIES
-from lppa_jax.strategies import strategy_id
+from lppa_jax import registry
+from lppa_jax.learner import LearnerConfig, LearnerParams
+from lppa_jax.names import THESIS_STRATEGIES
+from lppa_jax.readings import TRACED_READINGS
 
 HAND_MODELS = ("family", "leaf")
 
@@ -30,7 +29,7 @@ class ExperimentConfig:
     """One sweep: runs = seeds × grid points × strategies (static; the defaults are the thesis's)."""
 
     n_seeds: int = 10
-    strategies: tuple[str, ...] = THESIS_STRATEGIES   # any of STRATEGY_NAMES (riac, alpgmm: docs/design/peers.md)
+    strategies: tuple[str, ...] = THESIS_STRATEGIES   # names in lppa_jax.registry (riac, alpgmm: docs/design/peers.md)
     n_interactions: int = 3000   # total, bootstrap included (thesis: t = 1 … 3000)
     n_bootstrap: int = 500       # §8.1.1
     n_test: int = 1000           # held-out interactions, shared by all runs
@@ -48,9 +47,22 @@ class ExperimentConfig:
     # K interactions per run per loop step, all proposed from one LP snapshot and executed in one world call
     # of R·K actions, then told in order.  1 (the default) is the thesis's exact one-at-a-time loop.
     batch: int = 1
-    # The peers' parameters (docs/design/peers.md), used by the runs of those strategies only.
-    riac: RiacParams = RiacParams()
-    alpgmm: AlpGmmParams = AlpGmmParams()
+    # Parameters of strategies with a state of their own, by name (the peers': docs/design/peers.md), used by the
+    # runs of those strategies only; a strategy not named here runs with its own defaults (``Strategy.params``).
+    # A dict is accepted and kept as sorted (name, params) pairs.
+    strategy_params: tuple[tuple[str, object], ...] = ()
+
+    def __post_init__(self):
+        if isinstance(self.strategy_params, dict):
+            object.__setattr__(self, "strategy_params", tuple(sorted(self.strategy_params.items())))
+
+    def params_of(self, name: str):
+        """The parameters strategy ``name``'s runs use: ``strategy_params``'s, else its own defaults."""
+        return dict(self.strategy_params).get(name, registry.get(name).params)
+
+    def stateful_params(self) -> dict:
+        """``learner.init``'s ``strategy_params``: each swept stateful strategy's parameters, by name."""
+        return {s.name: self.params_of(s.name) for s in self.resolved_learner().stateful}
 
     def validate(self) -> "ExperimentConfig":
         """The one check of a configuration's values, host-side, before anything is compiled.
@@ -91,11 +103,12 @@ class ExperimentConfig:
         names = self.strategies
         if isinstance(names, str) or not isinstance(names, (tuple, list)):
             raise ConfigError("{} must be a tuple of strategy names", ("strategies", repr(names)))
+        known = registry.names()
         if not names:
-            raise ConfigError(f"{{}} must name at least one of {', '.join(STRATEGY_NAMES)}", ("strategies", "(none)"))
-        unknown = [s for s in names if s not in STRATEGY_NAMES]
+            raise ConfigError(f"{{}} must name at least one of {', '.join(known)}", ("strategies", "(none)"))
+        unknown = [s for s in names if s not in known]
         if unknown:
-            raise ConfigError(f"{{}}: unknown {', '.join(map(str, unknown))}; choose from {', '.join(STRATEGY_NAMES)}",
+            raise ConfigError(f"{{}}: unknown {', '.join(map(str, unknown))}; choose from {', '.join(known)}",
                               ("strategies", ",".join(map(str, names))))
         if len(set(names)) != len(names):
             raise ConfigError("{} has duplicates", ("strategies", ",".join(names)))
@@ -110,13 +123,21 @@ class ExperimentConfig:
             raise ConfigError(f"{{}} must be one of {', '.join(HAND_MODELS)}", ("hand_models", repr(self.hand_models)))
         if self.hand_dtype not in ("float16", "float32"):
             raise ConfigError("{} must be float16 or float32", ("hand_dtype", repr(self.hand_dtype)))
+        pairs = self.strategy_params
+        if not isinstance(pairs, tuple) or any(not (isinstance(p, tuple) and len(p) == 2) for p in pairs):
+            raise ConfigError("{} must be a dict or (name, params) pairs", ("strategy_params", repr(pairs)))
         lcfg = self.resolved_learner()
         lcfg.validate()
+        stateful = [s.name for s in lcfg.stateful if s.name in names]
+        stray = [n for n, _ in pairs if n not in stateful]
+        if stray:
+            raise ConfigError(f"{{}} for {', '.join(stray)}: only the swept strategies with a state of their own "
+                              f"take parameters ({', '.join(stateful) or 'none in this sweep'})",
+                              ("strategy_params", ",".join(stray)))
         try:
-            if "riac" in lcfg.peers:
-                self.riac.validate(lcfg.riac_history)
-            if "alpgmm" in lcfg.peers:
-                self.alpgmm.validate(self.n_interactions - self.n_bootstrap)
+            for s in lcfg.stateful:
+                if s.validate is not None:
+                    s.validate(self.params_of(s.name), lcfg, self.n_interactions - self.n_bootstrap)
         except ConfigError as err:
             raise err.within("{}: ", ("strategies", ",".join(names))) from None
         if self.batch > 1:
@@ -154,11 +175,12 @@ class ExperimentConfig:
         return 2 if self.hand_models == "family" else self.learner.max_regions
 
     def resolved_learner(self) -> LearnerConfig:
-        """The learner's structure: memory for every interaction, state for the peer strategies swept."""
-        peers = tuple(s for s in PEER_STRATEGIES if s in self.strategies)
+        """The learner's structure: memory for every interaction, the swept strategies
+        (``registry.learner_strategies``: the thesis's three first, so that their indices are their ids)."""
         readings = tuple(name for name, default in TRACED_READINGS.items()
                          if any(np.any(np.asarray(getattr(self.point_params(p), name)) != default) for p in self.points))
-        return dataclasses.replace(self.learner, memory_size=self.n_interactions, peers=peers,
+        return dataclasses.replace(self.learner, memory_size=self.n_interactions,
+                                   strategies=registry.learner_strategies(self.strategies),
                                    readings=tuple(dict.fromkeys(self.learner.readings + readings)))
 
     @property
@@ -166,10 +188,10 @@ class ExperimentConfig:
         return self.n_seeds * len(self.points) * len(self.strategies)
 
     def run_index(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(seed, grid point, strategy id) of every run; runs are ordered seed-major, then point, then
-        strategy: run = (seed · points + point) · strategies + strategy."""
+        """(seed, grid point, strategy id ``registry.strategy_id``) of every run; runs are ordered seed-major,
+        then point, then strategy: run = (seed · points + point) · strategies + strategy."""
         S, G, K = self.n_seeds, len(self.points), len(self.strategies)
-        ids = np.asarray([strategy_id(s) for s in self.strategies])
+        ids = np.asarray([registry.strategy_id(s) for s in self.strategies])
         return np.repeat(np.arange(S), G * K), np.tile(np.repeat(np.arange(G), K), S), np.tile(ids, S * G)
 
 

@@ -25,7 +25,6 @@ from lppa_jax.protocols import as_world
 from lppa_jax.evaluation import TestSet, make_test_set
 from lppa_jax.learner import LearnerState
 from lppa_jax.outcome import Outcome
-from lppa_jax.strategies import strategy_id
 from lppa_jax.timing import phase
 
 
@@ -112,8 +111,8 @@ def setup(cfg: ExperimentConfig, world):
         with phase("setup/learner init"):
             for point in cfg.points:
                 for name in cfg.strategies:
-                    params = dataclasses.replace(cfg.point_params(point), strategy=strategy_id(name))
-                    states.append(learner.init(k_learn, lcfg, boot, params, cfg.riac, cfg.alpgmm, holdout=test))
+                    params = dataclasses.replace(cfg.point_params(point), strategy=lcfg.index(name))
+                    states.append(learner.init(k_learn, lcfg, boot, params, cfg.stateful_params(), holdout=test))
                     run_keys.append(k_ask)
     with phase("setup/learner init"):
         batched = jax.block_until_ready(jax.tree.map(lambda *xs: jnp.stack(xs), *states))

@@ -1,12 +1,11 @@
-"""R-IAC and ALP-GMM as plug-ins of the learner (``peers.plugin.Peer``): their state, and what ``ask`` and
+"""R-IAC and ALP-GMM as strategies of the learner (``strategy.Strategy``): their state, and what ``ask`` and
 ``tell`` do with it (docs/design/peers.md, "Integration").
 
-``learner`` calls these only when its static ``LearnerConfig.peers`` names the strategy, so a sweep of the
-thesis's three strategies traces none of it and computes exactly what it did before.  In a sweep that
-includes a peer, every run carries the peer's state (one fixed-shape batch); the strategy, traced, selects
-with ``jnp.where`` whose choice is used.
+``learner`` traces these only where its static ``LearnerConfig.strategies`` holds the strategy, so a sweep of
+the thesis's three strategies traces none of it.  In a sweep that includes a peer, every run carries the
+peer's state (one fixed-shape batch); the run's traced strategy index selects whose choice is used.
 
-* R-IAC (``RiacState``): a history buffer per region slot of the scored interactions in its box, written to
+* R-IAC (``RiacState``): a history buffer per region slot (``RiacParams.history`` long) of the scored interactions in its box, written to
   the leaf *and its ancestors* (``record``), inherited on a split like ``Regions.gamma`` (``inherit``);
   ``ask_riac`` draws a node ∝ interest over the whole tree (``riac.plan``) and returns the leaf the action
   falls in; ``riac_cut`` scores the learner's 60 candidate cuts by the interest gap.
@@ -31,8 +30,8 @@ from flax import struct
 from lppa_jax import forward_model as fm
 from lppa_jax.peers import alpgmm, riac
 from lppa_jax.peers.common import competence
-from lppa_jax.peers.plugin import Peer
 from lppa_jax.regions import assign, keep_indices, sample_in_box, subtree, to_latent
+from lppa_jax.strategy import Strategy
 from lppa_jax.task import REACH, Task, dims
 
 __all__ = ["RiacState", "AlpGmmState", "init_riac", "init_alpgmm", "features", "ask_riac", "record_riac",
@@ -108,9 +107,11 @@ def record_riac(g: RiacState, state, action, region, row, error, valid) -> RiacS
     return g.replace(history=riac.record(g.history, state.regions.parent, region, row, valid))
 
 
-def riac_cut(g: RiacState, state, region: jax.Array, dims: jax.Array, values: jax.Array) -> tuple[jax.Array, jax.Array]:
+def riac_cut(g: RiacState, state, region: jax.Array, dims: jax.Array, values: jax.Array,
+             fits=None) -> tuple[jax.Array, jax.Array]:
     """(index of the candidate cut with the largest interest gap between the children, any admissible):
-    ``riac.split_scores`` on the region's R-IAC history, children of at least ``min_child`` entries."""
+    ``riac.split_scores`` on the region's R-IAC history, children of at least ``min_child`` entries (the
+    learner's linear-fit scores ``fits`` are not R-IAC's criterion)."""
     hist = g.history[region]
     rows = jnp.maximum(hist, 0)
     scores = riac.split_scores(dims, values, state.memory.latent[rows],
@@ -173,15 +174,16 @@ def refit(g: AlpGmmState, state) -> AlpGmmState:
 
 
 # ---------------------------------------------------------------------------------------------------
-# the two as plug-ins
+# the two as strategies
 
-RIAC = Peer(
-    name="riac", params=riac.RiacParams, ask=ask_riac, record=record_riac, cut=riac_cut, inherit=inherit_riac,
-    init=lambda params, config, n, cap: init_riac(params, config.max_regions, config.riac_history, cap),
-    validate=lambda params, config, n_loop: params.validate(config.riac_history))
-ALPGMM = Peer(
-    name="alpgmm", params=alpgmm.AlpGmmParams, ask=ask_alpgmm, record=record_alpgmm, refit_due=refit_due,
-    refit=refit,
+RIAC = Strategy(
+    name="riac", propose=ask_riac, record=record_riac, cut=riac_cut, inherit=inherit_riac, reads_error=True,
+    params=riac.RiacParams(), init=lambda params, config, n, cap: init_riac(params, config.max_regions,
+                                                                            params.history, cap),
+    validate=lambda params, config, n_loop: params.validate())
+ALPGMM = Strategy(
+    name="alpgmm", propose=ask_alpgmm, record=record_alpgmm, refit_due=refit_due, refit=refit, reads_error=True,
+    params=alpgmm.AlpGmmParams(),
     init=lambda params, config, n, cap: init_alpgmm(params, config.memory_size - n, n, cap,
                                                     dims(config.task).features),
     validate=lambda params, config, n_loop: params.validate(n_loop))

@@ -49,20 +49,25 @@ class RiacParams:
     p_random: jax.Array = 0.20       # mode 2: uniform action in the whole space
     p_near_error: jax.Array = 0.10   # mode 3: near the worst-predicted interaction of a chosen region
     near_spread: jax.Array = 0.10    # mode 3: half-width of the box around that interaction (latent units)
+    history: int = struct.field(pytree_node=False, default=256)   # scored interactions kept per node (static)
 
     def as_arrays(self) -> "RiacParams":
         return RiacParams(window=jnp.asarray(self.window, jnp.int32),
                           p_random=jnp.asarray(self.p_random, jnp.float32),
                           p_near_error=jnp.asarray(self.p_near_error, jnp.float32),
-                          near_spread=jnp.asarray(self.near_spread, jnp.float32))
+                          near_spread=jnp.asarray(self.near_spread, jnp.float32), history=self.history)
 
-    def validate(self, buffer_len: int) -> "RiacParams":
+    def validate(self) -> "RiacParams":
         """ValueError naming the first out-of-range field (host-side, concrete values)."""
         import numpy as np
+        if not isinstance(self.history, (int, np.integer)) or isinstance(self.history, bool) or self.history < MIN_VALUES:
+            raise ConfigError(f"{{}} out of range; must be an integer ≥ {MIN_VALUES}",
+                              ("riac params: history", repr(self.history)))
+        buffer_len = int(self.history)
         v = {k: np.asarray(getattr(self, k)) for k in ("window", "p_random", "p_near_error", "near_spread")}
         checks = [
             ("window", np.all((v["window"] >= MIN_VALUES) & (v["window"] <= buffer_len)),
-             f"in [{MIN_VALUES}, buffer length={buffer_len}]"),
+             f"in [{MIN_VALUES}, history={buffer_len}]"),
             ("p_random", np.all((v["p_random"] >= 0) & (v["p_random"] <= 1)), "in [0, 1]"),
             ("p_near_error", np.all((v["p_near_error"] >= 0) & (v["p_random"] + v["p_near_error"] <= 1)),
              "≥ 0 with p_random + p_near_error ≤ 1"),

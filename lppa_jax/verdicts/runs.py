@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from lppa_jax.labels import Family
-from lppa_jax.names import STRATEGY_IDS  # every strategy, peers included
+from lppa_jax.registry import strategy_id  # every strategy, peers and registered ones included
 from lppa_jax.verdicts.verdict import _inconclusive
 
 EARLY_FRAC = 0.4                   # first 40 % of the loop: t ∈ [500, 1500) in the thesis
@@ -55,7 +55,7 @@ def strategy_rows(arrays, name: str) -> np.ndarray:
     """Run rows of strategy ``name``, ordered by seed (of grid point 0 in a hyper-parameter grid sweep)."""
     rs = np.asarray(arrays["run_strategy"])
     point = np.asarray(arrays["run_point"]) if "run_point" in arrays else np.zeros_like(rs)
-    rows = np.flatnonzero((rs == STRATEGY_IDS[name]) & (point == 0))
+    rows = np.flatnonzero((rs == strategy_id(name)) & (point == 0))
     seeds = np.asarray(arrays["run_seed"])[rows]
     return rows[np.argsort(seeds, kind="stable")]
 
