@@ -198,5 +198,11 @@ def test_a_second_signal_while_stopping_changes_nothing(tmp_path):
     sweep = Sweep(out)
     sweep.wait_for(lambda: sweep.seen("the test set of"))
     sweep.proc.send_signal(signal.SIGTERM)
-    took, lines = sweep.stop(signal.SIGINT)
+    time.sleep(0.05)                        # delivered first (two pending signals arrive lowest number first)
+    if sweep.proc.poll() is None:
+        try:
+            sweep.proc.send_signal(signal.SIGINT)
+        except ProcessLookupError:
+            pass
+    took, lines = sweep.stop(signal.SIGTERM)
     _assert_one_stop_line(sweep, took, lines, signal.SIGTERM, 143)
