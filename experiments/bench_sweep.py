@@ -1,7 +1,7 @@
 """Targets T1–T4 of the speed-and-scale work, each measured in this run beside its target.
 
     python -m experiments.bench sweep [--targets T1,T2,T3,T4] [--json FILE] [--scale F] [--world robot|toy]
-        [--batch K] [--backend auto|mjx|mjx-fused|mujoco] [--hand-warm-steps N]
+        [--batch K] [--backend auto|mjx|mujoco] [--hand-warm-steps N]
 
 T1  the whole thesis sweep (3 strategies × 10 seeds × 3000 interactions, 500 bootstrap, hand models on,
     one interaction per run per step), compile included            — target ≤ 300 s on one GPU machine
@@ -16,8 +16,8 @@ as T4.  T3 needs a GPU.  ``--scale F`` shrinks the interaction counts of T1/T2/T
 alike; for trying the script, not for the table), ``--world toy`` runs them on the analytic toy world.
 ``--batch K`` runs T1/T2/T4 with K interactions per run per loop step (``sweep --batch``); T1 and T4 ask
 for the exact one-at-a-time loop, so with K > 1 they are reported but never counted as met.
-``--backend`` is the robot world's engine for T1/T2/T4 (``sweep --backend``; ``mjx-fused``: the robot world
-inside the jitted loop); run the command once per backend on the same machine to compare them.
+``--backend`` is the robot world's engine for T1/T2/T4 (``sweep --backend``); run the command once per backend
+on the same machine to compare them.
 ``--hand-warm-steps N`` runs T1/T4 with warm-started hand retraining (``sweep --hand-warm-steps``); run it
 once with and once without on the same machine to compare time and held-out hand error.
 """
@@ -68,7 +68,7 @@ def parse_args(argv):
     p.add_argument("--t3-batch", type=int, default=4096, help="batch width of T3 (default 4096)")
     p.add_argument("--batch", type=int, default=1,
                    help="interactions per run per loop step for T1/T2/T4 (sweep --batch; default 1, exact)")
-    p.add_argument("--backend", choices=("auto", "mjx", "mjx-fused", "mujoco"), default="auto",
+    p.add_argument("--backend", choices=("auto", "mjx", "mujoco"), default="auto",
                    help="robot world engine of T1/T2/T4 (sweep --backend; default auto)")
     p.add_argument("--hand-warm-steps", type=int, default=None,
                    help="T1/T4: hand retraining with N Adam steps after the first point (sweep --hand-warm-steps; "
@@ -87,17 +87,13 @@ def parse_args(argv):
     return args
 
 
-def _world(name: str, backend: str = "auto", width: int = 1):
-    """T2's world; ``width``: the loop's R·K (the fused robot world is built for it)."""
+def _world(name: str, backend: str = "auto"):
+    """T2's world."""
     from lppa_jax import experiment, toy_world
     from lppa_jax.world import execute
 
     if name == "toy":
         return experiment.JaxWorld(toy_world.execute)
-    if backend == "mjx-fused":
-        from lppa_jax.world.fused import robot_world
-
-        return robot_world(width=width)
     return lambda actions: execute(actions, backend=backend)
 
 
@@ -161,7 +157,7 @@ def grid_sweep(args) -> dict:
                                       n_bootstrap=boot, n_test=_scaled(1000, args.scale, 20), grid=grid,
                                       batch=args.batch).validate()
     t0 = time.perf_counter()
-    result = experiment.run_experiment(cfg, _world(args.world, args.backend, cfg.n_runs * cfg.batch),
+    result = experiment.run_experiment(cfg, _world(args.world, args.backend),
                                        report=lambda line: None)
     wall = time.perf_counter() - t0
     return {"wall_s": wall, "runs": cfg.n_runs, "grid_points": len(grid), "loop_interactions_per_run":

@@ -45,12 +45,10 @@ OPTIONS: dict[str, tuple] = {
                             "learning-curve control: control's structure, with grasp learnt over a few hundred "
                             "samples and push still learning after a thousand; pure JAX, a test world)"),
     "backend": ("auto", str, "physics engine of the robot world: mujoco (the C engine on host threads), "
-                             "mjx (MJX, called from the host every loop step), mjx-fused (MJX inside the jitted loop: "
-                             "plan, rollout and outcome in one program, no host round trip; docs/DESIGN.md), or auto "
-                             "(by the batch width of each world call: on a CPU-only machine always the C engine; on a GPU "
-                             "the C engine or host MJX by the calibrated crossover, resolved once and recorded in "
-                             "config.json's 'engine'. auto never picks mjx-fused: it has not been measured against "
-                             "them yet)"),
+                             "mjx (MJX, called from the host every loop step; with Warp on a GPU the faster engine from "
+                             "about 1000 interactions per call, docs/PERFORMANCE.md), or auto (by the batch width of "
+                             "each world call: on a CPU-only machine always the C engine; on a GPU the C engine or host "
+                             "MJX by the calibrated crossover, resolved once and recorded in config.json's 'engine')"),
     "out": (None, str, "output directory (default: runs/sweep-<world>-<time>)"),
     "test": (1000, int, "held-out uniform interactions for the generalisation error (§8.2.2, Fig. 8.8)"),
     "chunk": (100, int, "steps between test-error evaluations, progress updates and family-share windows"),
@@ -159,7 +157,7 @@ def _peer_options() -> dict[str, tuple]:
 PEER_OPTIONS = _peer_options()
 OPTIONS.update(PEER_OPTIONS)
 ROBOT_WORLDS = tuple(WORLDS)
-CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mjx-fused", "mujoco"), "hand_models": ("family", "leaf"),
+CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mujoco"), "hand_models": ("family", "leaf"),
            "alpgmm_criterion": ("aic", "bic")}
 
 

@@ -99,8 +99,8 @@ def mjx_started(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def mjx_runs(mjx_started):
-    """tests/mjx_runs.py's results, once, for the engine parity (test_world_engines.py) and the fused world
-    (test_world_fused.py): three MJX compiles in all, minutes on the 2-core CPU, most of it compiling."""
+    """tests/mjx_runs.py's results, once, for the engine parity (test_world_engines.py): one MJX compile,
+    minutes on the 2-core CPU, most of it compiling."""
     out, proc = mjx_started
     code = proc.wait(timeout=1800)
     assert code == 0, (out / "mjx_runs.log").read_text()[-3000:]
@@ -110,12 +110,12 @@ def mjx_runs(mjx_started):
 # --- two workers (pytest-xdist; `-n auto` in pyproject.toml) ------------------------------------------------
 # Each worker runs whole groups: one per test file, so that a file's module fixtures and compiled functions
 # are built once, and the sweep-CLI and figure tests together, because they share the `sweeps` fixture (the
-# engine and fused-world tests likewise share `mjx_runs`).
+# engine tests use `mjx_runs`).
 # The heaviest groups go first so that no long file is left to run alone at the end.  (A custom scheduler
 # rather than `--dist loadgroup`, whose group marks pytest 9 no longer sees.)
 SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps", "test_evidence": "sweeps",
                  "test_multiverse": "sweeps", "test_robustness": "sweeps", "test_gamma_commands": "sweeps",
-                 "test_world_engines": "mjx_runs", "test_world_fused": "mjx_runs"}
+                 "test_world_engines": "mjx_runs"}
 HEAVY_FIRST = ("mjx_runs", "test_sharding", "sweeps", "test_preliminary",
                "test_experiment", "test_driver_fingerprint", "test_learner_peers", "test_hand_model")
 

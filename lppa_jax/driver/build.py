@@ -130,10 +130,8 @@ def world(opts, cfg=None, engine: dict | None = None):
     value, or the world's own for toy / control), ``engine`` (what runs: for ``auto`` on the robot, MJX from
     batch width ``mjx_from_width`` on, None for never, the C engine below) and ``plans_on`` (the platform of
     the IK plans).  ``engine``: a resumed sweep's record, whose choices are kept instead of asking the
-    machine again (its calibration file may have changed since).
-
-    ``backend="mjx-fused"``: the robot world as a pure JAX world (``lppa_jax.world.fused``) built for the
-    loop's width, R·K interactions per call (``cfg``; 1 without one), so the pure driver scans over it."""
+    machine again (its calibration file may have changed since).  ``cfg``: the sweep's config (no world
+    depends on it)."""
     import jax
 
     from lppa_jax import experiment
@@ -153,13 +151,6 @@ def world(opts, cfg=None, engine: dict | None = None):
 
     backend, config = opts.backend, WORLDS[opts.world]
     mjx_impl = mjx_backend()      # wherever MJX runs: Warp's physics is not the JAX backend's (docs/PERFORMANCE.md)
-    if backend == "mjx-fused":
-        from lppa_jax.world.fused import default_impl, robot_world
-
-        record = {"backend": f"mjx-fused ({mjx_impl})", "engine": f"mjx ({mjx_impl})", "plans_on": platform}
-        _same_mjx(engine, record, True)
-        fused = robot_world(config, 1 if cfg is None else cfg.n_runs * cfg.batch, default_impl())
-        return fused, device, record
     if backend == "auto":
         mjx_from = engine["engine"]["mjx_from_width"] if engine and isinstance(engine.get("engine"), dict) \
             else auto_mjx_from()

@@ -1,7 +1,7 @@
 """MJX: the same interaction as pure JAX (``jit`` + ``vmap``), the GPU path for wide batches.
 
 ``make_simulate(config)`` returns a pure function of one interaction's plan; vmapping it over a batch
-and jitting is left to the caller (``execute`` does it; a fused sweep can call it inside its own scan).
+and jitting is left to the caller (``batched_simulate`` does it for ``execute``).
 """
 from __future__ import annotations
 

@@ -38,7 +38,7 @@ PLAN_FIELDS = ("object_xy", "object_height", "final_rise", "segment_waypoints", 
 
 def planner_config(config: WorldConfig) -> WorldConfig:
     """The config a joint plan is computed with: ``config``'s planning fields (``PLAN_FIELDS``) on ``DEFAULT``,
-    so that worlds that differ elsewhere share one compiled planner (host path and fused world alike)."""
+    so that worlds that differ elsewhere share one compiled planner."""
     return dataclasses.replace(DEFAULT, **{f: getattr(config, f) for f in PLAN_FIELDS})
 
 
