@@ -7,8 +7,9 @@
 #   bash docs/results/gpu/jobs/t3fused.sh fused     # T2's grid at scale 0.666 on --backend mjx-fused
 #   bash docs/results/gpu/jobs/t3fused.sh mjx       # the same on --backend mjx (host loop, Warp physics)
 #   bash docs/results/gpu/jobs/t3fused.sh t1        # T1, --backend auto
-# The code is runs/code-snap (carried: `git archive HEAD lppa_jax experiments assets pyproject.toml`); the
-# packages go to /tmp/site, which stays while the machine is warm.
+# The code is runs/code-snap: carried as `git archive HEAD lppa_jax experiments assets pyproject.toml`, or a
+# link to the working tree (`rm -rf runs/code-snap && ln -s "$PWD" runs/code-snap`, as the 2026-12-25 fused and
+# mjx steps ran).  The packages go to /tmp/site, which stays while the machine is warm.
 set -u
 export PYTHONUNBUFFERED=1 PYTHONPATH=/tmp/site
 step=${1:?step}
