@@ -31,19 +31,21 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
     from sklearn.linear_model import Ridge
 
-    from lppa_jax import effects, forward_model as fm, splitting, toy_world
+    from lppa_jax import forward_model as fm, splitting, toy_world
+    from lppa_jax.world import effect as reach_effect
+    from lppa_jax.world.task import REACH
     from lppa_jax.world.action import action_features, sample_actions
 
     actions = sample_actions(jax.random.key(0), args.rows)
     out = toy_world.execute(jax.random.key(1), actions)
-    eff = effects.learner_effect(jnp.where(out.valid[:, None], jnp.nan_to_num(out.effect), 0.0))
+    eff = reach_effect.learner_effect(jnp.where(out.valid[:, None], jnp.nan_to_num(out.effect), 0.0))
     feats = np.asarray(action_features(actions))
     scaler = fm.FeatureScaler(jnp.asarray(feats.mean(0)), jnp.asarray(feats.std(0)))
-    design = fm.design_matrix(actions, scaler)
+    design = fm.design_matrix(actions, scaler, REACH)
     latent = design[:, :2] * 0.7 + design[:, 2:4] * 0.3      # any linear latent map will do
     mask = out.valid
     dims, values = splitting.split_candidates(jax.random.key(2), latent.min(0), latent.max(0))
-    tol = (effects.UNITS.position, effects.UNITS.tilt, fm.RIDGE)
+    tol = (reach_effect.UNITS.position, reach_effect.UNITS.tilt, fm.RIDGE)
 
     rep = lambda x: jnp.broadcast_to(x, (args.runs,) + x.shape)
     batched = jax.jit(jax.vmap(lambda l, x, y, m: splitting.score_candidates(dims, values, l, x, y, m, *tol)))
@@ -71,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
                 pred[rows] = model.predict(x[rows])
             err_p = np.linalg.norm(pred[:, :3] - y[:, :3], axis=1)
             err_r = np.linalg.norm(pred[:, 3:] - y[:, 3:], axis=1)
-            acc[k] = np.sum(m & (err_p < effects.UNITS.position) & (err_r < effects.UNITS.tilt)) / m.sum()
+            acc[k] = np.sum(m & (err_p < reach_effect.UNITS.position) & (err_r < reach_effect.UNITS.tilt)) / m.sum()
         return acc
 
     loop_once()

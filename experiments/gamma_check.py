@@ -67,6 +67,7 @@ def _shares(pos, tilt, params) -> dict:
     import numpy as np
 
     from lppa_jax import effects
+    from lppa_jax.world import effect as reach_effect
 
     pos_tol, tilt_tol = float(params.pos_tol), float(params.tilt_tol)
     ok = np.asarray(effects.within_tolerance(pos, tilt, pos_tol, tilt_tol))
@@ -82,18 +83,20 @@ def category_accuracy(state, boot) -> dict:
     import numpy as np
 
     from lppa_jax import effects
+    from lppa_jax.world import effect as reach_effect
     from lppa_jax import forward_model as fm
     from lppa_jax.labels import CATEGORY_NAMES, Category
 
-    design = fm.design_matrix(jnp.asarray(boot.actions), state.scaler)
-    target = effects.learner_effect(jnp.asarray(boot.effects))
+    design = fm.design_matrix(jnp.asarray(boot.actions), state.scaler, state.config.task)
+    target = reach_effect.learner_effect(jnp.asarray(boot.effects))
     out = {}
     for cat in (Category.GRASP, Category.PUSH):
         mask = np.asarray(boot.categories) == cat
         if mask.sum() < 2:
             continue
         model = fm.fit(design, target, jnp.asarray(mask), state.params.ridge)
-        pos, tilt = (np.asarray(x)[mask] for x in effects.prediction_errors(fm.predict(model, design), target))
+        pos, tilt = (np.asarray(x)[mask] for x in effects.prediction_errors(fm.predict(model, design), target,
+                                                                              reach_effect.UNITS.n_rotation))
         out[CATEGORY_NAMES[cat]] = _shares(pos, tilt, state.params)
     return out
 

@@ -20,6 +20,7 @@ from lppa_jax.config_error import ConfigError
 from lppa_jax.driver import build
 from lppa_jax.driver.build import PEER_FIELDS, check_memory, experiment_config, machine_memory
 from lppa_jax.learner import LearnerParams
+from lppa_jax.learner_config import INTEGER_PARAMS
 from lppa_jax.names import PURE_WORLDS, THESIS_STRATEGIES
 from lppa_jax.world.config import WORLDS
 
@@ -103,13 +104,20 @@ PARAM_HELP = {
 }
 
 
+# What the learner's None defaults become (LearnerParams.resolve).
+NONE_DEFAULTS = {"pos_tol": "the task's unit, for the robot the object radius (lppa_jax.world.effect.object_units)",
+                 "tilt_tol": "the task's unit, for the robot the tilt moving the object by a radius",
+                 "min_child": "10 per parameter of the local linear fit, for the robot 10 · (6 + 1) = 70",
+                 "split_threshold": "4 · min_child, for the robot 280"}
+
+
 def _param_options() -> dict[str, tuple]:
     out = {}
     for f in dataclasses.fields(LearnerParams):
         if f.name == "strategy":        # set by --strategies
             continue
-        integer = isinstance(f.default, (int, np.integer)) and not isinstance(f.default, bool)
-        shown = "set by the object size: lppa_jax.effects.object_units" if f.default is None else f.default
+        integer = f.name in INTEGER_PARAMS
+        shown = NONE_DEFAULTS.get(f.name, f.default)
         text = PARAM_HELP.get(f.name, f"learner parameter {f.name} (lppa_jax.learner.LearnerParams)")
         out[f.name] = (None, int if integer else float, f"{text} (default: the learner's, {shown})")
     return out

@@ -1,7 +1,7 @@
 """The whole thesis experiment (thesis §8.2): bootstrap + developmental loop, seeds × strategies.
 
     python -m experiments.sweep --seeds 10 [--interactions 3000] [--bootstrap 500]
-        [--strategies lppa,random,variance[,riac,alpgmm]] [--world robot|robot-literal|robot-datasheet|robot-between|toy] [--backend auto|mjx|mjx-fused|mujoco] [--out DIR]
+        [--strategies lppa,random,variance[,riac,alpgmm]] [--world robot|robot-literal|robot-datasheet|robot-between|toy] [--backend auto|mjx|mujoco] [--out DIR]
         [--hand-interval 250] [--hand-models family|leaf] [--checkpoint-every 250] [--batch 1] [--config FILE]
         [--epsilon 0.1] [--tau 5] [--omega 25] [--split-threshold 280] … (one flag per LearnerParams field)
     python -m experiments.sweep --resume DIR
@@ -173,6 +173,13 @@ def headline_table(summary: dict, world: str | None = None) -> str:
     return "\n".join(lines)
 
 
+def learner_record(cfg) -> dict:
+    """config.json's ``learner``: the learner's static structure, its strategies by name."""
+    lcfg = cfg.resolved_learner()
+    out = {f.name: getattr(lcfg, f.name) for f in dataclasses.fields(lcfg) if f.name not in ("world", "strategies")}
+    return {**out, "strategies": [s.name for s in lcfg.strategies]}
+
+
 def main(argv: list[str] | None = None) -> int:
     """The sweep command: 0 done, 2 bad input.  Run as a command, a SIGINT / SIGTERM ends it at once from
     experiments.stopping: one line, 130 / 143, the newest checkpoint kept (a stopped sweep continues with
@@ -224,14 +231,16 @@ def _main(argv: list[str] | None) -> int:
 
     ckpt_dir = os.path.join(out, "checkpoints")
     if resume is None:
+        sizes = cfg.params.resolve(cfg.resolved_learner())     # the sizes the task gives, as the learner uses them
+        params = dataclasses.replace(cfg.params, min_child=sizes.min_child, split_threshold=sizes.split_threshold)
         resolved = {
             "format": formats.FORMAT, "argv": sys.argv[1:] if argv is None else list(argv), "world": args.world, "backend": backend,
             "engine": engine, "device": device, "host_cpu": host.machine_cpu(), "world_config": build.world_config(args),
             "seeds": cfg.n_seeds, "strategies": list(cfg.strategies), "interactions": cfg.n_interactions,
             "bootstrap": cfg.n_bootstrap, "test": cfg.n_test, "chunk": cfg.chunk, "seed": cfg.seed,
             "batch": cfg.batch,
-            "learner": {k: v for k, v in dataclasses.asdict(cfg.resolved_learner()).items() if k != "world"},
-            "params": {f.name: np.asarray(getattr(cfg.params, f.name)).tolist() for f in dataclasses.fields(cfg.params)},
+            "learner": learner_record(cfg),
+            "params": {f.name: np.asarray(getattr(params, f.name)).tolist() for f in dataclasses.fields(params)},
             "hand": None if cfg.hand is None else dict(dataclasses.asdict(cfg.hand), models=cfg.hand_models),
             "args": {**{k: v for k, v in vars(args).items() if k not in ("no_figures", "force")}, "out": out},
         }

@@ -3,14 +3,14 @@
 Runs once per run, on the host, with scikit-learn and numpy (off the hot path).  Its result is a plain
 ``BootstrapResult`` of numpy arrays that ``learner.init`` turns into the learner's pytree; the latent
 transform is a linear map ``latent = task.action_features(a) @ matrix + offset`` usable in JAX.  What it
-knows of the world is the ``task.Task`` given as ``world`` (a ``WorldConfig``: the robot's reach); below,
+knows of the world is the ``task.Task`` given as ``world`` (a world configuration standing for one: ``task.as_task``); below,
 the reach's reading of each step.
 
 Steps:
 1. Interactions without contact (misses) and invalid ones are counted and left out (§6.1;
    ``Task.categorize``: the interactions of category PUSH or GRASP are clustered).
 2. Effects are taken in the learner's representation (Δposition, tilt: ``Task.learner_effect``), scaled
-   per component by the object-size units of ``effects.object_units`` (``Task.units``: the prediction
+   per component by the task's units (``Task.units``; the reach: the object's size: the prediction
    tolerances, so 1 unit = 1 tolerance) and spectrally clustered into 2 clusters (components standardised;
    the affinity chosen by the Calinski–Harabasz index: ``cluster_effects``).
 3. The cluster whose mean raises the object (mean Δz above ``outcome.GRASP_LIFT_M``) is *grasp*
@@ -39,11 +39,9 @@ import numpy as np
 
 from lppa_jax import effects as fx
 from lppa_jax.labels import Category, Family
-from lppa_jax.task import REACH, Task, as_task
-from lppa_jax.world.action import action_features_np
-from lppa_jax.world.config import DEFAULT, WorldConfig
+from lppa_jax.task import Task, as_task
 
-__all__ = ["BootstrapResult", "AFFINITIES", "bootstrap", "cluster_effects", "features_np", "scale_effects"]
+__all__ = ["BootstrapResult", "AFFINITIES", "bootstrap", "cluster_effects", "scale_effects"]
 
 
 @dataclasses.dataclass
@@ -75,12 +73,11 @@ class BootstrapResult:
         }
 
 
-def scale_effects(effects: np.ndarray, units: fx.EffectUnits = fx.UNITS, task: Task = REACH) -> np.ndarray:
+def scale_effects(effects: np.ndarray, units: fx.EffectUnits, task: Task) -> np.ndarray:
     """(N, E) float64 world effects → learner effects of ``task`` in scaled units (the clustering's space)."""
     return np.asarray(fx.scale(task.learner_effect(np.asarray(effects, np.float32)), units), np.float64)
 
 
-features_np = action_features_np   # the reach's features on the host (ReachTask.bootstrap_features)
 
 
 # The affinities cluster_effects chooses among: k-nearest-neighbour graphs (k; "sqrt" = ⌈√N⌉) and Gaussian
@@ -165,11 +162,11 @@ def _sign(v: np.ndarray) -> np.ndarray:
     return v if v[np.argmax(np.abs(v))] >= 0 else -v
 
 
-def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: Task | WorldConfig = DEFAULT,
+def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: Task | None = None,
               latent_dims: int = 2) -> BootstrapResult:
     """Bootstrap from N uniform interactions: ``actions`` (N, A), ``outcome`` an Outcome (numpy or jax);
-    ``world`` the task (features, effects, units, family rule; a ``WorldConfig``: the robot's reach, its
-    units the object's size, ``effects.object_units``); ``latent_dims``: L, the latent space's dimension."""
+    ``world`` the task (features, effects, units, family rule; ``task.as_task``: the robot's ``WorldConfig`` is its
+    reach, whose units are the object's size); ``latent_dims``: L, the latent space's dimension."""
     task = as_task(world)
     actions = np.asarray(actions, np.float32)
     categories = task.categorize(outcome)

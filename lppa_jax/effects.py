@@ -1,97 +1,34 @@
-"""The learner's view of an effect (thesis §6.2.1, §7.2): what is predicted, compared and scored.
+"""How the learner compares two effects (thesis §6.2.1, §6.3): a prediction is *correct* when, in each part
+of the effect, the error is under that part's tolerance.
 
-A world reports an effect as (Δposition (3, m), rotation vector r (3, rad) of q_final ⊗ q_initial⁻¹)
-(``lppa_jax.outcome``).  The learner keeps Δposition and replaces the rotation by the object's **tilt**:
-the minimal rotation that takes the object's initial axis (world ẑ: the cylinder starts upright) to its
-final axis R(r)·ẑ, as a rotation vector (axis horizontal, so its z component is 0; angle = the angle
-between the two axes, in [0, π]).  Spin about the object's own axis is discarded: for a uniform cylinder
-it is invisible and, after a push, unpredictable (docs/design/learner.md, "What an orientation is").
-``learner_effect`` is the one mapping; γ (prediction correctness), split scoring, the forward models'
-targets, the generalisation error and the bootstrap clustering all see effects only through it.
-
-Units and tolerance (the object's own size, ``object_units``): position in object radii r; tilt in the
-angle that moves no point of the object by more than r, 2·asin(r / 2ρ) with ρ = √(r² + (h/2)²) the
-centre-to-rim-corner distance.  One scaled unit is the default tolerance: a prediction is *correct* when both its
-position error and its tilt error are under one unit (``is_correct``; the tolerances are traced
-``LearnerParams`` fields that default to these units).
+An effect (what a task's ``learner_effect`` returns, (..., E)) has a *position* part, its leading
+components, and a *rotation* part, its trailing ``EffectUnits.n_rotation`` components (0: none); each part's
+error is the Euclidean norm of the difference, compared with ``pos_tol`` and ``tilt_tol``, and the split
+scoring and the peers' competence measure effects in ``EffectUnits`` (one tolerance unit per part).  A task
+gives its units (``Task.units``); the robot's reach measures position in object radii and its rotation part,
+the object's tilt, in the tilt that moves no point of the object by more than a radius
+(``lppa_jax.world.effect``).
 
 Everything is pure ``jax.numpy`` with batch axes in front.
 """
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 
-from lppa_jax.world.config import DEFAULT, WorldConfig
-
-__all__ = ["EffectUnits", "object_units", "UNITS", "rotate_z", "axis_tilt", "tilt_vector", "learner_effect", "scale",
-           "prediction_errors", "is_correct", "within_tolerance"]
+__all__ = ["EffectUnits", "scale", "prediction_errors", "is_correct", "within_tolerance"]
 
 
 class EffectUnits(NamedTuple):
-    """Physical size of one scaled effect unit (static Python numbers), and the effect's layout: its
-    trailing ``n_rotation`` components are the rotation part (``tilt`` units, ``tilt_tol``), the rest the
-    position part (``position`` units, ``pos_tol``).  A task's effect without a rotation part: 0."""
+    """Size of one scaled effect unit (static Python numbers), and the effect's layout: its trailing
+    ``n_rotation`` components are the rotation part (``tilt`` units, ``tilt_tol``), the rest the position part
+    (``position`` units, ``pos_tol``).  A task's effect without a rotation part: ``n_rotation`` 0."""
 
-    position: float      # m
-    tilt: float          # rad
-    n_rotation: int = 3  # trailing components in the rotation part (the robot's tilt vector: 3)
-
-
-def object_units(world: WorldConfig = DEFAULT) -> EffectUnits:
-    """(object radius, tilt that moves the object's farthest point — a rim corner — by one radius)."""
-    r, h = float(world.object_radius), float(world.object_height)
-    corner = math.hypot(r, h / 2)
-    return EffectUnits(position=r, tilt=2.0 * math.asin(r / (2.0 * corner)))
-
-
-UNITS = object_units(DEFAULT)  # the default world's units (3.5 cm, 0.51 rad)
-
-
-def rotate_z(rotvec: jax.Array) -> jax.Array:
-    """(..., 3) R(r)·ẑ: where a rotation given as rotation vector r (..., 3) takes the world z axis
-    (Rodrigues' formula, with the small-angle series below 1e-4 rad)."""
-    r = jnp.asarray(rotvec, jnp.float32)
-    angle2 = jnp.sum(r * r, axis=-1, keepdims=True)
-    angle = jnp.sqrt(angle2)
-    small = angle < 1e-4
-    safe = jnp.where(small, 1.0, angle)
-    sinc = jnp.where(small, 1.0 - angle2 / 6.0, jnp.sin(safe) / safe)                        # sin θ / θ
-    cosc = jnp.where(small, 0.5 - angle2 / 24.0, (1.0 - jnp.cos(safe)) / (safe * safe))      # (1 − cos θ) / θ²
-    z = jnp.broadcast_to(jnp.asarray([0.0, 0.0, 1.0], jnp.float32), r.shape)
-    r_cross_z = jnp.stack([r[..., 1], -r[..., 0], jnp.zeros_like(r[..., 0])], axis=-1)
-    return z + sinc * r_cross_z + cosc * jnp.cross(r, r_cross_z)
-
-
-def axis_tilt(axis: jax.Array) -> jax.Array:
-    """(..., 3) rotation vector of the minimal rotation taking ẑ to the unit vector ``axis`` (..., 3).
-
-    Its axis is ẑ × axis (horizontal), its angle the angle between ẑ and ``axis``; 0 for an upright axis.
-    An exactly upside-down axis (no unique minimal rotation) maps to (π, 0, 0).
-    """
-    a = jnp.asarray(axis, jnp.float32)
-    a = a / jnp.maximum(jnp.linalg.norm(a, axis=-1, keepdims=True), 1e-12)
-    s = jnp.sqrt(a[..., 0] ** 2 + a[..., 1] ** 2)                                            # sin(tilt)
-    tilt = jnp.arctan2(s, a[..., 2])
-    tiny = s < 1e-7
-    ratio = jnp.where(tiny, 1.0, tilt / jnp.where(tiny, 1.0, s))
-    vec = jnp.stack([-a[..., 1], a[..., 0], jnp.zeros_like(s)], axis=-1) * ratio[..., None]
-    flipped = jnp.asarray([math.pi, 0.0, 0.0], jnp.float32)
-    return jnp.where((tiny & (a[..., 2] < 0))[..., None], flipped, vec)
-
-
-def tilt_vector(rotvec: jax.Array) -> jax.Array:
-    """(..., 3) the tilt part of a rotation vector (..., 3): spin about the object's axis removed."""
-    return axis_tilt(rotate_z(rotvec))
-
-
-def learner_effect(effect: jax.Array) -> jax.Array:
-    """(..., 6) (Δposition, tilt vector) of a world effect (..., 6) = (Δposition, rotation vector)."""
-    effect = jnp.asarray(effect, jnp.float32)
-    return jnp.concatenate([effect[..., :3], tilt_vector(effect[..., 3:])], axis=-1)
+    position: float      # the position part's unit (the reach: m)
+    tilt: float          # the rotation part's unit (the reach: rad)
+    n_rotation: int = 3  # trailing components in the rotation part (the reach's tilt vector: 3)
 
 
 def _position_part(effect: jax.Array, n_rotation: int) -> int:
@@ -99,14 +36,13 @@ def _position_part(effect: jax.Array, n_rotation: int) -> int:
     return effect.shape[-1] - n_rotation
 
 
-def scale(effect: jax.Array, units: EffectUnits = UNITS) -> jax.Array:
+def scale(effect: jax.Array, units: EffectUnits) -> jax.Array:
     """(..., E) a learner effect (or a difference of two) in units: Δposition / position, tilt / tilt."""
     k = _position_part(effect, units.n_rotation)
     return jnp.concatenate([effect[..., :k] / units.position, effect[..., k:] / units.tilt], axis=-1)
 
 
-def prediction_errors(predicted: jax.Array, effect: jax.Array,
-                      n_rotation: int = UNITS.n_rotation) -> tuple[jax.Array, jax.Array]:
+def prediction_errors(predicted: jax.Array, effect: jax.Array, n_rotation: int) -> tuple[jax.Array, jax.Array]:
     """(position error (m), tilt error (rad)), each (...,): Euclidean norms of the difference of two
     learner effects (predicted and observed, both in ``learner_effect``'s representation), split by the
     layout ``n_rotation`` (``EffectUnits``; 0: no rotation part, whose error is then 0)."""
@@ -115,17 +51,14 @@ def prediction_errors(predicted: jax.Array, effect: jax.Array,
     return jnp.linalg.norm(diff[..., :k], axis=-1), jnp.linalg.norm(diff[..., k:], axis=-1)
 
 
-def is_correct(
-    predicted: jax.Array, effect: jax.Array,
-    pos_tol: jax.Array | float = UNITS.position, tilt_tol: jax.Array | float = UNITS.tilt,
-    n_rotation: int = UNITS.n_rotation,
-) -> jax.Array:
-    """(...,) bool: position error < ``pos_tol`` (m) and tilt error < ``tilt_tol`` (rad)
+def is_correct(predicted: jax.Array, effect: jax.Array, pos_tol: jax.Array | float, tilt_tol: jax.Array | float,
+               n_rotation: int) -> jax.Array:
+    """(...,) bool: position error < ``pos_tol`` and rotation error < ``tilt_tol``
     (docs/design/learner.md, "Prediction tolerance")."""
     return within_tolerance(*prediction_errors(predicted, effect, n_rotation), pos_tol, tilt_tol)
 
 
-def within_tolerance(pos_err: jax.Array, tilt_err: jax.Array, pos_tol: jax.Array | float = UNITS.position,
-                     tilt_tol: jax.Array | float = UNITS.tilt) -> jax.Array:
+def within_tolerance(pos_err: jax.Array, tilt_err: jax.Array, pos_tol: jax.Array | float,
+                     tilt_tol: jax.Array | float) -> jax.Array:
     """(...,) bool: the correctness rule on errors already computed (``prediction_errors``)."""
     return (pos_err < pos_tol) & (tilt_err < tilt_tol)

@@ -3,7 +3,7 @@
 Each test interaction is predicted by the leaf whose box contains its latent image (the nearest leaf box
 where none does, ``regions.assign``), with that leaf's ridge model.  The error of one test point is the
 Euclidean norm of the prediction error of the learner effect (the task's ``learner_effect``; the reach:
-Δposition, tilt) in the task's units (the reach: the object size, ``effects.object_units``; as in
+Δposition, tilt) in the task's units (the reach: the object size, ``lppa_jax.world.effect.object_units``; as in
 bootstrapping and γ): 1.0 = the default tolerance
 (a sweep with other ``--pos-tol`` / ``--tilt-tol`` keeps these units, so its errors compare with the others).
 The run's error is the mean over the valid test points.
@@ -20,7 +20,6 @@ from lppa_jax import forward_model as fm
 from lppa_jax.learner import LearnerState, region_data, region_model, units
 from lppa_jax.regions import assign, to_latent
 from lppa_jax.task import Task, as_task
-from lppa_jax.world.config import DEFAULT, WorldConfig
 
 __all__ = ["TestSet", "make_test_set", "test_error", "in_sample_errors", "in_sample_accuracy"]
 
@@ -32,7 +31,7 @@ class TestSet:
     valid: jax.Array    # (T,) bool
 
 
-def make_test_set(key: jax.Array, n: int, execute, world: Task | WorldConfig = DEFAULT) -> TestSet:
+def make_test_set(key: jax.Array, n: int, execute, world: Task) -> TestSet:
     """n actions of task ``world``'s action distribution (the reach: §7.2, the same the bootstrap draws) and
     their outcomes; ``execute(actions) -> Outcome`` is any world (host or JAX)."""
     actions = as_task(world).sample_actions(key, n)

@@ -173,8 +173,10 @@ def _repr_v1(cfg) -> str:
         def value(v):
             if isinstance(v, LearnerConfig):
                 return text(v, skip)
-            if isinstance(v, LearnerParams):
-                return text(v, _PARAMS_AFTER_V1)
+            if isinstance(v, LearnerParams):       # format 1 held the sizes the reach's feature count now gives
+                sizes = v.resolve(resolved)
+                return text(dataclasses.replace(v, min_child=sizes.min_child, split_threshold=sizes.split_threshold),
+                            _PARAMS_AFTER_V1)
             if isinstance(v, HandModelConfig) and v.warm_steps is None:
                 return text(v, {"warm_steps"})
             return repr(v)

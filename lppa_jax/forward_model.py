@@ -3,7 +3,7 @@
 Inputs are the task's action features (``task.Task.action_features``; the robot's reach: x, y, z, cos θ,
 sin θ, ϑ), standardised with the run's bootstrap mean/std, plus a bias: F + 1 parameters per output (the
 reach: 7), one output per component of the learner's effect (the reach: 6, Δposition in metres and the
-object's tilt as a rotation vector in radians, ``effects.learner_effect``); both counts are read from the
+object's tilt as a rotation vector in radians, the reach's ``learner_effect``); both counts are read from the
 arrays.  The fit is written for one region and masked fixed-size buffers: rows with weight 0 do not count,
 whatever they hold.
 
@@ -16,7 +16,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from lppa_jax.linalg import spd_solve
-from lppa_jax.task import REACH, Task
+from lppa_jax.task import Task
 
 __all__ = ["RIDGE", "LinearModel", "FeatureScaler", "design_matrix", "fit", "predict"]
 
@@ -34,7 +34,7 @@ class FeatureScaler:
     std: jax.Array   # (F,) float32 std of bootstrap action features (> 0)
 
 
-def design_matrix(actions: jax.Array, scaler: FeatureScaler, task: Task = REACH) -> jax.Array:
+def design_matrix(actions: jax.Array, scaler: FeatureScaler, task: Task) -> jax.Array:
     """(..., F + 1): standardised action features of ``task`` (actions (..., A)) and a trailing 1."""
     feats = (task.action_features(actions) - scaler.mean) / scaler.std
     return jnp.concatenate([feats, jnp.ones(feats.shape[:-1] + (1,), feats.dtype)], axis=-1)

@@ -20,18 +20,21 @@ from lppa_jax.readings import (ACTION_UNIFORM, GAMMA_ESTIMATORS, GAMMA_HELDOUT, 
 from lppa_jax.splitting import N_CUTS
 from lppa_jax.strategies import THESIS
 from lppa_jax.strategy import Strategy
-from lppa_jax.task import Task, as_task
-from lppa_jax.world.config import DEFAULT, WorldConfig
+from lppa_jax.task import Task, as_task, dims
 
 __all__ = ["VISIT_CLOCK", "INTERACTION_CLOCK", "ACTION_UNIFORM", "LATENT_UNIFORM", "GAMMA_PREDICTION", "GAMMA_RESCORED",
-           "GAMMA_HELDOUT", "GAMMA_ESTIMATORS", "TRACED_READINGS", "MIN_CHILD", "SPLIT_THRESHOLD", "LearnerConfig",
-           "LearnerParams"]
+           "GAMMA_HELDOUT", "GAMMA_ESTIMATORS", "TRACED_READINGS", "PER_PARAMETER", "CHILDREN_PER_SPLIT",
+           "INTEGER_PARAMS", "LearnerConfig", "LearnerParams"]
 
-# Samples a child must own for its local linear fit to count: 10 per parameter of the reach's fit (6 features
-# + bias; see design).  A task with another feature count F may set min_child = 10 (F + 1) in LearnerParams.
-MIN_CHILD = 10 * (6 + 1)
-# Split when more than this many interactions were sampled from a region (§6.4; see docs/design/learner.md).
-SPLIT_THRESHOLD = 4 * MIN_CHILD
+# Samples a child must own for its local linear fit to count: 10 per parameter of the fit, F features + bias
+# (the reach: 10 · 7 = 70; see design), from the task's feature count.
+PER_PARAMETER = 10
+# Split when more than this many smallest children's worth of interactions were sampled from a region (§6.4;
+# the reach: 4 · 70 = 280; see docs/design/learner.md).
+CHILDREN_PER_SPLIT = 4
+# The LearnerParams fields that are integers (int32 when traced; whole numbers on the command line).
+INTEGER_PARAMS = frozenset({"tau", "omega", "split_threshold", "min_child", "strategy", "gamma_clock", "lp_partial",
+                            "sampling", "gamma_estimator", "lp_abs"})
 
 
 @dataclasses.dataclass(frozen=True)
@@ -44,7 +47,9 @@ class LearnerConfig:
     gamma_len: int = 64          # γ history per region (≥ τ + ω + 1)
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
-    world: WorldConfig | Task = DEFAULT  # the world's task (lppa_jax.task); a WorldConfig: the robot's reach
+    # the world's task (lppa_jax.task.Task), or a world configuration standing for one (task.as_task: the robot's
+    # WorldConfig is its reach); no default, the learner knows no world
+    world: object = None
     # The strategies a run's params.strategy indexes (lppa_jax.strategy): only these are traced.  The default,
     # the thesis's three; ExperimentConfig sets them from its strategies' names (lppa_jax.registry).
     strategies: tuple[Strategy, ...] = THESIS
@@ -80,7 +85,10 @@ class LearnerConfig:
         return as_task(self.world)
 
     def validate(self) -> "LearnerConfig":
-        self.task                       # TypeError unless world is a Task or a WorldConfig
+        if self.world is None:
+            raise ConfigError("learner config: {} is not set: give the world's lppa_jax.task.Task (the robot: "
+                              "lppa_jax.world.task.REACH, or its WorldConfig)", ("world", "None"))
+        self.task                       # TypeError unless world is a Task or stands for one
         for name in ("memory_size", "max_regions", "capacity", "gamma_len", "sample_attempts", "n_cuts"):
             if getattr(self, name) < 1:
                 raise ConfigError("learner config: {} must be ≥ 1", (name, getattr(self, name)))
@@ -107,10 +115,11 @@ class LearnerParams:
     tau: jax.Array = progress.TAU                  # §6.3
     omega: jax.Array = progress.OMEGA              # §6.3
     pos_tol: jax.Array | None = None               # m; None: the task's unit (the reach: the object radius)
-    tilt_tol: jax.Array | None = None               # rad, tilt; None: the task's unit (effects.object_units)
+    tilt_tol: jax.Array | None = None               # rad, tilt; None: the task's unit (the reach: the object size)
     ridge: jax.Array = fm.RIDGE
-    split_threshold: jax.Array = SPLIT_THRESHOLD   # split when interactions sampled from a region exceed this
-    min_child: jax.Array = MIN_CHILD               # degenerate-child guard
+    # split when interactions sampled from a region exceed this; None: CHILDREN_PER_SPLIT · min_child
+    split_threshold: jax.Array | None = None
+    min_child: jax.Array | None = None             # degenerate-child guard; None: PER_PARAMETER · (F + 1)
     strategy: jax.Array = 0                        # index into LearnerConfig.strategies (0: the first, LPPA)
     # The readings of what §6.2–§6.4 leave open (docs/design/learner.md, "Open readings"); the defaults are
     # the pre-registered reading.  Each is traced, so a --grid over them is one vmapped sweep.
@@ -126,16 +135,19 @@ class LearnerParams:
     lp_abs: jax.Array = 0          # the region chosen by LP (0, eq. 6.1 as signed) or by |LP| (1, IAC's interest)
 
     def resolve(self, config: LearnerConfig) -> "LearnerParams":
-        """The tolerances left None set by ``config.task.units()`` (the reach: the object-size rule,
-        ``effects.object_units`` of ``config.world``)."""
-        units = config.task.units()
+        """The fields left None set from ``config.task``: the tolerances by its ``units()`` (the reach: the
+        object-size rule), ``min_child`` by its feature count, ``split_threshold`` by ``min_child``."""
+        task = config.task
+        units = task.units()
+        min_child = PER_PARAMETER * (dims(task).features + 1) if self.min_child is None else self.min_child
+        threshold = CHILDREN_PER_SPLIT * min_child if self.split_threshold is None else self.split_threshold
         return dataclasses.replace(self, pos_tol=units.position if self.pos_tol is None else self.pos_tol,
-                                   tilt_tol=units.tilt if self.tilt_tol is None else self.tilt_tol)
+                                   tilt_tol=units.tilt if self.tilt_tol is None else self.tilt_tol,
+                                   min_child=min_child, split_threshold=threshold)
 
     def as_arrays(self) -> "LearnerParams":
-        ints = {"tau", "omega", "split_threshold", "min_child", "strategy", "gamma_clock", "lp_partial", "sampling",
-                "gamma_estimator", "lp_abs"}
-        return LearnerParams(**{f.name: jnp.asarray(getattr(self, f.name), jnp.int32 if f.name in ints else jnp.float32)
+        return LearnerParams(**{f.name: jnp.asarray(getattr(self, f.name),
+                                                    jnp.int32 if f.name in INTEGER_PARAMS else jnp.float32)
                                 for f in dataclasses.fields(self)})
 
     def validate(self, config: LearnerConfig) -> "LearnerParams":

@@ -23,7 +23,7 @@ __all__ = ["units", "region_data", "region_weights", "region_model", "predict", 
 
 
 def units(state: LearnerState) -> effects.EffectUnits:
-    """The scaled-effect units of this run's task (static; the reach: ``effects.object_units``)."""
+    """The scaled-effect units of this run's task (static; the reach: the object's size)."""
     return state.config.task.units()
 
 

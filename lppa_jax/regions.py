@@ -21,8 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from lppa_jax.task import REACH, Task, as_task
-from lppa_jax.world.config import WorldConfig
+from lppa_jax.task import Task
 
 __all__ = ["LatentMap", "to_latent", "Regions", "make_regions", "append_index", "keep_indices", "box_distance",
            "in_box", "assign", "subtree", "sample_in_box"]
@@ -36,7 +35,7 @@ class LatentMap:
     offset: jax.Array  # (L,) float32
 
 
-def to_latent(latent_map: LatentMap, actions: jax.Array, task: Task = REACH) -> jax.Array:
+def to_latent(latent_map: LatentMap, actions: jax.Array, task: Task) -> jax.Array:
     """(..., L) latent image of actions (..., A) of ``task``."""
     return task.action_features(actions) @ latent_map.matrix + latent_map.offset
 
@@ -156,10 +155,10 @@ def subtree(regions: Regions, node: jax.Array) -> jax.Array:
 # sampling
 
 def sample_in_box(
-    key: jax.Array, lo: jax.Array, hi: jax.Array, latent_map: LatentMap, world: Task | WorldConfig, attempts: int,
+    key: jax.Array, lo: jax.Array, hi: jax.Array, latent_map: LatentMap, task: Task, attempts: int,
     latent_uniform: jax.Array | bool = False,
 ) -> tuple[jax.Array, jax.Array]:
-    """One action (A,) of task ``world`` (a ``WorldConfig``: the robot's reach) drawn for the box [lo, hi]
+    """One action (A,) of ``task`` drawn for the box [lo, hi]
     (§6.1.2 "direct parameter sampling from the desired region"), from ``attempts`` candidates of the uniform
     action distribution drawn at once.
 
@@ -172,7 +171,6 @@ def sample_in_box(
     returned instead and the second output is False: sampling never stalls, and the action still belongs
     to the region it was drawn for (the learner counts these fallbacks).
     """
-    task = as_task(world)
     candidates = task.sample_actions(key, attempts)
     z = to_latent(latent_map, candidates, task)
     dist = box_distance(z, lo[None], hi[None])

@@ -68,13 +68,13 @@ def split_candidates(key: jax.Array, lo: jax.Array, hi: jax.Array, n_cuts: int =
 
 
 def score_candidates(dims, values, latent, design, targets, mask, pos_tol, tilt_tol, ridge,
-                     units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
+                     units: effects.EffectUnits) -> CandidateScores:
     """Scores of all K candidate cuts in one batched computation.
 
     dims, values (K,); latent (C, L), design (C, F + 1), targets (C, E), mask (C,) over the parent's rows: bool,
     or non-negative weights (``learner.region_weights``: the fits and the accuracy are weighted, a row of
     weight > 0 counts once towards ``n_low`` / ``n_high``);
-    targets are learner effects (``effects.learner_effect``), scored with ``effects.is_correct`` against
+    targets are learner effects (the task's ``learner_effect``), scored with ``effects.is_correct`` against
     the tolerances pos_tol (m) and tilt_tol (tilt, rad) and scaled by ``units`` (their layout too).
     The 2K children's Gram matrices are one matrix product of the (K·2, C) child weights with the C
     per-row outer products, the 2K solves are an unrolled Cholesky over the batch, and all predictions
@@ -123,7 +123,7 @@ def score_candidates(dims, values, latent, design, targets, mask, pos_tol, tilt_
 
 
 def score_candidate(dim, value, latent, design, targets, mask, pos_tol, tilt_tol, ridge,
-                    units: effects.EffectUnits = effects.UNITS) -> CandidateScores:
+                    units: effects.EffectUnits) -> CandidateScores:
     """Scores of one cut (the batched computation with K = 1; scalar fields)."""
     out = score_candidates(jnp.asarray(dim)[None], jnp.asarray(value)[None], latent, design, targets, mask,
                            pos_tol, tilt_tol, ridge, units)

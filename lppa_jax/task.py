@@ -24,12 +24,12 @@ and, for the experiment driver's checkpoints and memory estimate (shapes without
 * ``effect_size``: the world's raw effect dimension (``Outcome.effect``'s last axis; the reach: 6).
 
 A task is static: a frozen (hashable) dataclass subclassing ``Task``, the value of ``LearnerConfig.world``.
-A ``WorldConfig`` there is the robot's task (``as_task``), so every robot, toy and control run is the
-program it was.
+Nothing here knows a robot: the reach of §7 is ``lppa_jax.world.task.ReachTask``, and a world configuration
+that stands for a task says so by a ``learner_task()`` method (``as_task``: the robot's ``WorldConfig`` is its
+reach in that world).
 """
 from __future__ import annotations
 
-import dataclasses
 from typing import NamedTuple
 
 import jax
@@ -38,11 +38,8 @@ import numpy as np
 
 from lppa_jax import effects
 from lppa_jax.labels import Category
-from lppa_jax.outcome import GRASP_LIFT_M, categorize
-from lppa_jax.world import action as reach
-from lppa_jax.world.config import DEFAULT, WorldConfig
 
-__all__ = ["Task", "ReachTask", "REACH", "Dims", "as_task", "dims"]
+__all__ = ["Task", "Dims", "as_task", "dims"]
 
 
 class Task:
@@ -74,47 +71,16 @@ class Task:
         raise NotImplementedError(f"{type(self).__name__}.family_score(effects) -> (N,): the bootstrap's family rule")
 
 
-@dataclasses.dataclass(frozen=True)
-class ReachTask(Task):
-    """The robot's reach (§7.1–§7.2): 5-D actions, 6 features (θ as cos, sin), effects (Δposition, tilt) in the
-    object's units; grasp = the cluster that lifts the object by more than ``outcome.GRASP_LIFT_M``."""
-
-    world: WorldConfig = DEFAULT
-    family_threshold = GRASP_LIFT_M
-    effect_size = 6
-
-    def sample_actions(self, key, n):
-        return reach.sample_actions(key, n, self.world)
-
-    def action_features(self, actions):
-        return reach.action_features(actions)
-
-    def bootstrap_features(self, actions):
-        return reach.action_features_np(actions)
-
-    def learner_effect(self, effect):
-        return effects.learner_effect(effect)
-
-    def units(self):
-        return effects.object_units(self.world)
-
-    def categorize(self, outcome):
-        return np.asarray(categorize(outcome))
-
-    def family_score(self, effects):
-        return effects[:, 2]
-
-
-REACH = ReachTask()  # the default world's reach
-
-
-def as_task(world: Task | WorldConfig) -> Task:
-    """``world`` itself if it is a ``Task``; a ``WorldConfig`` is the robot's reach in that world."""
+def as_task(world) -> Task:
+    """``world`` itself if it is a ``Task``; a world configuration that stands for one, its ``learner_task()``
+    (the robot's ``WorldConfig``: its reach, ``lppa_jax.world.task.ReachTask``)."""
     if isinstance(world, Task):
         return world
-    if isinstance(world, WorldConfig):
-        return ReachTask(world)
-    raise TypeError(f"learner world: {type(world).__name__} is neither a lppa_jax.task.Task nor a WorldConfig")
+    task = getattr(world, "learner_task", None)
+    if callable(task):
+        return task()
+    raise TypeError(f"learner world: {type(world).__name__} is not a lppa_jax.task.Task (nor a world configuration "
+                    f"with a learner_task() method, as the robot's WorldConfig)")
 
 
 class Dims(NamedTuple):

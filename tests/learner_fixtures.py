@@ -8,8 +8,9 @@ from lppa_jax import learner, toy_world
 from lppa_jax.bootstrap import bootstrap
 from lppa_jax.learner import LearnerConfig, LearnerParams
 from lppa_jax.world.action import sample_actions
+from lppa_jax.world.config import DEFAULT
 
-CONFIG = LearnerConfig(memory_size=260, max_regions=8, capacity=64, gamma_len=40, sample_attempts=64)
+CONFIG = LearnerConfig(memory_size=260, max_regions=8, capacity=64, gamma_len=40, sample_attempts=64, world=DEFAULT)
 PARAMS = LearnerParams(split_threshold=40, min_child=10)
 N_BOOT = 120
 
@@ -18,7 +19,7 @@ N_BOOT = 120
 def boot(seed: int = 0):
     actions = sample_actions(jax.random.key(seed), N_BOOT)
     out = toy_world.execute(jax.random.key(100 + seed), actions)
-    return bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=seed)
+    return bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=seed, world=DEFAULT)
 
 
 @functools.lru_cache(maxsize=None)

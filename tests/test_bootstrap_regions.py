@@ -4,7 +4,9 @@ import numpy as np
 
 from learner_fixtures import boot
 from lppa_jax import regions as rg, toy_world
-from lppa_jax.bootstrap import bootstrap, features_np
+from lppa_jax.world.task import REACH
+from lppa_jax.bootstrap import bootstrap
+from lppa_jax.world.action import action_features_np as features_np
 from lppa_jax.labels import Category, Family
 from lppa_jax.world.action import sample_actions
 
@@ -18,7 +20,7 @@ def test_bootstrap_names_grasp_and_matches_physical_categories():
     assert set(b.region_family.tolist()) == {Family.PUSH, Family.GRASP}
     # the latent map is linear and its boxes bound their clusters
     lat = features_np(b.actions) @ b.matrix + b.offset
-    jlat = np.asarray(rg.to_latent(rg.LatentMap(jnp.asarray(b.matrix), jnp.asarray(b.offset)), jnp.asarray(b.actions)))
+    jlat = np.asarray(rg.to_latent(rg.LatentMap(jnp.asarray(b.matrix), jnp.asarray(b.offset)), jnp.asarray(b.actions), REACH))
     np.testing.assert_allclose(lat, jlat, atol=1e-4)
     for r in range(2):
         z = lat[b.labels == r]
@@ -30,10 +32,10 @@ def test_bootstrap_degenerate_data_says_so():
     out = jax.tree.map(np.asarray, toy_world.execute(jax.random.key(1), actions))
     pushes = np.asarray(out.lifted) < 0.05
     sub = jax.tree.map(lambda x: x[pushes], out)
-    b = bootstrap(np.asarray(actions)[pushes], sub)
+    b = bootstrap(np.asarray(actions)[pushes], sub, world=REACH)
     assert b.degenerate and "no cluster raises the object" in b.note and b.cluster_sizes["grasp"] == 0
     few = jax.tree.map(lambda x: x[:5], out)
-    b = bootstrap(np.asarray(actions)[:5], few)
+    b = bootstrap(np.asarray(actions)[:5], few, world=REACH)
     assert b.degenerate and "one region" in b.note and len(b.region_family) == 1
 
 
@@ -70,12 +72,12 @@ def test_subtree_and_assign_among_a_subtree():
 def test_sample_in_box_inside_and_fallback():
     b = boot(0)
     lmap = rg.LatentMap(jnp.asarray(b.matrix), jnp.asarray(b.offset))
-    f = jax.jit(jax.vmap(lambda k, lo, hi: rg.sample_in_box(k, lo, hi, lmap, rg.WorldConfig(), 64)))
+    f = jax.jit(jax.vmap(lambda k, lo, hi: rg.sample_in_box(k, lo, hi, lmap, REACH, 64)))
     keys = jax.random.split(jax.random.key(0), 3)
     lo = jnp.asarray([b.lo[0], [-0.5, -0.5], [50.0, 50.0]])
     hi = jnp.asarray([b.hi[0], [0.5, 0.5], [51.0, 51.0]])
     actions, found = f(keys, lo, hi)
     assert bool(found[0]) and bool(found[1]) and not bool(found[2])   # an unreachable box falls back
-    z = rg.to_latent(lmap, actions)
+    z = rg.to_latent(lmap, actions, REACH)
     assert bool(rg.in_box(z[1], lo[1], hi[1]))
     assert np.all(np.isfinite(np.asarray(actions)))

@@ -8,6 +8,7 @@ from scipy.spatial.transform import Rotation
 
 from learner_fixtures import ask, execute, one, state, tell
 from lppa_jax import effects, evaluation, learner
+from lppa_jax.world import effect as reach_effect
 from lppa_jax.world.config import WorldConfig
 
 
@@ -21,47 +22,47 @@ def test_tilt_takes_z_to_the_final_axis_and_ignores_spin():
     rng = np.random.default_rng(0)
     r = rng.normal(size=(500, 3)).astype(np.float32)
     axis = Rotation.from_rotvec(r).apply([0.0, 0.0, 1.0])
-    np.testing.assert_allclose(effects.rotate_z(jnp.asarray(r)), axis, atol=1e-5)
-    tilt = np.asarray(jax.jit(effects.tilt_vector)(jnp.asarray(r)))
+    np.testing.assert_allclose(reach_effect.rotate_z(jnp.asarray(r)), axis, atol=1e-5)
+    tilt = np.asarray(jax.jit(reach_effect.tilt_vector)(jnp.asarray(r)))
     assert np.all(tilt[:, 2] == 0.0)
     np.testing.assert_allclose(Rotation.from_rotvec(tilt).apply([0.0, 0.0, 1.0]), axis, atol=1e-5)
     np.testing.assert_allclose(np.linalg.norm(tilt, axis=1), np.arccos(np.clip(axis[:, 2], -1, 1)), atol=1e-4)
     spun = _spun(r, rng.uniform(-math.pi, math.pi, 500))
-    np.testing.assert_allclose(effects.tilt_vector(jnp.asarray(spun)), tilt, atol=1e-4)
+    np.testing.assert_allclose(reach_effect.tilt_vector(jnp.asarray(spun)), tilt, atol=1e-4)
 
 
 def test_special_orientations():
     topple = jnp.asarray([0.0, math.pi / 2, 0.0])                      # fell over about the y axis
-    np.testing.assert_allclose(effects.tilt_vector(topple), topple, atol=1e-6)
+    np.testing.assert_allclose(reach_effect.tilt_vector(topple), topple, atol=1e-6)
     rolled = jnp.asarray(_spun(np.asarray(topple)[None], np.asarray([2.0]))[0])
-    np.testing.assert_allclose(effects.tilt_vector(rolled), topple, atol=1e-5)  # rolling on the table: invisible
-    np.testing.assert_allclose(effects.tilt_vector(jnp.asarray([0.0, 0.0, 2.5])), 0.0, atol=1e-6)  # pure spin
-    np.testing.assert_allclose(effects.tilt_vector(jnp.zeros(3)), 0.0)
-    np.testing.assert_allclose(effects.tilt_vector(jnp.asarray([1e-7, 0.0, 0.0])), [1e-7, 0.0, 0.0], atol=1e-9)
-    np.testing.assert_allclose(effects.tilt_vector(jnp.asarray([math.pi, 0.0, 0.0])), [math.pi, 0.0, 0.0], atol=1e-5)
+    np.testing.assert_allclose(reach_effect.tilt_vector(rolled), topple, atol=1e-5)  # rolling on the table: invisible
+    np.testing.assert_allclose(reach_effect.tilt_vector(jnp.asarray([0.0, 0.0, 2.5])), 0.0, atol=1e-6)  # pure spin
+    np.testing.assert_allclose(reach_effect.tilt_vector(jnp.zeros(3)), 0.0)
+    np.testing.assert_allclose(reach_effect.tilt_vector(jnp.asarray([1e-7, 0.0, 0.0])), [1e-7, 0.0, 0.0], atol=1e-9)
+    np.testing.assert_allclose(reach_effect.tilt_vector(jnp.asarray([math.pi, 0.0, 0.0])), [math.pi, 0.0, 0.0], atol=1e-5)
     eff = jnp.asarray([0.1, -0.2, 0.3, 0.0, 0.0, 1.0])
-    np.testing.assert_allclose(effects.learner_effect(eff), [0.1, -0.2, 0.3, 0.0, 0.0, 0.0], atol=1e-6)
+    np.testing.assert_allclose(reach_effect.learner_effect(eff), [0.1, -0.2, 0.3, 0.0, 0.0, 0.0], atol=1e-6)
 
 
 def test_object_units_and_tolerance():
-    u = effects.object_units(WorldConfig(object_radius=0.035, object_height=0.12))
+    u = reach_effect.object_units(WorldConfig(object_radius=0.035, object_height=0.12))
     assert u.position == 0.035
     corner = math.hypot(0.035, 0.06)
     assert abs(2 * corner * math.sin(u.tilt / 2) - 0.035) < 1e-12   # the rim corner moves one radius
     zero = jnp.zeros(6)
-    assert bool(effects.is_correct(zero.at[0].set(0.034), zero))
-    assert not bool(effects.is_correct(zero.at[0].set(0.036), zero))
-    assert bool(effects.is_correct(zero.at[3].set(u.tilt - 0.01), zero))
-    assert not bool(effects.is_correct(zero.at[3].set(u.tilt + 0.01), zero))
+    assert bool(effects.is_correct(zero.at[0].set(0.034), zero, u.position, u.tilt, u.n_rotation))
+    assert not bool(effects.is_correct(zero.at[0].set(0.036), zero, u.position, u.tilt, u.n_rotation))
+    assert bool(effects.is_correct(zero.at[3].set(u.tilt - 0.01), zero, u.position, u.tilt, u.n_rotation))
+    assert not bool(effects.is_correct(zero.at[3].set(u.tilt + 0.01), zero, u.position, u.tilt, u.n_rotation))
     np.testing.assert_allclose(effects.scale(jnp.asarray([0.035, 0, 0, u.tilt, 0, 0]), u), [1, 0, 0, 1, 0, 0],
                                rtol=1e-6)
 
 
 def test_jit_vmap_equals_loop():
     r = jax.random.normal(jax.random.key(0), (4, 7, 6))
-    batched = jax.jit(jax.vmap(effects.learner_effect))(r)
+    batched = jax.jit(jax.vmap(reach_effect.learner_effect))(r)
     for i in range(4):
-        np.testing.assert_allclose(batched[i], effects.learner_effect(r[i]), atol=1e-6)
+        np.testing.assert_allclose(batched[i], reach_effect.learner_effect(r[i]), atol=1e-6)
     assert np.all(np.isfinite(np.asarray(batched)))
 
 

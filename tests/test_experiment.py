@@ -5,6 +5,7 @@ import pytest
 
 from learner_fixtures import CONFIG, PARAMS
 from lppa_jax import experiment as ex, hand_model, toy_world
+from lppa_jax.world import effect as reach_effect
 from lppa_jax.hand_model import HandModelConfig
 
 HAND = HandModelConfig(hidden_size=8, steps=10, batch_size=8, retrain_interval=40)
@@ -186,6 +187,6 @@ def test_gamma_summary_is_the_loop_predictions_correctness(scan_result):
             assert abs(g[name][0] - ratio.mean()) < 1e-12 and abs(g[f"{name}_std"][0] - ratio.std()) < 1e-12
     nonzero = np.asarray(scan_result.records.lp_nonzero)[rows]
     assert g["lp_nonzero_share"] == nonzero.mean() and len(g["lp_nonzero_per_seed"]) == CFG.n_seeds
-    assert g["tolerance"] == {"pos_tol_m": np.float32(effects.UNITS.position).item(),
-                              "tilt_tol_rad": np.float32(effects.UNITS.tilt).item()}
+    assert g["tolerance"] == {"pos_tol_m": np.float32(reach_effect.UNITS.position).item(),
+                              "tilt_tol_rad": np.float32(reach_effect.UNITS.tilt).item()}
     json.dumps(g, allow_nan=False)                       # nulls, never NaN

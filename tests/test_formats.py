@@ -14,6 +14,7 @@ from lppa_jax import experiment as ex
 from lppa_jax import formats, toy_world
 from lppa_jax.checkpoint import CheckpointStore, NoCheckpointError
 from lppa_jax.peers.riac import RiacParams
+from lppa_jax.world.config import DEFAULT
 from lppa_jax.driver.build import parse_grid
 from lppa_jax.hand_model import HandModelConfig
 from lppa_jax.learner import LearnerConfig, LearnerParams
@@ -31,7 +32,7 @@ def test_format_1_digests_are_the_ones_format_1_wrote():
                                                 params=LearnerParams(pos_tol=0.07, tilt_tol=1.0561)),
         "e8fe57e7f8edf305": ex.ExperimentConfig(n_seeds=2, grid=parse_grid("tilt_tol=0.5,1.0 boot_weight=0,1"),
                                                 hand=HandModelConfig(warm_steps=300),
-                                                learner=LearnerConfig(readings=("boot_weight",))),
+                                                learner=LearnerConfig(world=DEFAULT, readings=("boot_weight",))),
     }
     for digest, cfg in cfgs.items():
         assert formats.config_digest(cfg, 1) == digest
@@ -49,8 +50,9 @@ def test_format_2_digests_every_field_but_the_checkpoint_interval():
                dataclasses.replace(base, n_seeds=3)]
     assert len({d(c) for c in changed} | {d(base)}) == len(changed) + 1
     # pinned: a change of the state or the world must change it (last: the strategies as values of the learner's
-    # configuration, LearnerConfig.strategies, where its peers' names and R-IAC's history length were)
-    assert d(base) == "7efac2c64e437bcb"
+    # configuration, LearnerConfig.strategies, where its peers' names and R-IAC's history length were; min_child and
+    # split_threshold from the task's feature count, None until resolved)
+    assert d(base) == "2db6ca9a1d28e2c2"
 
 
 def test_a_format_1_config_and_summary_read_as_format_2():

@@ -3,6 +3,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from lppa_jax import effects, forward_model as fm
+from lppa_jax.world.effect import UNITS as U
+from lppa_jax.world.task import REACH
 from lppa_jax.world.action import action_features, sample_actions
 
 
@@ -14,7 +16,7 @@ def _scaler(actions):
 def test_fit_recovers_linear_map_and_ignores_masked_rows():
     actions = sample_actions(jax.random.key(0), 200)
     sc = _scaler(actions)
-    x = fm.design_matrix(actions, sc)
+    x = fm.design_matrix(actions, sc, REACH)
     true_w = jax.random.normal(jax.random.key(1), (7, 6)) * 0.05
     y = x @ true_w
     mask = jnp.arange(200) < 150
@@ -22,7 +24,7 @@ def test_fit_recovers_linear_map_and_ignores_masked_rows():
     model = fm.fit(x, y_bad, mask, ridge=1e-6)
     assert np.all(np.isfinite(model.weights))
     np.testing.assert_allclose(model.weights, true_w, atol=1e-3)
-    assert bool(jnp.all(effects.is_correct(fm.predict(model, x), y)))
+    assert bool(jnp.all(effects.is_correct(fm.predict(model, x), y, U.position, U.tilt, U.n_rotation)))
 
 
 def test_empty_fit_predicts_zero():
@@ -34,7 +36,7 @@ def test_empty_fit_predicts_zero():
 def test_jit_vmap():
     actions = sample_actions(jax.random.key(0), 4 * 30).reshape(4, 30, 5)
     sc = _scaler(actions.reshape(-1, 5))
-    x = jax.vmap(lambda a: fm.design_matrix(a, sc))(actions)
+    x = jax.vmap(lambda a: fm.design_matrix(a, sc, REACH))(actions)
     y = jnp.sin(x[..., :6])
     w = jnp.ones((4, 30))
     batched = jax.jit(jax.vmap(fm.fit))(x, y, w, jnp.ones(4))

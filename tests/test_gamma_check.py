@@ -7,6 +7,7 @@ import numpy as np
 
 from learner_fixtures import state
 from lppa_jax import effects, evaluation
+from lppa_jax.world import effect as reach_effect
 
 
 def test_in_sample_accuracy_jit_vmap_and_rule():
@@ -29,7 +30,7 @@ def test_gamma_check_command_on_the_toy_world(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "informative" in printed and "3.50 cm" in printed
     r = json.loads(out.read_text())
-    assert abs(r["pos_tol"] - effects.UNITS.position) < 1e-7 and len(r["per_seed"]) == 2
+    assert abs(r["pos_tol"] - reach_effect.UNITS.position) < 1e-7 and len(r["per_seed"]) == 2
     for seed in r["per_seed"]:
         for fam in list(seed["families"].values()) + list(seed["categories"].values()):
             assert 0 <= fam["accuracy"] <= min(fam["position_ok"], fam["tilt_ok"]) <= 1 and fam["n"] > 0

@@ -19,7 +19,7 @@ TELL = jax.jit(learner.tell)     # compiled once per learner structure (TRACED, 
 
 @pytest.fixture(scope="module")
 def holdout():
-    return make_test_set(jax.random.key(42), 150, lambda a: toy_world.execute(jax.random.key(43), a))
+    return make_test_set(jax.random.key(42), 150, lambda a: toy_world.execute(jax.random.key(43), a), lf.CONFIG.task)
 
 
 _INITIAL = {}
@@ -49,13 +49,13 @@ def reference_value(state, region, action, correct):
     rows, mask, target = learner.region_data(state, region)
     w = np.asarray(learner.region_weights(state, rows, mask))
     pred = fm.predict(model, fm.design_matrix(state.memory.actions[rows], state.scaler, state.config.task))
-    ok = np.asarray(effects.is_correct(pred, target, state.params.pos_tol, state.params.tilt_tol))
+    ok = np.asarray(effects.is_correct(pred, target, state.params.pos_tol, state.params.tilt_tol, 3))
     rescored = (w[ok].sum() + float(correct)) / (w.sum() + 1.0)
     h = state.holdout
     leaf_of = jax.jit(jax.vmap(assign, in_axes=(None, 0)))(state.regions, h.latent)   # assign: tested on its own
     inside = (np.asarray(leaf_of) == int(region)) & np.asarray(h.valid)
     hp = fm.predict(model, fm.design_matrix(h.actions, state.scaler, state.config.task))
-    hok = np.asarray(effects.is_correct(hp, h.target, state.params.pos_tol, state.params.tilt_tol)) & inside
+    hok = np.asarray(effects.is_correct(hp, h.target, state.params.pos_tol, state.params.tilt_tol, 3)) & inside
     held = hok.sum() / inside.sum() if inside.sum() else float(correct)
     return float(correct), rescored, held
 

@@ -11,6 +11,8 @@ import numpy as np
 import pytest
 
 from lppa_jax import bootstrap, effects, evaluation, learner, task
+from lppa_jax.world.task import REACH
+from lppa_jax.world import effect as reach_effect
 from lppa_jax import forward_model as fm
 from lppa_jax.labels import Category, Family
 from lppa_jax.outcome import GRASP_LIFT_M, Outcome, categorize
@@ -153,33 +155,41 @@ def test_peers_run_on_the_task():
     assert np.all(np.isfinite(np.asarray(out.memory.error)))
 
 
-def test_the_robot_is_the_default_task():
-    """A ``WorldConfig`` is the reach in it, and the reach calls the robot's own functions (same values, bit for
-    bit); what the learner did before is what it does now (tests/test_driver_fingerprint.py)."""
-    assert learner.LearnerConfig().task == task.ReachTask(DEFAULT) == task.REACH == task.as_task(DEFAULT)
+def test_the_robot_is_one_task_the_learner_is_given():
+    """The learner knows no world: a config without one is refused; the robot's ``WorldConfig`` stands for its
+    reach, which calls the robot's own functions (same values, bit for bit); the sweep's default is that reach, so
+    what the learner did before is what it does now (tests/test_driver_fingerprint.py)."""
+    from lppa_jax.config_error import ConfigError
+    from lppa_jax.driver.config import ExperimentConfig
+    from lppa_jax.world.task import ReachTask
+
+    with pytest.raises(ConfigError, match="world=None is not set"):
+        learner.LearnerConfig().validate()
+    assert learner.LearnerConfig(world=DEFAULT).task == ReachTask(DEFAULT) == REACH == task.as_task(DEFAULT)
+    assert ExperimentConfig().learner.task == REACH
     assert task.as_task(PLANE) is PLANE
     with pytest.raises(TypeError, match="Task"):
         task.as_task("robot")
     key = jax.random.key(0)
     actions = reach.sample_actions(key, 16, DEFAULT)
-    np.testing.assert_array_equal(task.REACH.sample_actions(key, 16), actions)
-    np.testing.assert_array_equal(task.REACH.action_features(actions), reach.action_features(actions))
+    np.testing.assert_array_equal(REACH.sample_actions(key, 16), actions)
+    np.testing.assert_array_equal(REACH.action_features(actions), reach.action_features(actions))
     host = np.asarray(actions)
     th = host[:, 3:4]
-    np.testing.assert_array_equal(task.REACH.bootstrap_features(host), np.concatenate(
+    np.testing.assert_array_equal(REACH.bootstrap_features(host), np.concatenate(
         [host[:, :3], np.cos(th), np.sin(th), host[:, 4:5]], axis=1).astype(np.float64))
     effect = jax.random.normal(key, (16, 6))
-    np.testing.assert_array_equal(task.REACH.learner_effect(effect), effects.learner_effect(effect))
-    assert task.REACH.units() == effects.object_units(DEFAULT) == effects.UNITS and effects.UNITS.n_rotation == 3
-    assert task.REACH.family_threshold == GRASP_LIFT_M
-    np.testing.assert_array_equal(task.REACH.family_score(np.asarray(effect)), np.asarray(effect)[:, 2])
+    np.testing.assert_array_equal(REACH.learner_effect(effect), reach_effect.learner_effect(effect))
+    assert REACH.units() == reach_effect.object_units(DEFAULT) == reach_effect.UNITS and reach_effect.UNITS.n_rotation == 3
+    assert REACH.family_threshold == GRASP_LIFT_M
+    np.testing.assert_array_equal(REACH.family_score(np.asarray(effect)), np.asarray(effect)[:, 2])
     out = Outcome(effect=effect, hand=jnp.zeros((16, 60, 3)), contact=effect[:, 0] > 0,
                   contact_time=jnp.zeros(16, jnp.int32), valid=jnp.ones(16, bool), lifted=effect[:, 2])
-    np.testing.assert_array_equal(task.REACH.categorize(out), categorize(out))
+    np.testing.assert_array_equal(REACH.categorize(out), categorize(out))
     latent_map = learner.LatentMap(matrix=jnp.ones((6, 2)), offset=jnp.zeros(2))
-    np.testing.assert_array_equal(to_latent(latent_map, actions), to_latent(latent_map, actions, task.REACH))
+    np.testing.assert_array_equal(to_latent(latent_map, actions, REACH), to_latent(latent_map, actions, DEFAULT.learner_task()))
     scaler = fm.FeatureScaler(mean=jnp.zeros(6), std=jnp.ones(6))
-    assert fm.design_matrix(actions, scaler).shape == (16, 7)
+    assert fm.design_matrix(actions, scaler, REACH).shape == (16, 7)
 
 
 def test_the_experiment_driver_runs_any_task_and_resumes_it(tmp_path):

@@ -5,6 +5,8 @@ import pytest
 
 from learner_fixtures import CONFIG, N_BOOT, ask, execute, one, state, tell
 from lppa_jax import effects, learner
+from lppa_jax.world import effect as reach_effect
+from lppa_jax.world.task import REACH
 from lppa_jax.regions import in_box, sample_in_box, to_latent
 
 
@@ -30,19 +32,19 @@ def test_ask_samples_inside_its_region_and_tell_records():
     s = state()
     a, r = ask(jax.random.key(5), s)
     assert a.shape == (5,) and r.dtype == jnp.int32 and bool(s.regions.leaf[r])
-    assert bool(in_box(to_latent(s.latent_map, a), s.regions.lo[r], s.regions.hi[r]))
+    assert bool(in_box(to_latent(s.latent_map, a, REACH), s.regions.lo[r], s.regions.hi[r]))
     out = one(execute(jax.random.key(6), a[None]))
     s2 = tell(s, a, r, out)
     assert int(s2.t) == N_BOOT + 1 and int(s2.memory.region[N_BOOT]) == int(r)
     assert int(s2.regions.gamma[r, -1]) == N_BOOT and int(s2.regions.members[r, -1]) == N_BOOT
     # γ is predict-before-execute: the prediction of the state before the outcome
     pred = np.asarray(learner.predict(s, a, r))
-    seen = np.asarray(effects.learner_effect(out.effect))
-    ok = np.linalg.norm(pred[:3] - seen[:3]) < effects.UNITS.position and \
-        np.linalg.norm(pred[3:] - seen[3:]) < effects.UNITS.tilt
+    seen = np.asarray(reach_effect.learner_effect(out.effect))
+    ok = np.linalg.norm(pred[:3] - seen[:3]) < reach_effect.UNITS.position and \
+        np.linalg.norm(pred[3:] - seen[3:]) < reach_effect.UNITS.tilt
     assert bool(s2.memory.correct[N_BOOT]) == bool(ok)
-    np.testing.assert_allclose(s2.params.pos_tol, effects.UNITS.position)   # the object-size rule
-    np.testing.assert_allclose(s2.params.tilt_tol, effects.UNITS.tilt)
+    np.testing.assert_allclose(s2.params.pos_tol, reach_effect.UNITS.position)   # the object-size rule
+    np.testing.assert_allclose(s2.params.tilt_tol, reach_effect.UNITS.tilt)
 
 
 def test_invalid_outcomes_are_counted_never_learned():
@@ -116,7 +118,7 @@ def _sampled_in(region: int, n: int):
     def run(s, key):
         def body(s, t):
             k_a, k_w = jax.random.split(jax.random.fold_in(key, t))
-            a, _ = sample_in_box(k_a, s.regions.lo[region], s.regions.hi[region], s.latent_map, s.config.world,
+            a, _ = sample_in_box(k_a, s.regions.lo[region], s.regions.hi[region], s.latent_map, s.config.task,
                                  s.config.sample_attempts)
             out = one(execute(k_w, a[None]))
             out = out.replace(valid=jnp.asarray(True), effect=jnp.nan_to_num(out.effect))
@@ -149,7 +151,7 @@ def test_children_start_their_own_count():
     s = state(0)
     thr = int(s.params.split_threshold)
     s, _ = jax.jit(_sampled_in(0, thr))(s, jax.random.key(5))
-    a, _ = sample_in_box(jax.random.key(7), s.regions.lo[0], s.regions.hi[0], s.latent_map, s.config.world,
+    a, _ = sample_in_box(jax.random.key(7), s.regions.lo[0], s.regions.hi[0], s.latent_map, s.config.task,
                          s.config.sample_attempts)
     out = one(execute(jax.random.key(8), a[None])).replace(valid=jnp.asarray(True))
     out = out.replace(effect=jnp.nan_to_num(out.effect))

@@ -10,6 +10,7 @@ import pytest
 
 from learner_fixtures import CONFIG, PARAMS as SWEEP_PARAMS, boot
 from lppa_jax import experiment as ex, learner, names, toy_world
+from lppa_jax.world.task import REACH
 from lppa_jax.peers import alpgmm, hooks, riac
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
@@ -176,7 +177,7 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
     # one narrow component at the features of a target action: every draw lands on the nearest candidate
     target = sample_actions(jax.random.key(99), 1, CONFIG.world)[0]
-    mean = jnp.concatenate([hooks.features(target, s.scaler), jnp.ones((1,))])
+    mean = jnp.concatenate([hooks.features(target, s.scaler, REACH), jnp.ones((1,))])
     k = ALPGMM.k_max
     mixture = alpgmm.Mixture(weights=jnp.zeros(k).at[0].set(1.0), means=jnp.zeros((k, 7)).at[0].set(mean),
                              covariances=jnp.broadcast_to(1e-3 * jnp.eye(7), (k, 7, 7)),
@@ -185,9 +186,9 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
     actions, regions = ask(keys, candidate_keys, s)
     for key, action, region in zip(candidate_keys, np.asarray(actions), np.asarray(regions)):
         cand = sample_actions(key, CONFIG.sample_attempts, CONFIG.world)
-        d = np.sum((np.asarray(hooks.features(cand, s.scaler)) - np.asarray(mean[:6])) ** 2, -1)
+        d = np.sum((np.asarray(hooks.features(cand, s.scaler, REACH)) - np.asarray(mean[:6])) ** 2, -1)
         np.testing.assert_array_equal(action, np.asarray(cand)[np.argmin(d)])
-        assert region == int(assign(s.regions, to_latent(s.latent_map, jnp.asarray(action))))
+        assert region == int(assign(s.regions, to_latent(s.latent_map, jnp.asarray(action), REACH)))
 
 
 def test_peer_strategy_needs_its_state():

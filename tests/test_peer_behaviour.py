@@ -13,6 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from lppa_jax.peers import alpgmm, riac
+from lppa_jax.world.task import REACH
+from lppa_jax.world import effect as reach_effect
 from lppa_jax.peers.common import competence, competence_cap
 
 STEPS = 600
@@ -157,11 +159,175 @@ def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
     errors = []
     for r in range(2):
         rows, mask, target = (np.asarray(a) for a in learner.region_data(state, r))
-        design = fm.design_matrix(state.memory.actions[rows], state.scaler)
+        design = fm.design_matrix(state.memory.actions[rows], state.scaler, REACH)
         model = fm.fit(design, target, mask.astype(np.float32), state.params.ridge)
-        e = prediction_error(fm.predict(model, design), target, effects.object_units(cfg.world))
+        e = prediction_error(fm.predict(model, design), target, reach_effect.object_units(cfg.world))
         errors.append(np.asarray(e)[mask])
     want = np.percentile(np.concatenate(errors), 95)
     own = state.strategy_state
     assert float(own["riac"].cap) == float(own["alpgmm"].cap) and 0 < float(own["riac"].cap) < np.inf
     np.testing.assert_allclose(float(own["riac"].cap), want, rtol=1e-5)
+
+
+# ---------------------------------------------------------------------------------------------------
+# Inside the learner: both peers as strategies of ``learner.ask`` / ``learner.tell`` (their competence from the
+# learner's own predictions, their regions the learner's tree, grown at the learner's split trigger), on a
+# 2-D task of three kinds.  Each kind is one jitted, vmapped scan over both peers × SEEDS seeds.
+
+import dataclasses  # noqa: E402
+
+from lppa_jax import bootstrap as lppa_bootstrap  # noqa: E402
+from lppa_jax import effects as lppa_effects  # noqa: E402
+from lppa_jax import learner  # noqa: E402
+from lppa_jax import task as lppa_task  # noqa: E402
+from lppa_jax.outcome import Outcome  # noqa: E402
+from lppa_jax.peers.alpgmm import AlpGmmParams, sized_k_max  # noqa: E402
+from lppa_jax.peers.hooks import ALPGMM, RIAC  # noqa: E402
+from lppa_jax.peers.riac import RiacParams  # noqa: E402
+from lppa_jax.strategies import THESIS  # noqa: E402
+import pytest  # noqa: E402
+
+IN_BOOT, IN_STEPS, SEEDS = 200, 800, 4
+SWITCH = IN_BOOT + IN_STEPS // 2        # memory time at which the moving task changes
+
+
+@dataclasses.dataclass(frozen=True)
+class Halves(lppa_task.Task):
+    """Actions in [−1, 1]², features = actions, a 2-D effect (position part only, 0.1 per unit); the bootstrap's
+    family rule is the effect's first component."""
+
+    family_threshold = 0.0
+    effect_size = 2
+
+    def sample_actions(self, key, n):
+        return jax.random.uniform(key, (n, 2), minval=-1.0)
+
+    def units(self):
+        return lppa_effects.EffectUnits(position=0.1, tilt=1.0, n_rotation=0)
+
+    def family_score(self, e):
+        return e[:, 0]
+
+
+HALVES = Halves()
+
+
+def halves_world(kind, key, a, t):
+    """The effect of actions ``a`` (..., 2) at memory time ``t``.  ``noise``: the left half (x < 0) is a wavy map
+    of y, learnable only as the tree refines it (each leaf's model is linear), the right half uniform noise of
+    the same amplitude; ``constant``: the same left half, the right half always 0 (nothing to learn);
+    ``moving``: two linear maps, the left fixed, the right replaced by another at ``SWITCH``."""
+    x, y = a[..., 0], a[..., 1]
+    left = (x < 0)[..., None]
+    wavy = jnp.stack([jnp.sin(4 * y), jnp.cos(4 * y)], -1)
+    if kind == "noise":
+        effect = jnp.where(left, wavy, jax.random.uniform(key, a.shape, minval=-1.0, maxval=1.0))
+    elif kind == "constant":
+        effect = jnp.where(left, wavy, 0.0)
+    else:
+        before, after = jnp.stack([y + 2.0, -x], -1), jnp.stack([-y - 2.0, x + 1.0], -1)
+        effect = jnp.where(left, jnp.stack([x + y, x - y], -1), jnp.where(t >= SWITCH, after, before))
+    return Outcome(effect=effect, valid=jnp.ones(a.shape[:-1], bool))
+
+
+IN_CONFIG = learner.LearnerConfig(memory_size=IN_BOOT + IN_STEPS, max_regions=16, capacity=512, gamma_len=64,
+                                  sample_attempts=64, world=HALVES, strategies=THESIS + (RIAC, ALPGMM))
+PEER_PARAMS = {"riac": RiacParams(history=200),                       # ζ = 200, its default
+               "alpgmm": AlpGmmParams(fit_window=50, k_max=sized_k_max(50, 3), em_iters=30)}
+
+
+def in_learner_runs(kind):
+    """{peer: (SEEDS, IN_STEPS) bool: each loop action on the left half}, and the final states, of both peers
+    on task ``kind``, SEEDS seeds each (the bootstrap of seed s shared by both peers), in one jitted vmapped scan."""
+    states = []
+    for name in ("riac", "alpgmm"):
+        for seed in range(SEEDS):
+            first = HALVES.sample_actions(jax.random.key(seed), IN_BOOT)
+            outcome = jax.tree.map(np.asarray, halves_world(kind, jax.random.key(1000 + seed), first, 0))
+            boot = lppa_bootstrap.bootstrap(np.asarray(first), outcome, seed=seed, world=HALVES)
+            params = learner.LearnerParams(min_child=15, split_threshold=100, strategy=IN_CONFIG.index(name))
+            states.append(learner.init(jax.random.key(seed), IN_CONFIG, boot, params, PEER_PARAMS))
+    batch = jax.tree.map(lambda *x: jnp.stack(x), *states)
+
+    def run(state, key):
+        def step(st, k):
+            key_ask, key_world = jax.random.split(k)
+            action, region = learner.ask(key_ask, st)
+            outcome = jax.tree.map(lambda v: v[0], halves_world(kind, key_world, action[None], st.t))
+            return learner.tell(st, action, region, outcome), action
+        return jax.lax.scan(step, state, jax.random.split(key, IN_STEPS))
+
+    final, actions = jax.jit(jax.vmap(run))(batch, jax.random.split(jax.random.key(7), 2 * SEEDS))
+    left = np.asarray(actions[..., 0] < 0)
+    return {"riac": left[:SEEDS], "alpgmm": left[SEEDS:]}, final
+
+
+def quarters(left):
+    """(SEEDS, 4): the left half's share of each quarter of the loop."""
+    return np.stack([w.mean(axis=1) for w in np.array_split(left, 4, axis=1)], axis=1)
+
+
+@pytest.fixture(scope="module")
+def noise_half():
+    return in_learner_runs("noise")
+
+
+@pytest.fixture(scope="module")
+def constant_half():
+    return in_learner_runs("constant")
+
+
+@pytest.fixture(scope="module")
+def moving_half():
+    return in_learner_runs("moving")
+
+
+def test_in_the_learner_both_peers_split_and_score_every_interaction(noise_half):
+    """The peers' competence is the learner's own prediction error (every loop interaction scored, finite), and
+    their tree grows at the learner's trigger: more than 100 interactions told to a leaf split it."""
+    _, final = noise_half
+    error = np.asarray(final.memory.error)[:, IN_BOOT:]
+    assert np.all(np.isfinite(error)) and np.all(np.asarray(final.memory.scored)[:, IN_BOOT:])
+    assert np.all(np.asarray(final.splits.n) >= 3), np.asarray(final.splits.n)
+    assert np.all(np.asarray(final.strategy_state["alpgmm"].n_fits)[SEEDS:] == IN_STEPS // 50)
+
+
+def test_in_the_learner_riac_moves_to_the_learnable_half_and_away_from_noise(noise_half):
+    """R-IAC (ζ = 200) against a noise half of the same amplitude: in the last quarter of the loop more than half
+    of every seed's interactions are on the learnable half, and more than in the first quarter on average
+    (measured 2026-12-25 on these seeds: 0.50 → 0.64 over the seeds' mean; each seed's last quarter 0.57–0.72)."""
+    q = quarters(noise_half[0]["riac"])
+    assert np.all(q[:, 3] > 0.5) and q[:, 3].mean() > q[:, 0].mean() + 0.04, np.round(q, 2)
+
+
+def test_in_the_learner_alpgmm_goes_to_the_noise(noise_half):
+    """ALP-GMM against the same noise half does not prefer the learnable half (docs/design/peers.md: its ALP,
+    |c − c of the nearest earlier draw|, is large between two noise draws whether or not anything is learnt):
+    the learnable half's share over the second half of the loop stays below one half on the seeds' mean
+    (measured 2026-12-25: 0.30–0.43 per eighth)."""
+    q = quarters(noise_half[0]["alpgmm"])
+    assert q[:, 2:].mean() < 0.5, np.round(q, 2)
+
+
+def test_in_the_learner_both_peers_leave_an_unlearnable_constant_half(constant_half):
+    """Against a half whose effect is always 0 (learnt from the bootstrap, no progress left), both peers put more
+    than half of every seed's second-half interactions on the learnable half (measured 2026-12-25: R-IAC 0.57–0.82,
+    ALP-GMM 0.64–0.80 per seed), and ALP-GMM more once its mixture is fitted than in the loop's first eighth."""
+    left, _ = constant_half
+    for name in ("riac", "alpgmm"):
+        second = left[name][:, IN_STEPS // 2:].mean(axis=1)
+        assert np.all(second > 0.5), (name, np.round(second, 2))
+    a = left["alpgmm"]
+    assert a[:, IN_STEPS // 2:].mean() > a[:, : IN_STEPS // 8].mean(), np.round(quarters(a), 2)
+
+
+def test_in_the_learner_both_peers_turn_to_the_half_that_changed(moving_half):
+    """Two linear maps learnt from the bootstrap; halfway through the loop the right half's map is replaced.  Its
+    competence drops, which both peers' absolute progress counts, and every seed of both puts a smaller share on
+    the unchanged left half in the last three eighths than in the two eighths before the change (measured
+    2026-12-25: R-IAC 0.50 → 0.36, ALP-GMM 0.42 → 0.23 on the seeds' mean)."""
+    left, _ = moving_half
+    for name in ("riac", "alpgmm"):
+        e = np.stack([w.mean(axis=1) for w in np.array_split(left[name], 8, axis=1)], axis=1)
+        before, after = e[:, 2:4].mean(axis=1), e[:, 5:].mean(axis=1)
+        assert np.all(after < before), (name, np.round(e, 2))

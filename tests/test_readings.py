@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 
 from lppa_jax import effects, learner, progress
+from lppa_jax.world.task import REACH
+from lppa_jax.world import effect as reach_effect
 from lppa_jax import forward_model as fm
 from lppa_jax.readings import INTERACTION_CLOCK, LATENT_UNIFORM
 from lppa_jax.regions import box_distance, sample_in_box, to_latent
@@ -67,7 +69,7 @@ def test_each_reading_under_jit_and_vmap_equals_a_loop(looped):
 def test_default_model_is_the_masked_fit_and_loop_only_ignores_the_bootstrap(looped):
     region = jnp.asarray(1)
     rows, mask, target = learner.region_data(looped, region)
-    design = fm.design_matrix(looped.memory.actions[rows], looped.scaler)
+    design = fm.design_matrix(looped.memory.actions[rows], looped.scaler, REACH)
     default = learner.region_model(looped, region).weights
     np.testing.assert_array_equal(np.asarray(default), np.asarray(fm.fit(design, target, mask, looped.params.ridge).weights))
     loop_only = learner.region_model(with_params(looped, boot_weight=0.0), region).weights
@@ -88,17 +90,17 @@ def test_weighted_split_scores_equal_an_explicit_weighted_fit(looped):
     region = jnp.asarray(1)
     rows, mask, target = learner.region_data(s, region)
     weights = learner.region_weights(s, rows, mask)
-    design = fm.design_matrix(s.memory.actions[rows], s.scaler)
+    design = fm.design_matrix(s.memory.actions[rows], s.scaler, REACH)
     latent = s.memory.latent[rows]
     dims, values = jnp.asarray([0]), jnp.median(latent[mask][:, 0])[None]
     sc = score_candidates(dims, values, latent, design, target, weights, s.params.pos_tol, s.params.tilt_tol,
-                          s.params.ridge, effects.object_units(lf.CONFIG.world))
+                          s.params.ridge, reach_effect.object_units(lf.CONFIG.world))
     high = latent[:, 0] >= values[0]
     pred = jnp.zeros_like(target)
     for side in (~high, high):
         model = fm.fit(design, target, jnp.where(side, weights, 0.0), s.params.ridge)
         pred = jnp.where(side[:, None], fm.predict(model, design), pred)
-    ok = effects.is_correct(pred, target, s.params.pos_tol, s.params.tilt_tol) & mask
+    ok = effects.is_correct(pred, target, s.params.pos_tol, s.params.tilt_tol, 3) & mask
     np.testing.assert_allclose(float(sc.accuracy[0]), float(jnp.sum(jnp.where(ok, weights, 0.0)) / jnp.sum(weights)),
                                rtol=1e-5)
     assert int(sc.n_low[0] + sc.n_high[0]) == int(mask.sum())
@@ -149,10 +151,10 @@ def test_latent_uniform_sampling_takes_the_inside_candidate_nearest_a_uniform_po
     s = lf.state(0)
     lo, hi = s.regions.lo[1], s.regions.hi[1]
     key = jax.random.key(3)
-    a_rej, ok_rej = sample_in_box(key, lo, hi, s.latent_map, lf.CONFIG.world, 64)
-    a_uni, ok_uni = jax.jit(sample_in_box, static_argnums=(4, 5))(key, lo, hi, s.latent_map, lf.CONFIG.world, 64, True)
+    a_rej, ok_rej = sample_in_box(key, lo, hi, s.latent_map, lf.CONFIG.task, 64)
+    a_uni, ok_uni = jax.jit(sample_in_box, static_argnums=(4, 5))(key, lo, hi, s.latent_map, lf.CONFIG.task, 64, True)
     cands = sample_actions(key, 64, lf.CONFIG.world)
-    z = to_latent(s.latent_map, cands)
+    z = to_latent(s.latent_map, cands, REACH)
     inside = np.asarray(box_distance(z, lo[None], hi[None]) <= 0)
     assert bool(ok_rej) and bool(ok_uni)
     np.testing.assert_array_equal(np.asarray(a_rej), np.asarray(cands[np.argmax(inside)]))
@@ -224,7 +226,7 @@ def test_control_world_z_decides_and_the_initial_boxes_are_pure(control_boot):
     assert w[2] / w.sum() > 0.8
     # uniform actions drawn into each initial box end in that box's effect ≥ 9 times in 10
     fresh = sample_actions(jax.random.key(42), 20000, cw.CONTROL_DEFAULT.world)
-    z = np.asarray(to_latent(learner.LatentMap(jnp.asarray(boot.matrix), jnp.asarray(boot.offset)), fresh))
+    z = np.asarray(to_latent(learner.LatentMap(jnp.asarray(boot.matrix), jnp.asarray(boot.offset)), fresh, REACH))
     grasp = np.asarray(cw.is_grasp(fresh))
     for r, fam in enumerate(boot.region_family):
         inside = np.all((z >= boot.lo[r]) & (z <= boot.hi[r]), axis=1)
@@ -237,19 +239,19 @@ def test_control_world_grasp_is_linear_and_push_is_not(control_boot):
     world = cw.CONTROL_DEFAULT.world
     _, _, boot = control_boot
     scaler = fm.FeatureScaler(jnp.asarray(boot.feature_mean), jnp.asarray(boot.feature_std))
-    units = effects.object_units(world)
+    units = reach_effect.object_units(world)
     actions = sample_actions(jax.random.key(7), 4000, world)
     out = cw.execute(jax.random.key(8), actions)
     ok = np.asarray(out.valid)
     grasp = np.asarray(cw.is_grasp(actions)) & ok
     push = ~np.asarray(cw.is_grasp(actions)) & ok
-    target = effects.learner_effect(jnp.nan_to_num(out.effect))
-    design = fm.design_matrix(actions, scaler)
+    target = reach_effect.learner_effect(jnp.nan_to_num(out.effect))
+    design = fm.design_matrix(actions, scaler, REACH)
 
     def accuracy(train, test):
         model = fm.fit(design[train], target[train], jnp.ones(int(train.size)))
         pred = fm.predict(model, design[test])
-        return float(jnp.mean(effects.is_correct(pred, target[test], units.position, units.tilt)))
+        return float(jnp.mean(effects.is_correct(pred, target[test], units.position, units.tilt, units.n_rotation)))
 
     g, p = np.flatnonzero(grasp), np.flatnonzero(push)
     # one linear model: grasp right every time from 40 samples (2026-12-21: 0.89 at 20, 1.0 at 40); push

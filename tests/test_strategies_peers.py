@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from lppa_jax import effects
+from lppa_jax.world import effect as reach_effect
 from lppa_jax.peers import alpgmm, prediction_error, proportional_choice, riac
 from lppa_jax.regions import make_regions
 from lppa_jax.splitting import apply_split, empty_log, split_candidates
@@ -49,7 +50,7 @@ def assert_jit_vmap(fn, *args, eager: bool = True):
 # common
 
 def test_prediction_error_is_in_tolerance_units():
-    units = effects.UNITS
+    units = reach_effect.UNITS
     pred = jnp.zeros(6)
     obs = jnp.zeros(6).at[0].set(units.position).at[3].set(units.tilt)
     assert float(prediction_error(pred, obs, units)) == pytest.approx(np.sqrt(2.0), rel=1e-5)
@@ -269,12 +270,14 @@ def test_plan_boxes_per_mode():
 
 def test_riac_params_defaults_and_validation():
     p = riac.RiacParams()
-    assert (p.window, p.p_random, p.p_near_error) == (200, 0.20, 0.10)
-    p.validate(256)
+    assert (p.window, p.p_random, p.p_near_error, p.history) == (200, 0.20, 0.10, 256)
+    p.validate()
     with pytest.raises(ValueError, match="window"):
-        p.validate(64)
+        riac.RiacParams(history=64).validate()
+    with pytest.raises(ValueError, match="history"):
+        riac.RiacParams(history=2).validate()
     with pytest.raises(ValueError, match="p_near_error"):
-        riac.RiacParams(p_random=0.95, p_near_error=0.1).validate(256)
+        riac.RiacParams(p_random=0.95, p_near_error=0.1).validate()
 
 
 # ---------------------------------------------------------------------------------------------------

@@ -23,6 +23,7 @@ import os
 from lppa_jax import formats
 from lppa_jax.config_error import ConfigError
 from lppa_jax.learner import LearnerParams
+from lppa_jax.learner_config import INTEGER_PARAMS
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
 
@@ -30,8 +31,7 @@ PEER_PARAMS = {"riac": RiacParams, "alpgmm": AlpGmmParams}
 # option name → (peer, field): riac_window → ("riac", "window"), …
 PEER_FIELDS = {f"{peer}_{f.name}": (peer, f.name) for peer, cls in PEER_PARAMS.items() for f in dataclasses.fields(cls)}
 GRID_NAMES = tuple(f.name for f in dataclasses.fields(LearnerParams) if f.name != "strategy")
-GRID_INTS = tuple(f.name for f in dataclasses.fields(LearnerParams) if f.name in GRID_NAMES
-                  and isinstance(f.default, int) and not isinstance(f.default, bool))
+GRID_INTS = tuple(name for name in GRID_NAMES if name in INTEGER_PARAMS)
 GRID_FLOATS = tuple(name for name in GRID_NAMES if name not in GRID_INTS)
 
 

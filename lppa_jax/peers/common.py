@@ -20,7 +20,7 @@ from lppa_jax import effects
 
 
 def prediction_error(predicted: jax.Array, observed: jax.Array,
-                     units: effects.EffectUnits = effects.UNITS) -> jax.Array:
+                     units: effects.EffectUnits) -> jax.Array:
     """(...,) ‖scale(predicted − observed)‖ of learner effects (..., 6): the competence signal."""
     return jnp.linalg.norm(effects.scale(predicted - observed, units), axis=-1)
 

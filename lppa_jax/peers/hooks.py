@@ -32,7 +32,7 @@ from lppa_jax.peers import alpgmm, riac
 from lppa_jax.peers.common import competence
 from lppa_jax.regions import assign, keep_indices, sample_in_box, subtree, to_latent
 from lppa_jax.strategy import Strategy
-from lppa_jax.task import REACH, Task, dims
+from lppa_jax.task import Task, dims
 
 __all__ = ["RiacState", "AlpGmmState", "init_riac", "init_alpgmm", "features", "ask_riac", "record_riac",
            "riac_cut", "inherit", "inherit_riac", "ask_alpgmm", "record_alpgmm", "refit_due", "refit", "RIAC", "ALPGMM"]
@@ -72,7 +72,7 @@ def init_alpgmm(params: alpgmm.AlpGmmParams, length: int, start: int, cap: float
                        n_fits=jnp.zeros((), jnp.int32), cap=jnp.asarray(cap, jnp.float32))
 
 
-def features(actions: jax.Array, scaler: fm.FeatureScaler, task: Task = REACH) -> jax.Array:
+def features(actions: jax.Array, scaler: fm.FeatureScaler, task: Task) -> jax.Array:
     """(..., F) ALP-GMM's parameters of actions (..., A): the forward model's standardised features (no bias)."""
     return fm.design_matrix(actions, scaler, task)[..., :-1]
 
