@@ -114,9 +114,9 @@ def lppa_tree_errors(cfg, arrays, test, log) -> tuple:
     from lppa_jax import data_quality as dq
     from lppa_jax import evaluation, learner
     from lppa_jax.driver.worlds import seed_keys
-    from lppa_jax.strategies import THESIS
+    from lppa_jax.registry import learner_strategies
 
-    lcfg = dataclasses.replace(cfg.resolved_learner(), strategies=THESIS)
+    lcfg = dataclasses.replace(cfg.resolved_learner(), strategies=learner_strategies(["lppa"]))
     n = cfg.n_bootstrap
     keys = seed_keys(cfg.seed, cfg.n_seeds)
     R = len(arrays["run_seed"])
