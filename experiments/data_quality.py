@@ -155,9 +155,12 @@ def analyse(directory: str, learners, out: str, reference: str, log) -> dict:
     cfg, world, engine = sweep_setup(directory)
     with np.load(os.path.join(directory, "runs.npz")) as z:
         arrays = {k: z[k] for k in z.files}
-    names = [str(s) for s in arrays["strategy_names"]]
-    if reference not in names:
-        raise InputError(f"{directory}: no {reference!r} runs (its strategies: {', '.join(names)})")
+    from lppa_jax import registry
+
+    swept = [str(s) for s in arrays["strategy_names"]]
+    if reference not in swept:
+        raise InputError(f"{directory}: no {reference!r} runs (its strategies: {', '.join(swept)})")
+    names = list(registry.names())            # run_strategy holds registry ids
     if len(cfg.points) > 1:
         raise InputError(f"{directory}: a grid sweep ({len(cfg.points)} points); give a sweep of one point")
     name = os.path.basename(os.path.normpath(directory))
@@ -185,7 +188,7 @@ def analyse(directory: str, learners, out: str, reference: str, log) -> dict:
         log(f"  {learner_name}: {R} runs in {time.time() - t0:.0f} s")
     result = {
         "sweep": directory, "runs_npz_sha256": file_digest(os.path.join(directory, "runs.npz")),
-        "strategies": names, "n_train_rows_mean": {names[i]: float(np.mean(
+        "strategies": swept, "n_train_rows_mean": {names[i]: float(np.mean(
             [arrays["memory_valid"][r].sum() for r in range(R) if arrays["run_strategy"][r] == i]))
             for i in sorted(set(arrays["run_strategy"].tolist()))},
         "test_valid": int(test["valid"].sum()),

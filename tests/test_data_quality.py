@@ -16,7 +16,7 @@ from lppa_jax import effects
 
 UNITS = effects.EffectUnits(position=0.5, tilt=0.25, n_rotation=1)
 TINY = ["--world", "toy", "--seeds", "2", "--interactions", "260", "--bootstrap", "120", "--test", "60",
-        "--chunk", "70", "--hand-interval", "0", "--strategies", "lppa,random", "--no-figures"]
+        "--chunk", "70", "--hand-interval", "0", "--strategies", "lppa,variance", "--no-figures"]
 
 
 def test_scaled_error_is_the_test_errors_norm_under_jit_and_vmap():
@@ -138,11 +138,12 @@ def test_the_command_writes_its_table(tiny_sweep, tmp_path, capsys):
     res = table["results"][0]
     assert set(res["learners"]) == {"own_tree", "knn", "forest"}
     for lr in res["learners"].values():
-        c = lr["contrasts"]["random"]
+        c = lr["contrasts"]["variance"]       # run_strategy holds registry ids: variance is 2, its second row
         assert c["n_seeds"] == 2 and np.isfinite(c["mean"]) and lr["family_size"] == 1
         assert len(lr["per_run"]) == 4
     md = open(os.path.join(out, "table.md")).read()
-    assert "| knn | random |" in md and "Bonferroni" in md
+    assert "| knn | variance |" in md and "Bonferroni" in md
+    assert res["strategies"] == ["lppa", "variance"]
     assert os.path.isfile(os.path.join(out, "cache", "toy-test_set.npz"))
 
 
