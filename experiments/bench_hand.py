@@ -43,7 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     import jax
     import jax.numpy as jnp
 
-    from lppa_jax import hand_model as hm
+    from lppa_jax.hand import model as hm
 
     cfg = hm.HandModelConfig(steps=args.steps)
     M, B, T, F, H = args.models, cfg.batch_size, hm.N_OBSERVED, hm.N_FEATURES, cfg.hidden_size

@@ -14,7 +14,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
+from experiments.cli import OneLineParser, check_out_stem, fail, write_md_and_json
 
 
 def _fmt(cell: dict) -> str:
@@ -69,8 +69,7 @@ def main(argv=None) -> int:
         same = between.same_runs(*arrays)
         table = between.paired_table(*arrays, against=args.against, contrasts=others)
     except (OSError, ValueError, KeyError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     text = render(args.a, args.b, same, table)
     if args.out is not None:
         write_md_and_json(args.out, text, {"a": args.a, "b": args.b, "same_runs": same, "paired": table})

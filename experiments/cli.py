@@ -13,6 +13,24 @@ class OneLineParser(argparse.ArgumentParser):
         raise SystemExit(2)
 
 
+def fail(message) -> int:
+    """A refusal: ``error: message`` on stderr, one line; returns the exit status 2."""
+    print(f"error: {message}", file=sys.stderr)
+    return 2
+
+
+def finish(text: str, out=None) -> int:
+    """A report command's end: ``text`` written to ``out`` (an ``--out FILE``, or None) and printed; 0, or 2
+    with one line where the file cannot be written."""
+    if out is not None:
+        try:
+            write_out_file(out, text)
+        except ValueError as err:
+            return fail(err)
+    print(text)
+    return 0
+
+
 def unwritable(path) -> str | None:
     """Why ``path`` cannot be written, or None: checked before any work by creating and removing a probe file
     beside it, so that a read-only or virtual file system (``/proc``) is caught too."""

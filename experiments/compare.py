@@ -8,8 +8,8 @@ generalisation error, the number of leaves and the final grasp share of every st
 seeds, from ``summary.json``), the held-out hand-model error at every retraining point where both sweeps
 trained hand models (B's mean against A's mean ± A's seed spread), and the configurations' differing options
 (``config.json`` ``args``).
-Reads the files only (every sweep writes verdicts.json; for a directory from before 2026-12-21 written with
-``--no-figures``, run ``python -m experiments.plot DIR`` first).
+Reads the files only (every sweep writes verdicts.json; for a directory without one, run
+``python -m experiments.plot DIR`` first).
 """
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from experiments.cli import OneLineParser, check_out_file, write_out_file
+from experiments.cli import OneLineParser, check_out_file, fail, finish
 from experiments.options import OPTIONS
 from lppa_jax.results import load
 
@@ -58,7 +58,7 @@ def compare(a: dict, b: dict, names: tuple[str, str]) -> tuple[str, int]:
     for name in sorted(set(ha) | set(hb)):
         ra, rb = ha.get(name, ("—",) * 3), hb.get(name, ("—",) * 3)
         lines.append(f"| {name} | {ra[0]} | {rb[0]} | {ra[1]} | {rb[1]} | {ra[2]} | {rb[2]} |")
-    lines += hand_errors(a["summary"], b["summary"])
+    lines += hand_errors(a["summary"], b["summary"], hand_unit(a, b))
     keys = sorted((set(a["args"]) | set(b["args"])) - set(IGNORED_ARGS))
     arg = lambda run, k: run["args"].get(k, OPTIONS.get(k, (None,))[0])   # absent: predates the option
     diff = [f"{k}: {arg(a, k)} → {arg(b, k)}" for k in keys if arg(a, k) != arg(b, k)]
@@ -69,15 +69,25 @@ def compare(a: dict, b: dict, names: tuple[str, str]) -> tuple[str, int]:
     return "\n".join(lines), changed
 
 
-def _mm(values):
-    """A summary.json list of metres (null = NaN) as a float array in millimetres."""
+def hand_unit(*runs) -> tuple[float, str]:
+    """(scale, unit) of the hand errors of these sweeps: millimetres on the robot worlds, the world's own units
+    (scale 1) where any of them is an analytic world, which has no metres."""
+    from lppa_jax.names import PURE_WORLDS
+
+    analytic = any(run["args"].get("world", "robot") in PURE_WORLDS for run in runs)
+    return (1.0, "world units") if analytic else (1e3, "mm")
+
+
+def _scaled(values, scale: float):
+    """A summary.json list of errors (null = NaN) as a float array times ``scale``."""
     import numpy as np
 
-    return np.asarray([np.nan if v is None else v for v in values], float) * 1e3
+    return np.asarray([np.nan if v is None else v for v in values], float) * scale
 
 
-def hand_errors(sa: dict, sb: dict) -> list[str]:
-    """Markdown lines: per strategy and family, the held-out hand error (mm) of A (mean ± std over seeds) and
+def hand_errors(sa: dict, sb: dict, unit: tuple[float, str] = (1e3, "mm")) -> list[str]:
+    """Markdown lines: per strategy and family, the held-out hand error (``unit``: scale and name; the robot's
+    mm by default) of A (mean ± std over seeds) and
     B (mean) at every retraining point both have, and at how many points B's mean lies within A's seed
     spread (|B − A| ≤ std_A) — the rule a cheaper hand training (e.g. a warm start) must meet everywhere.
     Nothing when either sweep has no hand models."""
@@ -89,19 +99,21 @@ def hand_errors(sa: dict, sb: dict) -> list[str]:
         if not ha or not hb or not ha["t"] or ha["t"] != hb["t"]:   # a sweep without hand models has t = []
             continue
         for family in ("grasp", "push"):
-            ma, sd, mb = _mm(ha[family]), _mm(ha[f"{family}_std"]), _mm(hb[family])
+            ma, sd, mb = (_scaled(x, unit[0]) for x in (ha[family], ha[f"{family}_std"], hb[family]))
             ok = np.abs(mb - ma) <= sd
-            cells = " ".join(f"{x:.1f}/{y:.1f}±{z:.1f}" for x, y, z in zip(mb, ma, sd))
+            f = ".1f" if unit[0] != 1.0 else ".4f"          # mm to a tenth; a world's own units to 4 places
+            cells = " ".join(f"{x:{f}}/{y:{f}}±{z:{f}}" for x, y, z in zip(mb, ma, sd))
             rows.append(f"| {name} | {family} | {int(ok.sum())} / {ok.size} | {cells} |")
     if not rows:
         return []
     t = sa["strategies"][next(iter(sa["strategies"]))]["hand_error"]["t"]
-    return ["", f"held-out hand error (mm), B / A ± std_A at t = {', '.join(map(str, t))}:", "",
+    return ["", f"held-out hand error ({unit[1]}), B / A ± std_A at t = {', '.join(map(str, t))}:", "",
             "| strategy | family | B within A's seed spread | B / A ± std_A per point |", "| --- | --- | --- | --- |",
             *rows]
 
 
-def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str) -> None:
+def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str,
+                     unit: tuple[float, str] = (1e3, "mm")) -> None:
     """Both sweeps' held-out hand error against t, one panel per family: every strategy's mean over seeds
     with a ±1 std band, A solid, B dashed; ``line``: its provenance along the bottom edge."""
     import matplotlib
@@ -120,7 +132,7 @@ def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str
                 if not h:
                     continue
                 t = np.asarray(h["t"])
-                m, sd = _mm(h[family]), _mm(h[f"{family}_std"])
+                m, sd = _scaled(h[family], unit[0]), _scaled(h[f"{family}_std"], unit[0])
                 color = STRATEGY_COLOURS.get(name, "k")
                 ax.plot(t, m, style, color=color, label=f"{name}, {label}")
                 ax.fill_between(t, m - sd, m + sd, color=color, alpha=0.12)
@@ -131,7 +143,7 @@ def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str
     if not drawn:
         plt.close(fig)
         raise ValueError("--hand-plot: neither sweep has hand-model errors (hand models were off)")
-    axes[0].set_ylabel("held-out hand error (mm)")
+    axes[0].set_ylabel(f"held-out hand error ({unit[1]})")
     axes[1].legend(fontsize=7, loc="upper right")
     save(fig, path, line, dpi=110)
 
@@ -180,22 +192,13 @@ def main(argv=None) -> int:
 
             line = command_provenance("python -m experiments.compare", sys.argv[1:] if argv is None else argv,
                                       f"A on {a['hardware']}; B on {b['hardware']}")
-            plot_hand_errors(a["summary"], b["summary"], (args.a, args.b), args.hand_plot, line)
+            plot_hand_errors(a["summary"], b["summary"], (args.a, args.b), args.hand_plot, line, hand_unit(a, b))
     except (FileNotFoundError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     except (KeyError, TypeError, IndexError) as err:   # a summary.json of another shape
-        print(f"error: {args.a} or {args.b}: summary.json / verdicts.json not as a sweep writes them "
-              f"({type(err).__name__}: {err})", file=sys.stderr)
-        return 2
-    if args.out is not None:
-        try:
-            write_out_file(args.out, text)
-        except ValueError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
-    print(text)
-    return 0
+        return fail(f"{args.a} or {args.b}: summary.json / verdicts.json not as a sweep writes them "
+                    f"({type(err).__name__}: {err})")
+    return finish(text, args.out)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import sys
 
-from experiments.cli import OneLineParser, check_out_stem
+from experiments.cli import OneLineParser, check_out_stem, fail
 
 SIZES = (10, 20, 35, 50, 75, 100, 150, 200, 300, 400, 500, 700, 1000, 1500, 2000, 3000)
 WORLDS = ("control-curves", "control")
@@ -33,8 +33,7 @@ def main(argv=None) -> int:
         if not 1 <= args.repeats <= 1000:
             raise ValueError(f"--repeats {args.repeats}: must be in [1, 1000]")
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     import jax
     import matplotlib
     matplotlib.use("Agg")

@@ -26,7 +26,7 @@ import sys
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_out_stem, parse_named_dirs, write_md_and_json
+from experiments.cli import OneLineParser, check_out_stem, fail, parse_named_dirs, write_md_and_json
 from lppa_jax import evidence
 
 L1_MARGIN = 0.10     # L1 holds when far − near en-route contact share is above this on its 95 % interval
@@ -246,16 +246,14 @@ def main(argv=None) -> int:
                 raise ValueError(f"{item!r} is not NAME=DIR with NAME one of {', '.join(WORLDS)} and DIR/evidence.npz "
                                  f"or DIR/runs.npz")
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     if args.n < 2:
         print(f"error: --n {args.n}: at least 2 reaches", file=sys.stderr)
         return 2
     try:
         check_out_stem(args.out)
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     result = {}
     for name, path in pairs:
         arrays = evidence.load(path)

@@ -18,6 +18,8 @@ import argparse
 import json
 import sys
 
+from experiments.cli import fail
+
 INFORMATIVE = (0.1, 0.9)
 
 
@@ -164,8 +166,7 @@ def main(argv=None) -> int:
     try:
         result = run(args, sweep_args)
     except (ValueError, RuntimeError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     if args.json:
         with open(args.json, "w") as f:
             json.dump(result, f, indent=1)

@@ -113,7 +113,7 @@ def replay(cfg, state, hand_cfg, points, verbose=True, first=None):
     import jax.numpy as jnp
     import numpy as np
 
-    from lppa_jax import hand_model
+    from lppa_jax.hand import model as hand_model
     from lppa_jax.driver.boundary import hand_inputs
     from lppa_jax.driver.worlds import hand_key
 

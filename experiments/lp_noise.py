@@ -25,7 +25,7 @@ import sys
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_out_stem, parse_named_dirs
+from experiments.cli import OneLineParser, check_out_stem, fail, parse_named_dirs
 from lppa_jax import evidence, formats
 from lppa_jax.labels import Family
 
@@ -130,8 +130,7 @@ def main(argv=None) -> int:
             p = inputs(directory)
             result[name] = {"inputs": p, "prediction": simulate(p, args.replicas)}
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     for name, r in result.items():
         q, p = r["prediction"], r["inputs"]
         print(f"{name}: late push share {q['late_push_share']} (10-run range {q['late_push_share_10_run_range']}), "

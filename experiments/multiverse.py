@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_out_stem, write_md_and_json
+from experiments.cli import OneLineParser, check_out_stem, fail, write_md_and_json
 from lppa_jax import evidence, formats
 from lppa_jax.verdicts.runs import reading_label
 
@@ -193,8 +193,7 @@ def main(argv=None) -> int:
     try:
         check_out_stem(args.out)
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     sweeps = [judge_sweep(d) for d in args.dirs]
     write_md_and_json(args.out, markdown(sweeps), sweeps)
     return 0

@@ -20,7 +20,7 @@ from lppa_jax.config_error import ConfigError
 from lppa_jax.driver import build
 from lppa_jax.driver.build import PEER_FIELDS, check_memory, experiment_config, machine_memory
 from lppa_jax.learner import LearnerParams
-from lppa_jax.learner_config import INTEGER_PARAMS
+from lppa_jax.learner.config import INTEGER_PARAMS
 from lppa_jax.names import PURE_WORLDS, THESIS_STRATEGIES
 from lppa_jax.world.config import WORLDS
 

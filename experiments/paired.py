@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_out_file, write_out_file
+from experiments.cli import OneLineParser, check_out_file, fail, finish
 from lppa_jax import formats
 from lppa_jax.verdicts.stats import num, t_interval
 
@@ -75,13 +75,9 @@ def main(argv=None) -> int:
         if args.first_seeds is not None and args.first_seeds < 2:
             raise ValueError(f"--first-seeds {args.first_seeds}: at least 2 seeds are needed for an interval")
         text = table(formats.read_summary(path), args.against, args.first_seeds)
-        if args.out is not None:
-            write_out_file(args.out, text)
     except (OSError, ValueError, KeyError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    print(text)
-    return 0
+        return fail(err)
+    return finish(text, args.out)
 
 
 if __name__ == "__main__":

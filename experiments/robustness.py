@@ -22,7 +22,7 @@ import math
 import sys
 from pathlib import Path
 
-from experiments.cli import OneLineParser, check_out_file, write_out_file
+from experiments.cli import OneLineParser, check_out_file, fail, finish
 from lppa_jax.results import load
 
 CLAIM_NAMES = {
@@ -123,20 +123,10 @@ def main(argv=None) -> int:
         runs = [(Path(d).name, load(d)) for d in args.dirs]
         text = table(runs)
     except (FileNotFoundError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     except (KeyError, TypeError, IndexError) as err:
-        print(f"error: a summary.json / verdicts.json not as a sweep writes them ({type(err).__name__}: {err})",
-              file=sys.stderr)
-        return 2
-    if args.out is not None:
-        try:
-            write_out_file(args.out, text)
-        except ValueError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
-    print(text)
-    return 0
+        return fail(f"a summary.json / verdicts.json not as a sweep writes them ({type(err).__name__}: {err})")
+    return finish(text, args.out)
 
 
 if __name__ == "__main__":

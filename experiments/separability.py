@@ -22,7 +22,7 @@ import sys
 
 import numpy as np
 
-from experiments.cli import OneLineParser, check_out_stem, parse_named_dirs, write_md_and_json
+from experiments.cli import OneLineParser, check_out_stem, fail, parse_named_dirs, write_md_and_json
 from lppa_jax import evidence
 
 DIMS = ("x", "y", "z", "θ", "ϑ")
@@ -114,8 +114,7 @@ def main(argv=None) -> int:
                 raise ValueError(f"{item!r}: {path} holds neither {evidence.FILE} nor runs.npz")
         check_out_stem(args.out)
     except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     result = {name: (path, world_separability(evidence.load(path))) for name, path in pairs}
     write_md_and_json(args.out, markdown(result), {name: {"dir": path, **r} for name, (path, r) in result.items()})
     return 0

@@ -37,6 +37,7 @@ import numpy as np
 # The sweep's grammar (its option table, parser, --config / --resume reading and validation in flag words)
 # is experiments.options, shared with the commands that take the sweep's flags; the experiment it builds
 # is lppa_jax.driver.build's.
+from experiments.cli import fail
 from experiments.options import UsageError, resolve_args, schedule_notes, validate
 from lppa_jax import formats, host
 from lppa_jax.driver import build
@@ -216,8 +217,7 @@ def _main(argv: list[str] | None) -> int:
             remove_record(out, replaced)
         os.makedirs(out, exist_ok=True)   # the first thing written, after every check
     except (ValueError, RuntimeError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
+        return fail(err)
     except OSError as err:   # e.g. the file system changed since check_out
         print(f"error: --out {out}: cannot create it ({err.strerror})", file=sys.stderr)
         return 2

@@ -160,6 +160,7 @@ def run_basin(args) -> int:
     from lppa_jax.labels import Category
     from lppa_jax.outcome import categorize
     from lppa_jax.world import WORLDS, execute
+    from lppa_jax.world.task import ReachTask
 
     config = WORLDS[args.world]
     actions = basin_actions(config)
@@ -184,10 +185,11 @@ def run_clusters(args) -> int:
     from lppa_jax.learner import LearnerConfig
     from lppa_jax.labels import Category, Family
     from lppa_jax.world import WORLDS, execute
+    from lppa_jax.world.task import ReachTask
 
     config = WORLDS[args.world]
     cfg = experiment.ExperimentConfig(n_seeds=args.clusters, n_bootstrap=args.n, n_interactions=args.n + 1,
-                                      seed=args.seed, learner=LearnerConfig(world=config))
+                                      seed=args.seed, learner=LearnerConfig(world=ReachTask(config)))
     world = lambda actions: execute(actions, args.backend, config)   # noqa: E731
     rows = []
     print(f"world {args.world}: bootstrap of {args.n} per seed, master seed {args.seed}", flush=True)

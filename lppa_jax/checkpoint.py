@@ -174,7 +174,7 @@ class CheckpointStore:
             return
         found = self._files(step)
         for name, entry in written.items():
-            size, sha = (entry, None) if isinstance(entry, int) else entry   # a size alone: before 2026-12-24
+            size, sha = (entry, None) if isinstance(entry, int) else entry   # a size alone: a manifest of the first format
             now = os.path.getsize(found[name]) if name in found else None
             if now != size:
                 now = "missing" if now is None else f"{now} bytes"

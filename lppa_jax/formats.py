@@ -158,8 +158,8 @@ def _repr_v1(cfg) -> str:
     (above), under format 1's names.  Format 1's configuration held the peers' parameters as two fields of
     the experiment (``riac``, ``alpgmm``), their names as the learner's ``peers`` and R-IAC's node history as
     the learner's ``riac_history``, where the strategies and their parameters are now."""
-    from lppa_jax.hand_config import HandModelConfig
-    from lppa_jax.learner_config import LearnerConfig, LearnerParams
+    from lppa_jax.hand.config import HandModelConfig
+    from lppa_jax.learner.config import LearnerConfig, LearnerParams
     from lppa_jax.names import PEER_STRATEGIES
 
     resolved = cfg.resolved_learner()
@@ -185,7 +185,9 @@ def _repr_v1(cfg) -> str:
             for f in dataclasses.fields(obj):
                 if not f.repr:
                     continue
-                if isinstance(obj, LearnerConfig) and f.name == "strategies":
+                if isinstance(obj, LearnerConfig) and f.name == "world":   # format 1 held the reach's WorldConfig
+                    yield "world", value(getattr(obj.world, "world", obj.world))
+                elif isinstance(obj, LearnerConfig) and f.name == "strategies":
                     yield "peers", repr(tuple(s.name for s in obj.strategies if s.name in PEER_STRATEGIES))
                     yield "riac_history", repr(riac.history)
                 elif f.name == "strategy_params" and not isinstance(obj, LearnerConfig):

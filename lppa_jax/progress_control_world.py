@@ -111,9 +111,9 @@ def learning_curves(key: jax.Array, sizes, config=PROGRESS_CONTROL_DEFAULT, exec
     execute_fn = execute if execute_fn is None else execute_fn
     from lppa_jax import effects
     from lppa_jax import forward_model as fm
-    from lppa_jax.task import as_task
+    from lppa_jax.world.task import ReachTask
 
-    task = as_task(config.world)
+    task = ReachTask(config.world)
     units = task.units()
     k_pool, k_out, k_test, k_test_out, k_pick = jax.random.split(key, 5)
     actions = task.sample_actions(k_pool, pool)

@@ -5,7 +5,7 @@ experiment driver and the verdicts look a ``--strategies`` name up in.
     registry.register(MY_STRATEGY)            # one call; then --strategies lppa,my-name, run_experiment, …
 
 The five built-in strategies are named here without importing them (``names.STRATEGY_NAMES``: LPPA, random,
-variance from ``lppa_jax.strategies``; R-IAC, ALP-GMM from ``lppa_jax.peers.hooks``), so that naming and
+variance from ``lppa_jax.learner.strategies``; R-IAC, ALP-GMM from ``lppa_jax.peers.hooks``), so that naming and
 validating is a light path (no jax).  A strategy's id, stored as ``run_strategy`` in a sweep's arrays, is its
 position in ``names()``: the built-ins 0–4, registered ones after them in the order they were registered.
 """
@@ -17,8 +17,8 @@ from lppa_jax.names import STRATEGY_NAMES, THESIS_STRATEGIES
 
 __all__ = ["register", "unregister", "names", "strategy_id", "get", "learner_strategies"]
 
-_BUILT_IN = {"lppa": ("lppa_jax.strategies", "LPPA"), "random": ("lppa_jax.strategies", "RANDOM"),
-             "variance": ("lppa_jax.strategies", "VARIANCE"), "riac": ("lppa_jax.peers.hooks", "RIAC"),
+_BUILT_IN = {"lppa": ("lppa_jax.learner.strategies", "LPPA"), "random": ("lppa_jax.learner.strategies", "RANDOM"),
+             "variance": ("lppa_jax.learner.strategies", "VARIANCE"), "riac": ("lppa_jax.peers.hooks", "RIAC"),
              "alpgmm": ("lppa_jax.peers.hooks", "ALPGMM")}
 _REGISTERED: dict = {}
 

@@ -4,7 +4,7 @@ The learner's static ``LearnerConfig.strategies`` is a tuple of them and a run's
 ``LearnerParams.strategy`` an index into it; ``learner.ask`` and ``learner.tell`` dispatch on that index with
 ``lax.switch``, so a batch that mixes strategies stays one vmapped program and only the strategies in the
 tuple are traced.  The thesis's three (LPPA, random, variance) and the two peers (R-IAC, ALP-GMM) are five
-values of this type (``lppa_jax.strategies``, ``lppa_jax.peers.hooks``); the table from names to strategies
+values of this type (``lppa_jax.learner.strategies``, ``lppa_jax.peers.hooks``); the table from names to strategies
 lives above the learner (``lppa_jax.registry``).
 
 A strategy says where the next interaction is, in one of two ways:

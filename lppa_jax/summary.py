@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING
 import jax
 import numpy as np
 
-from lppa_jax import formats, hand_model
+from lppa_jax import formats
+from lppa_jax.hand import model as hand_model
 from lppa_jax.labels import FAMILY_NAMES, Family
 from lppa_jax.registry import strategy_id
 

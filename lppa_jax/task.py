@@ -24,9 +24,8 @@ and, for the experiment driver's checkpoints and memory estimate (shapes without
 * ``effect_size``: the world's raw effect dimension (``Outcome.effect``'s last axis; the reach: 6).
 
 A task is static: a frozen (hashable) dataclass subclassing ``Task``, the value of ``LearnerConfig.world``.
-Nothing here knows a robot: the reach of §7 is ``lppa_jax.world.task.ReachTask``, and a world configuration
-that stands for a task says so by a ``learner_task()`` method (``as_task``: the robot's ``WorldConfig`` is its
-reach in that world).
+Nothing here knows a robot: the reach of §7 is ``lppa_jax.world.task.ReachTask`` (``REACH``: the reference
+world's), a task like any other.
 """
 from __future__ import annotations
 
@@ -72,15 +71,11 @@ class Task:
 
 
 def as_task(world) -> Task:
-    """``world`` itself if it is a ``Task``; a world configuration that stands for one, its ``learner_task()``
-    (the robot's ``WorldConfig``: its reach, ``lppa_jax.world.task.ReachTask``)."""
+    """``world`` if it is a ``Task``; TypeError naming what to give otherwise."""
     if isinstance(world, Task):
         return world
-    task = getattr(world, "learner_task", None)
-    if callable(task):
-        return task()
-    raise TypeError(f"learner world: {type(world).__name__} is not a lppa_jax.task.Task (nor a world configuration "
-                    f"with a learner_task() method, as the robot's WorldConfig)")
+    raise TypeError(f"learner world: {type(world).__name__} is not a lppa_jax.task.Task (the robot's reach in a "
+                    f"WorldConfig: lppa_jax.world.task.ReachTask(config))")
 
 
 class Dims(NamedTuple):

@@ -8,9 +8,9 @@ from lppa_jax import learner, toy_world
 from lppa_jax.bootstrap import bootstrap
 from lppa_jax.learner import LearnerConfig, LearnerParams
 from lppa_jax.world.action import sample_actions
-from lppa_jax.world.config import DEFAULT
+from lppa_jax.world.task import REACH
 
-CONFIG = LearnerConfig(memory_size=260, max_regions=8, capacity=64, gamma_len=40, sample_attempts=64, world=DEFAULT)
+CONFIG = LearnerConfig(memory_size=260, max_regions=8, capacity=64, gamma_len=40, sample_attempts=64, world=REACH)
 PARAMS = LearnerParams(split_threshold=40, min_child=10)
 N_BOOT = 120
 
@@ -19,7 +19,7 @@ N_BOOT = 120
 def boot(seed: int = 0):
     actions = sample_actions(jax.random.key(seed), N_BOOT)
     out = toy_world.execute(jax.random.key(100 + seed), actions)
-    return bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=seed, world=DEFAULT)
+    return bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=seed, world=REACH)
 
 
 @functools.lru_cache(maxsize=None)
@@ -45,7 +45,7 @@ def sharded_sweep_config():
     import dataclasses
 
     from lppa_jax import experiment as ex
-    from lppa_jax.hand_model import HandModelConfig
+    from lppa_jax.hand.model import HandModelConfig
 
     return ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=180, n_bootstrap=120,
                                n_test=60, chunk=30, learner=CONFIG,

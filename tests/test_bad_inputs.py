@@ -229,7 +229,7 @@ def test_validate_names_fields_and_the_cli_names_flags():
     the fields the error carries (``ConfigError``), never by parsing the message."""
     from lppa_jax.config_error import ConfigError
     from lppa_jax.experiment import ExperimentConfig
-    from lppa_jax.hand_model import HandModelConfig
+    from lppa_jax.hand.model import HandModelConfig
 
     def refusal(make):
         with pytest.raises(ConfigError) as info:
@@ -269,7 +269,7 @@ def test_memory_estimate_is_the_state_template_size(kw):
     """The parts that refuse oversized runs count every array of the sweep's state exactly once (grouped from
     the same template the checkpoint restores into), and the refusal sits at that sum."""
     from lppa_jax import experiment as ex
-    from lppa_jax.hand_model import HandModelConfig
+    from lppa_jax.hand.model import HandModelConfig
 
     base = dict(n_seeds=2, strategies=("lppa", "random"), n_interactions=200, n_bootstrap=120, n_test=60,
                 chunk=20, hand=HandModelConfig(hidden_size=8, steps=10, retrain_interval=40))
@@ -349,7 +349,7 @@ def test_names_world_configs_and_verdicts_import_without_jax():
 def test_schedule_sizes_are_the_schedules_lengths(kw):
     """The state's shapes come from arithmetic on the schedule (cheap for any size), equal to its lengths."""
     from lppa_jax.driver.config import ExperimentConfig, schedule, schedule_sizes
-    from lppa_jax.hand_model import HandModelConfig
+    from lppa_jax.hand.model import HandModelConfig
 
     for hand in (HandModelConfig(), HandModelConfig(retrain_interval=333)):
         cfg = ExperimentConfig(**{"hand": hand, **kw})

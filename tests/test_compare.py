@@ -108,3 +108,17 @@ def test_hand_error_table_and_plot_against_the_seed_spread(tmp_path, capsys):
     assert compare.hand_errors({"strategies": {"lppa": {}}}, summary) == []   # hand models off: no table
     off = {"strategies": {"lppa": {"hand_error": {k: [] for k in hand}}}}     # as a --hand-interval 0 sweep writes it
     assert compare.hand_errors(off, off) == []
+
+
+def test_hand_errors_are_in_mm_on_the_robot_and_in_world_units_on_an_analytic_world():
+    from experiments.compare import hand_errors, hand_unit
+
+    robot, toy = {"args": {"world": "robot"}}, {"args": {"world": "toy"}}
+    assert hand_unit(robot, robot) == (1e3, "mm") and hand_unit(robot, toy) == (1.0, "world units")
+    h = {"t": [600, 850], "grasp": [0.01, 0.02], "grasp_std": [0.005, 0.005], "push": [0.03, None],
+         "push_std": [0.01, 0.01]}
+    summary = {"strategies": {"lppa": {"hand_error": h}}}
+    in_mm = "\n".join(hand_errors(summary, summary, hand_unit(robot, robot)))
+    in_units = "\n".join(hand_errors(summary, summary, hand_unit(toy, toy)))
+    assert "(mm)" in in_mm and "10.0/10.0±5.0" in in_mm
+    assert "(world units)" in in_units and "mm" not in in_units and "0.0100/0.0100±0.0050" in in_units

@@ -30,7 +30,7 @@ import pytest
 from learner_fixtures import CONFIG, PARAMS
 from lppa_jax import experiment as ex, formats, toy_world
 from lppa_jax.host import machine_cpu
-from lppa_jax.hand_model import HandModelConfig
+from lppa_jax.hand.model import HandModelConfig
 
 PATH = os.path.join(os.path.dirname(__file__), "data", "driver_fingerprint.json")
 HAND = HandModelConfig(hidden_size=8, steps=10, batch_size=8, retrain_interval=40)

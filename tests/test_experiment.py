@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, PARAMS
-from lppa_jax import experiment as ex, hand_model, toy_world
+from lppa_jax import experiment as ex, toy_world
+from lppa_jax.hand import model as hand_model
 from lppa_jax.world import effect as reach_effect
-from lppa_jax.hand_model import HandModelConfig
+from lppa_jax.hand.model import HandModelConfig
 
 HAND = HandModelConfig(hidden_size=8, steps=10, batch_size=8, retrain_interval=40)
 CFG = ex.ExperimentConfig(n_seeds=2, strategies=("lppa", "random"), n_interactions=200, n_bootstrap=120,

@@ -14,9 +14,9 @@ from lppa_jax import experiment as ex
 from lppa_jax import formats, toy_world
 from lppa_jax.checkpoint import CheckpointStore, NoCheckpointError
 from lppa_jax.peers.riac import RiacParams
-from lppa_jax.world.config import DEFAULT
+from lppa_jax.world.task import REACH
 from lppa_jax.driver.build import parse_grid
-from lppa_jax.hand_model import HandModelConfig
+from lppa_jax.hand.model import HandModelConfig
 from lppa_jax.learner import LearnerConfig, LearnerParams
 
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
@@ -32,7 +32,7 @@ def test_format_1_digests_are_the_ones_format_1_wrote():
                                                 params=LearnerParams(pos_tol=0.07, tilt_tol=1.0561)),
         "e8fe57e7f8edf305": ex.ExperimentConfig(n_seeds=2, grid=parse_grid("tilt_tol=0.5,1.0 boot_weight=0,1"),
                                                 hand=HandModelConfig(warm_steps=300),
-                                                learner=LearnerConfig(world=DEFAULT, readings=("boot_weight",))),
+                                                learner=LearnerConfig(world=REACH, readings=("boot_weight",))),
     }
     for digest, cfg in cfgs.items():
         assert formats.config_digest(cfg, 1) == digest
@@ -52,7 +52,7 @@ def test_format_2_digests_every_field_but_the_checkpoint_interval():
     # pinned: a change of the state or the world must change it (last: the strategies as values of the learner's
     # configuration, LearnerConfig.strategies, where its peers' names and R-IAC's history length were; min_child and
     # split_threshold from the task's feature count, None until resolved)
-    assert d(base) == "2db6ca9a1d28e2c2"
+    assert d(base) == "6576ef0802c9e96c"
 
 
 def test_a_format_1_config_and_summary_read_as_format_2():

@@ -20,7 +20,7 @@ from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.protocols import typed_outcome
 from lppa_jax.regions import to_latent
 from lppa_jax.peers.hooks import ALPGMM, RIAC
-from lppa_jax.strategies import THESIS
+from lppa_jax.learner.strategies import THESIS
 from lppa_jax.world import action as reach
 from lppa_jax.world.config import DEFAULT
 
@@ -156,8 +156,8 @@ def test_peers_run_on_the_task():
 
 
 def test_the_robot_is_one_task_the_learner_is_given():
-    """The learner knows no world: a config without one is refused; the robot's ``WorldConfig`` stands for its
-    reach, which calls the robot's own functions (same values, bit for bit); the sweep's default is that reach, so
+    """The learner knows no world: a config without one is refused, and a ``WorldConfig`` is no task; the robot's
+    reach calls the robot's own functions (same values, bit for bit); the sweep's default is that reach, so
     what the learner did before is what it does now (tests/test_driver_fingerprint.py)."""
     from lppa_jax.config_error import ConfigError
     from lppa_jax.driver.config import ExperimentConfig
@@ -165,11 +165,13 @@ def test_the_robot_is_one_task_the_learner_is_given():
 
     with pytest.raises(ConfigError, match="world=None is not set"):
         learner.LearnerConfig().validate()
-    assert learner.LearnerConfig(world=DEFAULT).task == ReachTask(DEFAULT) == REACH == task.as_task(DEFAULT)
+    assert learner.LearnerConfig(world=REACH).task == ReachTask(DEFAULT) == REACH == task.as_task(REACH)
     assert ExperimentConfig().learner.task == REACH
     assert task.as_task(PLANE) is PLANE
     with pytest.raises(TypeError, match="Task"):
         task.as_task("robot")
+    with pytest.raises(TypeError, match="ReachTask"):
+        task.as_task(DEFAULT)
     key = jax.random.key(0)
     actions = reach.sample_actions(key, 16, DEFAULT)
     np.testing.assert_array_equal(REACH.sample_actions(key, 16), actions)
@@ -187,7 +189,7 @@ def test_the_robot_is_one_task_the_learner_is_given():
                   contact_time=jnp.zeros(16, jnp.int32), valid=jnp.ones(16, bool), lifted=effect[:, 2])
     np.testing.assert_array_equal(REACH.categorize(out), categorize(out))
     latent_map = learner.LatentMap(matrix=jnp.ones((6, 2)), offset=jnp.zeros(2))
-    np.testing.assert_array_equal(to_latent(latent_map, actions, REACH), to_latent(latent_map, actions, DEFAULT.learner_task()))
+    np.testing.assert_array_equal(to_latent(latent_map, actions, REACH), to_latent(latent_map, actions, ReachTask(DEFAULT)))
     scaler = fm.FeatureScaler(mean=jnp.zeros(6), std=jnp.ones(6))
     assert fm.design_matrix(actions, scaler, REACH).shape == (16, 7)
 

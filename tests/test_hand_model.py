@@ -1,4 +1,4 @@
-"""Tests of the hand forward model (lppa_jax/hand_model.py, thesis §6.2.2 / §8.3) — tiny sizes, CPU."""
+"""Tests of the hand forward model (lppa_jax/hand/model.py, thesis §6.2.2 / §8.3) — tiny sizes, CPU."""
 import json
 
 import jax
@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lppa_jax import hand_model as hm
+from lppa_jax.hand import model as hm
 
 TINY = hm.HandModelConfig(hidden_size=16, steps=20, batch_size=8)
 

@@ -13,7 +13,7 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-SUPPORT = {"experiments.cli", "experiments.options"}
+SUPPORT = {"experiments.cli", "experiments.options", "experiments.stopping", "experiments.progress_bar"}   # the commands' shared parts
 MAX_LINES = 400
 
 
@@ -134,8 +134,8 @@ def test_the_graph_reader_sees_what_it_should():
     assert "experiments.options" in graph["experiments.sweep"]
     assert "lppa_jax.driver.build" in graph["experiments.sweep"]
     assert "lppa_jax.driver.config" in graph["lppa_jax.driver.codec"]
-    assert "lppa_jax.learner_models" in graph["lppa_jax.learner_state"]
-    assert "lppa_jax.learner_state" not in graph["lppa_jax.learner_models"]    # under TYPE_CHECKING only
+    assert "lppa_jax.learner.models" in graph["lppa_jax.learner.state"]
+    assert "lppa_jax.learner.state" not in graph["lppa_jax.learner.models"]    # it reads a state's attributes only
     assert _cycles({"a": {"b"}, "b": {"a"}, "c": {"a"}}) == [["a", "b"]]
 
 
@@ -194,3 +194,19 @@ if __name__ == "__main__":
 
     print(summary(Path(sys.argv[1]).resolve() if len(sys.argv) > 1 else ROOT))
 
+
+
+CORE = ("lppa_jax.task", "lppa_jax.regions", "lppa_jax.splitting", "lppa_jax.progress", "lppa_jax.effects",
+        "lppa_jax.forward_model", "lppa_jax.bootstrap", "lppa_jax.evaluation", "lppa_jax.strategy", "lppa_jax.learner",
+        "lppa_jax.peers")
+
+
+def test_the_learner_core_knows_no_robot_and_no_strategy_table():
+    """The generic core (the learner package, the peers, the task, regions, splits, LP, models, bootstrap,
+    evaluation) imports nothing of the robot (``lppa_jax.world``) and never reads the name → strategy table
+    (``lppa_jax.registry``, above it)."""
+    graph = import_graph()
+    core = [a for a in graph if a in CORE or any(a.startswith(c + ".") for c in CORE)]
+    assert len(core) > 15
+    bad = [(a, b) for a in core for b in graph[a] if b.startswith("lppa_jax.world") or b == "lppa_jax.registry"]
+    assert bad == []

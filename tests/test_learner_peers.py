@@ -16,7 +16,7 @@ from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
 from lppa_jax.regions import assign, subtree, to_latent
 from lppa_jax.splitting import split_candidates
-from lppa_jax.strategies import THESIS
+from lppa_jax.learner.strategies import THESIS
 from lppa_jax.world.action import sample_actions
 
 ALL = tuple(range(5))                                 # lppa, random, variance, riac, alpgmm
@@ -120,7 +120,7 @@ def test_riac_asks_by_interest_over_the_whole_tree(runs):
     assert np.all(np.asarray(s.regions.leaf)[np.asarray(regions)])
     uniform = s.with_strategy_state("riac", s.strategy_state["riac"].replace(params=s.strategy_state["riac"].params.replace(p_random=jnp.float32(1.0))))
     actions, regions = ask(keys, action_keys, uniform)
-    first = jax.vmap(lambda k: sample_actions(k, CONFIG.sample_attempts, CONFIG.world)[0])(action_keys)
+    first = jax.vmap(lambda k: CONFIG.task.sample_actions(k, CONFIG.sample_attempts)[0])(action_keys)
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
     # and the learner's ask hands R-IAC rows to R-IAC, with LPPA's candidate key
     a, r = jax.jit(learner.ask)(keys[0], s)                                # compiled, not op by op
@@ -173,10 +173,10 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
     candidate_keys = jax.random.split(jax.random.key(4), 16)
     ask = jax.jit(jax.vmap(lambda k, kc, st: hooks.ask_alpgmm(st.strategy_state["alpgmm"], k, kc, st), (0, 0, None)))
     actions, regions = ask(keys, candidate_keys, s)
-    first = jax.vmap(lambda k: sample_actions(k, CONFIG.sample_attempts, CONFIG.world)[0])(candidate_keys)
+    first = jax.vmap(lambda k: CONFIG.task.sample_actions(k, CONFIG.sample_attempts)[0])(candidate_keys)
     np.testing.assert_array_equal(np.asarray(actions), np.asarray(first))
     # one narrow component at the features of a target action: every draw lands on the nearest candidate
-    target = sample_actions(jax.random.key(99), 1, CONFIG.world)[0]
+    target = CONFIG.task.sample_actions(jax.random.key(99), 1)[0]
     mean = jnp.concatenate([hooks.features(target, s.scaler, REACH), jnp.ones((1,))])
     k = ALPGMM.k_max
     mixture = alpgmm.Mixture(weights=jnp.zeros(k).at[0].set(1.0), means=jnp.zeros((k, 7)).at[0].set(mean),
@@ -185,7 +185,7 @@ def test_alpgmm_asks_uniformly_before_its_first_fit_then_by_component():
     s = s.with_strategy_state("alpgmm", s.strategy_state["alpgmm"].replace(mixture=mixture, params=s.strategy_state["alpgmm"].params.replace(random_share=jnp.float32(0.0))))
     actions, regions = ask(keys, candidate_keys, s)
     for key, action, region in zip(candidate_keys, np.asarray(actions), np.asarray(regions)):
-        cand = sample_actions(key, CONFIG.sample_attempts, CONFIG.world)
+        cand = CONFIG.task.sample_actions(key, CONFIG.sample_attempts)
         d = np.sum((np.asarray(hooks.features(cand, s.scaler, REACH)) - np.asarray(mean[:6])) ** 2, -1)
         np.testing.assert_array_equal(action, np.asarray(cand)[np.argmin(d)])
         assert region == int(assign(s.regions, to_latent(s.latent_map, jnp.asarray(action), REACH)))

@@ -151,7 +151,7 @@ def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
     from lppa_jax.peers import prediction_error
 
     from lppa_jax.peers.hooks import ALPGMM, RIAC
-    from lppa_jax.strategies import THESIS
+    from lppa_jax.learner.strategies import THESIS
 
     cfg = dataclasses.replace(CONFIG, strategies=THESIS + (RIAC, ALPGMM))
     state = learner.init(jax.random.key(0), cfg, boot(0), dataclasses.replace(PARAMS, boot_weight=0.0),
@@ -161,7 +161,7 @@ def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
         rows, mask, target = (np.asarray(a) for a in learner.region_data(state, r))
         design = fm.design_matrix(state.memory.actions[rows], state.scaler, REACH)
         model = fm.fit(design, target, mask.astype(np.float32), state.params.ridge)
-        e = prediction_error(fm.predict(model, design), target, reach_effect.object_units(cfg.world))
+        e = prediction_error(fm.predict(model, design), target, cfg.task.units())
         errors.append(np.asarray(e)[mask])
     want = np.percentile(np.concatenate(errors), 95)
     own = state.strategy_state
@@ -184,7 +184,7 @@ from lppa_jax.outcome import Outcome  # noqa: E402
 from lppa_jax.peers.alpgmm import AlpGmmParams, sized_k_max  # noqa: E402
 from lppa_jax.peers.hooks import ALPGMM, RIAC  # noqa: E402
 from lppa_jax.peers.riac import RiacParams  # noqa: E402
-from lppa_jax.strategies import THESIS  # noqa: E402
+from lppa_jax.learner.strategies import THESIS  # noqa: E402
 import pytest  # noqa: E402
 
 IN_BOOT, IN_STEPS, SEEDS = 200, 800, 4

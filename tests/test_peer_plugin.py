@@ -14,7 +14,7 @@ from flax import struct
 
 from learner_fixtures import CONFIG, PARAMS, boot
 from lppa_jax import experiment as ex, learner, registry, toy_world
-from lppa_jax.strategies import THESIS
+from lppa_jax.learner.strategies import THESIS
 from lppa_jax.strategy import Strategy
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from lppa_jax import progress_control_world as pcw
 from lppa_jax.bootstrap import bootstrap
-from lppa_jax.task import as_task
+from lppa_jax.world.task import ReachTask
 
 SIZES = (20, 100, 300, 500, 1000, 2000)
 
@@ -35,11 +35,11 @@ def test_push_is_still_learning_at_a_thousand_and_below_grasp_throughout(curves)
 
 def test_one_grasp_per_two_pushes_and_the_clusters_are_the_effects():
     world = pcw.PROGRESS_CONTROL_DEFAULT
-    actions = as_task(world.world).sample_actions(jax.random.key(2), 500)
+    actions = ReachTask(world.world).sample_actions(jax.random.key(2), 500)
     out = pcw.execute(jax.random.key(3), actions)
     truth = np.asarray(pcw.is_grasp(actions, world))
     assert 0.28 < truth.mean() < 0.39
-    boot = bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=0, world=world.world)
+    boot = bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=0, world=ReachTask(world.world))
     labels, fam = np.asarray(boot.labels), np.asarray(boot.region_family)
     grasp_label = int(np.flatnonzero(fam == 1)[0])
     valid = labels >= 0
@@ -48,7 +48,7 @@ def test_one_grasp_per_two_pushes_and_the_clusters_are_the_effects():
 
 
 def test_execute_under_jit_and_vmap_and_invalid_interactions():
-    actions = as_task(pcw.PROGRESS_CONTROL_DEFAULT.world).sample_actions(jax.random.key(4), 400)
+    actions = ReachTask(pcw.PROGRESS_CONTROL_DEFAULT.world).sample_actions(jax.random.key(4), 400)
     a = jax.jit(pcw.execute)(jax.random.key(5), actions)
     b = pcw.execute(jax.random.key(5), actions)
     np.testing.assert_array_equal(np.asarray(a.valid), np.asarray(b.valid))

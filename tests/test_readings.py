@@ -11,7 +11,7 @@ from lppa_jax import effects, learner, progress
 from lppa_jax.world.task import REACH
 from lppa_jax.world import effect as reach_effect
 from lppa_jax import forward_model as fm
-from lppa_jax.readings import INTERACTION_CLOCK, LATENT_UNIFORM
+from lppa_jax.learner.readings import INTERACTION_CLOCK, LATENT_UNIFORM
 from lppa_jax.regions import box_distance, sample_in_box, to_latent
 from lppa_jax.world.action import sample_actions
 from tests import learner_fixtures as lf
@@ -79,7 +79,7 @@ def test_default_model_is_the_masked_fit_and_loop_only_ignores_the_bootstrap(loo
                                rtol=1e-5, atol=1e-6)
     # before any loop interaction, a loop-only model predicts no motion (its first prediction has everything to learn)
     fresh = with_params(lf.state(0), boot_weight=0.0)
-    pred = learner.predict(fresh, sample_actions(jax.random.key(2), 1, lf.CONFIG.world)[0], region)
+    pred = learner.predict(fresh, lf.CONFIG.task.sample_actions(jax.random.key(2), 1)[0], region)
     np.testing.assert_allclose(np.asarray(pred), 0.0, atol=1e-6)
 
 
@@ -94,7 +94,7 @@ def test_weighted_split_scores_equal_an_explicit_weighted_fit(looped):
     latent = s.memory.latent[rows]
     dims, values = jnp.asarray([0]), jnp.median(latent[mask][:, 0])[None]
     sc = score_candidates(dims, values, latent, design, target, weights, s.params.pos_tol, s.params.tilt_tol,
-                          s.params.ridge, reach_effect.object_units(lf.CONFIG.world))
+                          s.params.ridge, lf.CONFIG.task.units())
     high = latent[:, 0] >= values[0]
     pred = jnp.zeros_like(target)
     for side in (~high, high):
@@ -153,7 +153,7 @@ def test_latent_uniform_sampling_takes_the_inside_candidate_nearest_a_uniform_po
     key = jax.random.key(3)
     a_rej, ok_rej = sample_in_box(key, lo, hi, s.latent_map, lf.CONFIG.task, 64)
     a_uni, ok_uni = jax.jit(sample_in_box, static_argnums=(4, 5))(key, lo, hi, s.latent_map, lf.CONFIG.task, 64, True)
-    cands = sample_actions(key, 64, lf.CONFIG.world)
+    cands = lf.CONFIG.task.sample_actions(key, 64)
     z = to_latent(s.latent_map, cands, REACH)
     inside = np.asarray(box_distance(z, lo[None], hi[None]) <= 0)
     assert bool(ok_rej) and bool(ok_uni)
@@ -194,10 +194,11 @@ def test_reading_values_are_validated():
 def control_boot():
     from lppa_jax import control_world as cw
     from lppa_jax.bootstrap import bootstrap
+    from lppa_jax.world.task import ReachTask
     world = cw.CONTROL_DEFAULT.world
     actions = sample_actions(jax.random.key(40), 500, world)
     out = jax.tree.map(np.asarray, jax.jit(cw.execute)(jax.random.key(41), actions))
-    return np.asarray(actions), out, bootstrap(np.asarray(actions), out, seed=0, world=world)
+    return np.asarray(actions), out, bootstrap(np.asarray(actions), out, seed=0, world=ReachTask(world))
 
 
 def test_control_world_one_grasp_per_two_pushes_and_jit_vmap():

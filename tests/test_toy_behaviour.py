@@ -6,15 +6,15 @@ import pytest
 
 from lppa_jax import experiment as ex, toy_world
 from lppa_jax.learner import LearnerConfig
-from lppa_jax.readings import LATENT_UNIFORM
-from lppa_jax.world.config import DEFAULT
+from lppa_jax.learner.readings import LATENT_UNIFORM
+from lppa_jax.world.task import REACH
 
 # Hand models off: they never feed back into the learner (own key, own state), and the claims here are the
 # learner's; the default hand models would only add training time.
 CFG = ex.ExperimentConfig(n_seeds=3, strategies=("lppa", "random"), n_interactions=1500, n_bootstrap=500,
                           n_test=500, chunk=100, hand=None,
                           learner=LearnerConfig(max_regions=32, capacity=1024, gamma_len=64, sample_attempts=256,
-                                                world=DEFAULT))
+                                                world=REACH))
 
 
 @pytest.fixture(scope="module")

@@ -9,7 +9,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax import hand_model
+from lppa_jax.hand import model as hand_model
 from lppa_jax.driver.config import ExperimentConfig
 from lppa_jax.driver.state import ExperimentState
 from lppa_jax.driver.worlds import hand_key

@@ -23,7 +23,7 @@ import os
 from lppa_jax import formats
 from lppa_jax.config_error import ConfigError
 from lppa_jax.learner import LearnerParams
-from lppa_jax.learner_config import INTEGER_PARAMS
+from lppa_jax.learner.config import INTEGER_PARAMS
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
 
@@ -94,10 +94,11 @@ def pure_worlds() -> dict:
 def experiment_config(opts, strategies: tuple[str, ...] | None = None):
     """The ``ExperimentConfig`` the options describe (not yet validated; ``strategies``: instead of the
     options' own list)."""
-    from lppa_jax import experiment
-    from lppa_jax.hand_model import HandModelConfig
+    from lppa_jax.driver.config import ExperimentConfig
+    from lppa_jax.hand.model import HandModelConfig
     from lppa_jax.learner import LearnerConfig
     from lppa_jax.world import WORLDS
+    from lppa_jax.world.task import ReachTask
 
     given = {name: getattr(opts, name, None) for name in GRID_NAMES}
     params = LearnerParams(**{name: value for name, value in given.items() if value is not None})
@@ -113,13 +114,13 @@ def experiment_config(opts, strategies: tuple[str, ...] | None = None):
     for name, (which, field) in PEER_FIELDS.items():
         if getattr(opts, name, None) is not None:
             peer[which][field] = getattr(opts, name)
-    return experiment.ExperimentConfig(
+    return ExperimentConfig(
         strategy_params={name: PEER_PARAMS[name](**fields) for name, fields in peer.items() if fields},
         n_seeds=opts.seeds, strategies=strategies_of(opts) if strategies is None else tuple(strategies),
         n_interactions=opts.interactions, n_bootstrap=opts.bootstrap, n_test=opts.test, chunk=opts.chunk,
         seed=opts.seed, params=params, hand=hand, hand_models=opts.hand_models,
         checkpoint_every=opts.checkpoint_every, grid=parse_grid(opts.grid), batch=opts.batch,
-        learner=LearnerConfig(world=action_space),
+        learner=LearnerConfig(world=ReachTask(action_space)),
     )
 
 
@@ -134,13 +135,13 @@ def world(opts, cfg=None, engine: dict | None = None):
     depends on it)."""
     import jax
 
-    from lppa_jax import experiment
+    from lppa_jax.protocols import JaxWorld
 
     device = f"{jax.devices()[0].platform}:{jax.devices()[0].device_kind}"
     platform = jax.default_backend()
     pure = pure_worlds()
     if opts.world in pure:
-        return experiment.JaxWorld(pure[opts.world][0]), device, {"backend": f"{opts.world} (pure JAX)",
+        return JaxWorld(pure[opts.world][0]), device, {"backend": f"{opts.world} (pure JAX)",
                                                                   "engine": "jax", "plans_on": None}
     try:
         from lppa_jax.world import WORLDS, execute

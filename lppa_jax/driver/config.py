@@ -13,14 +13,14 @@ import dataclasses
 
 import numpy as np
 
-from lppa_jax import hand_model
+from lppa_jax.hand import model as hand_model
 from lppa_jax.config_error import ConfigError
-from lppa_jax.hand_model import HandModelConfig
+from lppa_jax.hand.model import HandModelConfig
 from lppa_jax import registry
 from lppa_jax.learner import LearnerConfig, LearnerParams
 from lppa_jax.names import THESIS_STRATEGIES
-from lppa_jax.readings import TRACED_READINGS
-from lppa_jax.world.config import DEFAULT
+from lppa_jax.learner.readings import TRACED_READINGS
+from lppa_jax.world.task import REACH
 
 HAND_MODELS = ("family", "leaf")
 
@@ -36,7 +36,7 @@ class ExperimentConfig:
     n_test: int = 1000           # held-out interactions, shared by all runs
     chunk: int = 100             # steps between evaluations / progress / checkpoints
     seed: int = 0
-    learner: LearnerConfig = LearnerConfig(world=DEFAULT)   # the robot's reach unless told otherwise
+    learner: LearnerConfig = LearnerConfig(world=REACH)    # the robot's reach unless told otherwise
     params: LearnerParams = LearnerParams()
     hand: HandModelConfig | None = HandModelConfig()  # §6.2.2 / §8.3 hand LSTMs; None: off
     hand_models: str = "family"  # "family": one LSTM per family (M = 2); "leaf": one per region slot

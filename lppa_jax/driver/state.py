@@ -17,7 +17,8 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from lppa_jax import hand_model, learner
+from lppa_jax import learner
+from lppa_jax.hand import model as hand_model
 from lppa_jax.bootstrap import BootstrapResult, bootstrap
 from lppa_jax.driver.config import ExperimentConfig, schedule_sizes
 from lppa_jax.driver.worlds import WorldCalls, call_world, hand_key, master_keys, seed_keys

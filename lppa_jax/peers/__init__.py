@@ -9,7 +9,7 @@
 
 * ``hooks``  — their part of the learner state and what ``learner.ask`` / ``tell`` do with it (strategies
                ``RIAC`` / ``ALPGMM``; docs/design/peers.md, "Integration").  (The package is ``peers``, not ``strategies``: a package of that
-name would shadow the existing ``lppa_jax/strategies.py`` module, which the learner and driver import.)
+name would shadow the existing ``lppa_jax/learner/strategies.py`` module, which the learner and driver import.)
 """
 from lppa_jax.peers import alpgmm, riac
 from lppa_jax.peers.common import prediction_error, proportional_choice

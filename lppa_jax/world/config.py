@@ -77,12 +77,6 @@ class WorldConfig:
     ik_iterations: int = 20           # 20, 25, 30 reach the same targets (15 loses 0.2 %)
     ik_tolerance: float = 1e-3            # m; larger residual ⇒ target unreachable (valid=False)
 
-    def learner_task(self):
-        """The learner's view of this world: the robot's reach in it (``lppa_jax.world.task.ReachTask``)."""
-        from lppa_jax.world.task import ReachTask
-
-        return ReachTask(self)
-
     @property
     def n_waypoints(self) -> int:
         return sum(self.segment_waypoints)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from lppa_jax.learner_models import region_interest
+from lppa_jax.learner.models import region_interest
 from lppa_jax.splitting import choose_cut
 from lppa_jax.strategy import Strategy
 

@@ -28,12 +28,12 @@ retrain-and-evaluate, the summary entry).
 
 Family axes follow ``lppa_jax.labels.Family``: index ``Family.PUSH`` (0) is push, ``Family.GRASP`` (1) is grasp.
 """
-from lppa_jax.hand_config import N_FEATURES, N_OBSERVED, N_PREDICTED, HandModelConfig, Params
-from lppa_jax.hand_network import (HandLSTM, init_single, normalisation, predict_single,
+from lppa_jax.hand.config import N_FEATURES, N_OBSERVED, N_PREDICTED, HandModelConfig, Params
+from lppa_jax.hand.network import (HandLSTM, init_single, normalisation, predict_single,
                                    sample_errors_single, train_single)
-from lppa_jax.hand_retraining import (assigned_errors, family_errors, hand_error_summary,
+from lppa_jax.hand.retraining import (assigned_errors, family_errors, hand_error_summary,
                                       owned_mask, retrain_and_evaluate, retrain_times)
-from lppa_jax.hand_stacked import (constant_velocity_baseline, constant_velocity_error, init_params,
+from lppa_jax.hand.stacked import (constant_velocity_baseline, constant_velocity_error, init_params,
                                    predict, train, trajectory_error)
 from lppa_jax.outcome import N_WAYPOINTS
 

@@ -9,8 +9,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax.hand_config import N_OBSERVED, N_PREDICTED, HandModelConfig, Params
-from lppa_jax.hand_network import _masked_mean, init_single, predict_single, sample_errors_single, train_single
+from lppa_jax.hand.config import N_OBSERVED, N_PREDICTED, HandModelConfig, Params
+from lppa_jax.hand.network import _masked_mean, init_single, predict_single, sample_errors_single, train_single
 
 
 def _batch_shape(params: Params) -> tuple[int, ...]:

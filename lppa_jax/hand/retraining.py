@@ -10,9 +10,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax.hand_config import HandModelConfig, Params
-from lppa_jax.hand_network import _masked_mean, sample_errors_single
-from lppa_jax.hand_stacked import _batch_shape, init_params, train
+from lppa_jax.hand.config import HandModelConfig, Params
+from lppa_jax.hand.network import _masked_mean, sample_errors_single
+from lppa_jax.hand.stacked import _batch_shape, init_params, train
 
 
 def retrain_times(n_bootstrap: int, n_interactions: int, interval: int) -> np.ndarray:

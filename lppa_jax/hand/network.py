@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import optax
 from flax import nnx
 
-from lppa_jax.hand_config import N_FEATURES, N_OBSERVED, N_PREDICTED, HandModelConfig, Params
+from lppa_jax.hand.config import N_FEATURES, N_OBSERVED, N_PREDICTED, HandModelConfig, Params
 
 
 # --------------------------------------------------------------------------------------------- network

@@ -20,12 +20,8 @@ Interactions live in a global per-run memory (row = time: bootstrap rows 0..N−
 
 A strategy is a value (``strategy.Strategy``): the config's static tuple ``LearnerConfig.strategies`` holds
 the strategies a batch may run, a run's traced ``params.strategy`` indexes it, and ``ask`` / ``tell``
-dispatch on it with ``lax.switch`` (``_switch``), so only the strategies in the tuple are traced.
-
-This module holds ``ask`` and ``tell`` (record, split, refits); the rest is one module each:
-``learner_config`` (``LearnerConfig``, ``LearnerParams``), ``learner_state`` (``Memory``, ``LearnerState``,
-``init``), ``learner_models`` (each region's forward model, γ history and learning progress, re-exported
-here as the learner's read functions).
+dispatch on it with ``lax.switch`` (``_switch``), so only the strategies in the tuple are traced.  The
+package's other modules: ``config``, ``state``, ``models`` (``lppa_jax.learner``'s doc).
 """
 from __future__ import annotations
 
@@ -34,19 +30,17 @@ import jax.numpy as jnp
 
 from lppa_jax import effects
 from lppa_jax import forward_model as fm
-from lppa_jax.learner_config import LearnerConfig, LearnerParams
-from lppa_jax.learner_models import (family_lp, gamma_histories, gamma_value, predict, region_data, region_interest,
-                                     region_lp, region_model, region_weights, units)
-from lppa_jax.learner_state import LearnerState, Memory, init
+from lppa_jax.learner.config import LearnerConfig, LearnerParams
+from lppa_jax.learner.models import gamma_value, region_data, region_model, region_weights, units
+from lppa_jax.learner.state import LearnerState
 from lppa_jax.outcome import Outcome
 from lppa_jax.peers.common import prediction_error
-from lppa_jax.readings import LATENT_UNIFORM, TRACED_READINGS
-from lppa_jax.regions import LatentMap, append_index, assign, sample_in_box, subtree, to_latent
+from lppa_jax.learner.readings import LATENT_UNIFORM
+from lppa_jax.regions import append_index, assign, sample_in_box, subtree, to_latent
 from lppa_jax.splitting import apply_split, choose_cut, score_candidates, split_candidates
 from lppa_jax.strategy import Strategy
 
-__all__ = ["LearnerConfig", "LearnerParams", "LearnerState", "Memory", "Strategy", "init", "ask", "ask_runs", "tell",
-           "tell_runs", "current_leaf", "region_lp", "family_lp", "gamma_histories", "predict"]
+__all__ = ["ask", "ask_runs", "record", "best_split", "tell", "tell_runs", "current_leaf"]
 
 
 def _switch(state: LearnerState, branches: list):

@@ -1,7 +1,7 @@
 """The learner's configuration (thesis §6.2–§6.4): the static ``LearnerConfig`` (structural sizes; changing
 it recompiles) against the traced ``LearnerParams`` (numeric hyper-parameters, the strategy and the open
 readings, which may differ between the rows of one vmapped batch), each with its host-side ``validate``.
-``LearnerConfig.world`` is the world's ``task.Task`` (a ``WorldConfig``: the robot's reach in it).
+``LearnerConfig.world`` is the world's ``task.Task`` (the robot's reach: ``lppa_jax.world.task.ReachTask``).
 """
 from __future__ import annotations
 
@@ -15,10 +15,10 @@ from flax import struct
 from lppa_jax import forward_model as fm
 from lppa_jax import progress
 from lppa_jax.config_error import ConfigError
-from lppa_jax.readings import (ACTION_UNIFORM, GAMMA_ESTIMATORS, GAMMA_HELDOUT, GAMMA_PREDICTION, GAMMA_RESCORED,
+from lppa_jax.learner.readings import (ACTION_UNIFORM, GAMMA_ESTIMATORS, GAMMA_HELDOUT, GAMMA_PREDICTION, GAMMA_RESCORED,
                                INTERACTION_CLOCK, LATENT_UNIFORM, TRACED_READINGS, VISIT_CLOCK)
 from lppa_jax.splitting import N_CUTS
-from lppa_jax.strategies import THESIS
+from lppa_jax.learner.strategies import THESIS
 from lppa_jax.strategy import Strategy
 from lppa_jax.task import Task, as_task, dims
 
@@ -47,8 +47,8 @@ class LearnerConfig:
     gamma_len: int = 64          # γ history per region (≥ τ + ω + 1)
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
-    # the world's task (lppa_jax.task.Task), or a world configuration standing for one (task.as_task: the robot's
-    # WorldConfig is its reach); no default, the learner knows no world
+    # the world's task (lppa_jax.task.Task; the robot's reach: lppa_jax.world.task.REACH); no default, the learner
+    # knows no world
     world: object = None
     # The strategies a run's params.strategy indexes (lppa_jax.strategy): only these are traced.  The default,
     # the thesis's three; ExperimentConfig sets them from its strategies' names (lppa_jax.registry).
@@ -87,8 +87,8 @@ class LearnerConfig:
     def validate(self) -> "LearnerConfig":
         if self.world is None:
             raise ConfigError("learner config: {} is not set: give the world's lppa_jax.task.Task (the robot: "
-                              "lppa_jax.world.task.REACH, or its WorldConfig)", ("world", "None"))
-        self.task                       # TypeError unless world is a Task or stands for one
+                              "lppa_jax.world.task.REACH)", ("world", "None"))
+        self.task                       # TypeError unless world is a Task
         for name in ("memory_size", "max_regions", "capacity", "gamma_len", "sample_attempts", "n_cuts"):
             if getattr(self, name) < 1:
                 raise ConfigError("learner config: {} must be ≥ 1", (name, getattr(self, name)))

@@ -11,8 +11,8 @@ from flax import struct
 
 from lppa_jax import forward_model as fm
 from lppa_jax.config_error import ConfigError
-from lppa_jax.learner_config import LearnerConfig, LearnerParams
-from lppa_jax.learner_models import region_data, units
+from lppa_jax.learner.config import LearnerConfig, LearnerParams
+from lppa_jax.learner.models import region_data, units
 from lppa_jax.peers.common import competence_cap, prediction_error
 from lppa_jax.regions import LatentMap, Regions, make_regions, to_latent
 from lppa_jax.splitting import SplitLog, empty_log

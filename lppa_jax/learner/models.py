@@ -1,9 +1,10 @@
 """What a learner state knows of its regions (thesis §6.2.1, §6.3): each region's interactions and ridge
 forward model, its γ history under the run's clock, and the learning progress of every region and family.
+
+Each function reads a ``learner_state.LearnerState`` (annotated by name: that module imports this one, for
+``init``'s fit of the initial regions, and this one needs only its attributes).
 """
 from __future__ import annotations
-
-from typing import TYPE_CHECKING
 
 import jax
 import jax.numpy as jnp
@@ -12,11 +13,8 @@ from lppa_jax import effects
 from lppa_jax import forward_model as fm
 from lppa_jax import progress
 from lppa_jax.labels import Family
-from lppa_jax.readings import GAMMA_HELDOUT, GAMMA_RESCORED, INTERACTION_CLOCK
+from lppa_jax.learner.readings import GAMMA_HELDOUT, GAMMA_RESCORED, INTERACTION_CLOCK
 from lppa_jax.regions import assign
-
-if TYPE_CHECKING:                    # the state's module imports this one (init fits the initial regions)
-    from lppa_jax.learner_state import LearnerState
 
 __all__ = ["units", "region_data", "region_weights", "region_model", "predict", "gamma_value", "gamma_histories",
            "region_lp", "region_interest", "family_lp"]
