@@ -116,8 +116,9 @@ def mjx_runs(mjx_started):
 SHARED_GROUPS = {"test_plots": "sweeps", "test_sweep_cli": "sweeps", "test_evidence": "sweeps",
                  "test_multiverse": "sweeps", "test_robustness": "sweeps", "test_gamma_commands": "sweeps",
                  "test_world_engines": "mjx_runs"}
-HEAVY_FIRST = ("mjx_runs", "test_sharding", "sweeps", "test_preliminary",
-               "test_experiment", "test_driver_fingerprint", "test_learner_peers", "test_hand_model")
+HEAVY_FIRST = ("mjx_runs", "test_sharding", "sweeps", "test_interrupt", "test_peer_behaviour", "test_preliminary",
+               "test_experiment", "test_driver_fingerprint", "test_learner_peers", "test_hand_model",
+               "test_data_quality")
 
 
 def _group(path: str) -> str:
