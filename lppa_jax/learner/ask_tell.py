@@ -30,7 +30,7 @@ import jax.numpy as jnp
 
 from lppa_jax import effects
 from lppa_jax import forward_model as fm
-from lppa_jax.learner.config import LearnerConfig, LearnerParams
+from lppa_jax.learner.config import LearnerConfig
 from lppa_jax.learner.models import gamma_value, region_data, region_model, region_weights, units
 from lppa_jax.learner.state import LearnerState
 from lppa_jax.outcome import Outcome
