@@ -3,7 +3,7 @@
 Runs once per run, on the host, with scikit-learn and numpy (off the hot path).  Its result is a plain
 ``BootstrapResult`` of numpy arrays that ``learner.init`` turns into the learner's pytree; the latent
 transform is a linear map ``latent = task.action_features(a) @ matrix + offset`` usable in JAX.  What it
-knows of the world is the ``task.Task`` given as ``world`` (a world configuration standing for one: ``task.as_task``); below,
+knows of the world is the ``task.Task`` given as ``world`` (the robot's: ``lppa_jax.world.task.ReachTask``); below,
 the reach's reading of each step.
 
 Steps:
@@ -165,8 +165,8 @@ def _sign(v: np.ndarray) -> np.ndarray:
 def bootstrap(actions, outcome, seed: int = 0, min_contacts: int = 10, world: Task | None = None,
               latent_dims: int = 2) -> BootstrapResult:
     """Bootstrap from N uniform interactions: ``actions`` (N, A), ``outcome`` an Outcome (numpy or jax);
-    ``world`` the task (features, effects, units, family rule; ``task.as_task``: the robot's ``WorldConfig`` is its
-    reach, whose units are the object's size); ``latent_dims``: L, the latent space's dimension."""
+    ``world`` the task (features, effects, units, family rule; the robot's reach measures effects in the
+    object's size); ``latent_dims``: L, the latent space's dimension."""
     task = as_task(world)
     actions = np.asarray(actions, np.float32)
     categories = task.categorize(outcome)
