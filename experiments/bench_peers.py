@@ -25,7 +25,7 @@ import numpy as np
 
 def refit_rows(key: jax.Array, runs: int, window: int) -> tuple[np.ndarray, np.ndarray]:
     from lppa_jax.peers import alpgmm
-    from lppa_jax.world.action import action_features, sample_actions
+    from lppa_jax.worlds.robot.action import action_features, sample_actions
 
     key_a, key_n = jax.random.split(key)
     acts = sample_actions(key_a, runs * window).reshape(runs, window, 5)

@@ -108,10 +108,11 @@ def profile(config, n: int, seed: int) -> dict:
     import mujoco
     import numpy as np
 
-    from lppa_jax.world import control, sample_actions
-    from lppa_jax.world.engine_mujoco import sensor_model
-    from lppa_jax.world.execute import plan_batch
-    from lppa_jax.world.scene import build_scene
+    from lppa_jax.worlds.robot import control
+    from lppa_jax.worlds.robot.action import sample_actions
+    from lppa_jax.worlds.robot.engine_mujoco import sensor_model
+    from lppa_jax.worlds.robot.execute import plan_batch
+    from lppa_jax.worlds.robot.scene import build_scene
 
     clock = native_clock()
     mujoco.set_mjcb_time(clock if clock is not None else (lambda: time.perf_counter() * 1e6))
@@ -178,10 +179,10 @@ def judge(config, n: int, seed: int, names: list[str]) -> dict:
     import numpy as np
 
     from lppa_jax.labels import Category
-    from lppa_jax.world import sample_actions
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import plan_batch
-    from lppa_jax.world.measure import c_engine_outcome, grasp_end_spread
+    from lppa_jax.worlds.robot.action import sample_actions
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import plan_batch
+    from lppa_jax.worlds.robot.measure import c_engine_outcome, grasp_end_spread
 
     plans = plan_batch(np.asarray(sample_actions(jax.random.key(seed), n, config)), config)
 
@@ -252,7 +253,7 @@ def bootstrap_check(config, change: dict) -> dict:
     cluster in both, with cluster sizes within 1 %."""
     from lppa_jax import experiment
     from lppa_jax.driver.state import bootstrap_seed
-    from lppa_jax.world import execute
+    from lppa_jax.worlds.robot.execute import execute
 
     cfg = experiment.ExperimentConfig()
     out = {}
@@ -271,7 +272,7 @@ def bootstrap_check(config, change: dict) -> dict:
 
 def main(argv=None) -> int:
     args = parse_args(sys.argv[1:] if argv is None else argv)
-    from lppa_jax.world import DEFAULT
+    from lppa_jax.worlds.robot import DEFAULT
 
     before = DEFAULT                  # the engine the rule judges from: interaction_end "fixed"
     out = {"command": "python -m experiments.bench physics " + " ".join(sys.argv[1:] if argv is None else argv),

@@ -31,13 +31,14 @@ def main(argv: list[str] | None = None) -> int:
     import numpy as np
     from sklearn.linear_model import Ridge
 
-    from lppa_jax import forward_model as fm, splitting, toy_world
-    from lppa_jax.world import effect as reach_effect
-    from lppa_jax.world.task import REACH
-    from lppa_jax.world.action import action_features, sample_actions
+    from lppa_jax import forward_model as fm, splitting
+    from lppa_jax.worlds import toy
+    from lppa_jax.worlds.robot import effect as reach_effect
+    from lppa_jax.worlds.robot.task import REACH
+    from lppa_jax.worlds.robot.action import action_features, sample_actions
 
     actions = sample_actions(jax.random.key(0), args.rows)
-    out = toy_world.execute(jax.random.key(1), actions)
+    out = toy.execute(jax.random.key(1), actions)
     eff = reach_effect.learner_effect(jnp.where(out.valid[:, None], jnp.nan_to_num(out.effect), 0.0))
     feats = np.asarray(action_features(actions))
     scaler = fm.FeatureScaler(jnp.asarray(feats.mean(0)), jnp.asarray(feats.std(0)))

@@ -89,11 +89,12 @@ def parse_args(argv):
 
 def _world(name: str, backend: str = "auto"):
     """T2's world."""
-    from lppa_jax import experiment, toy_world
-    from lppa_jax.world import execute
+    from lppa_jax import experiment
+    from lppa_jax.worlds import toy
+    from lppa_jax.worlds.robot.execute import execute
 
     if name == "toy":
-        return experiment.JaxWorld(toy_world.execute)
+        return experiment.JaxWorld(toy.execute)
     return lambda actions: execute(actions, backend=backend)
 
 
@@ -171,10 +172,10 @@ def gpu_physics(args) -> dict:
     """T3: MJX (Warp when installed) against the C engine on every host core, the same plans."""
     import numpy as np
 
-    from lppa_jax.world import DEFAULT
-    from lppa_jax.world.execute import mjx_backend
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.timing import plans_for, time_c_engine, time_mjx
+    from lppa_jax.worlds.robot import DEFAULT
+    from lppa_jax.worlds.robot.execute import mjx_backend
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.timing import plans_for, time_c_engine, time_mjx
 
     impl = mjx_backend()
     plans = plans_for(args.t3_batch)

@@ -80,9 +80,9 @@ def time_plans(widths, repeats: int = 20) -> list[dict]:
     import jax
     import numpy as np
 
-    from lppa_jax.world import DEFAULT
-    from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.execute import plan_batch
+    from lppa_jax.worlds.robot import DEFAULT
+    from lppa_jax.worlds.robot.action import sample_actions
+    from lppa_jax.worlds.robot.execute import plan_batch
 
     devices = [("default", None)] + ([("host cpu", jax.devices("cpu")[0])] if jax.default_backend() != "cpu" else [])
     rows = []
@@ -112,11 +112,11 @@ def main(argv=None) -> int:
     import numpy as np
 
     from lppa_jax.labels import CATEGORY_NAMES
-    from lppa_jax.world import DEFAULT
-    from lppa_jax.world.execute import mjx_backend
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import CALIBRATION_FILE, machine_key
-    from lppa_jax.world.timing import plans_for, time_c_engine, time_mjx
+    from lppa_jax.worlds.robot import DEFAULT
+    from lppa_jax.worlds.robot.execute import mjx_backend
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import CALIBRATION_FILE, machine_key
+    from lppa_jax.worlds.robot.timing import plans_for, time_c_engine, time_mjx
 
     gpu = jax.default_backend() != "cpu"
     impl = {"auto": mjx_backend()}.get(args.impl, args.impl)

@@ -6,7 +6,7 @@ First, which learner arrays of the runs both sweeps hold (same seed, same strate
 and where each first differs (seed, strategy, index); then Fig. 8.8's contrast (each strategy's mean test
 error over the evaluations at t ≥ b + 0.4 L minus the reference's, per seed) in A, in B, and B − A paired by
 seed, with 95 % t-intervals: the effect of what differs between the two sweeps on the contrast itself.
-Reads A/runs.npz and B/runs.npz (``lppa_jax.between``); ``--out STEM`` also writes STEM.md and STEM.json.
+Reads A/runs.npz and B/runs.npz (``lppa_jax.results.between``); ``--out STEM`` also writes STEM.md and STEM.json.
 """
 from __future__ import annotations
 
@@ -52,7 +52,7 @@ def main(argv=None) -> int:
             check_out_stem(args.out)
         import numpy as np
 
-        from lppa_jax import between
+        from lppa_jax.results import between
 
         arrays = []
         for d in (args.a, args.b):

@@ -124,10 +124,10 @@ def evaluate(configs, n: int, seed: int) -> list[dict]:
 
     from lppa_jax.labels import Category
     from lppa_jax.outcome import categorize
-    from lppa_jax.world.action import sample_actions
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import finalize, plan_batch
-    from lppa_jax.world.measure import effect_statistics
+    from lppa_jax.worlds.robot.action import sample_actions
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import finalize, plan_batch
+    from lppa_jax.worlds.robot.measure import effect_statistics
 
     actions = [np.asarray(sample_actions(jax.random.key(seed), n, c), np.float32) for c in configs]
     plans = [plan_batch(a, c) for a, c in zip(actions, configs)]
@@ -206,7 +206,7 @@ def label_of(config, base) -> str:
 
 
 def run(args) -> dict:
-    from lppa_jax.world.config import DATASHEET
+    from lppa_jax.worlds.robot.config import DATASHEET
 
     base = DATASHEET
     rows, t0 = [], time.perf_counter()

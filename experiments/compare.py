@@ -19,7 +19,7 @@ from pathlib import Path
 
 from experiments.cli import OneLineParser, check_out_file, fail, finish
 from experiments.options import OPTIONS
-from lppa_jax.results import load
+from lppa_jax.results.read import load
 
 IGNORED_ARGS = ("out",)   # options that name where a sweep went, not what it computed
 
@@ -121,7 +121,7 @@ def plot_hand_errors(sa: dict, sb: dict, names: tuple[str, str], path, line: str
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from lppa_jax.plots.common import STRATEGY_COLOURS, save
+    from lppa_jax.results.plots.common import STRATEGY_COLOURS, save
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     drawn = False
@@ -188,7 +188,7 @@ def main(argv=None) -> int:
         a, b = load(args.a), load(args.b)
         text, _ = compare(a, b, (args.a, args.b))
         if args.hand_plot is not None:
-            from lppa_jax.plots.common import command_provenance
+            from lppa_jax.results.plots.common import command_provenance
 
             line = command_provenance("python -m experiments.compare", sys.argv[1:] if argv is None else argv,
                                       f"A on {a['hardware']}; B on {b['hardware']}")

@@ -4,7 +4,7 @@
 
 Held-out accuracy (the default tolerance, as γ scores a prediction) of one ridge model of the task's action
 features after n samples of one family, drawn uniformly from that family's actions, for n from 10 to 3000
-(``progress_control_world.learning_curves``).  The vertical marks are where the bootstrap puts an initial
+(``worlds.progress_control.learning_curves``).  The vertical marks are where the bootstrap puts an initial
 region on its curve: ≈ 1/3 and ≈ 2/3 of the 500 bootstrap interactions, its grasps and pushes, which a
 region's model is fitted on under ``boot_weight=1``; under ``boot_weight=0`` a region starts at n = 0 with
 only the loop's own interactions.  Writes OUT.json (the curves) and OUT.png (the figure, with its
@@ -39,13 +39,13 @@ def main(argv=None) -> int:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lppa_jax import control_world, progress_control_world as pcw
+    from lppa_jax.worlds import positive_control, progress_control as pcw
     from lppa_jax.host import machine_cpu
-    from lppa_jax.plots.common import command_provenance, save
+    from lppa_jax.results.plots.common import command_provenance, save
 
     if args.world == "control":   # the first control, through the same measurement
-        curves = pcw.learning_curves(jax.random.key(args.seed), SIZES, control_world.CONTROL_DEFAULT,
-                                     control_world.execute, repeats=args.repeats)
+        curves = pcw.learning_curves(jax.random.key(args.seed), SIZES, positive_control.CONTROL_DEFAULT,
+                                     positive_control.execute, repeats=args.repeats)
     else:
         curves = pcw.learning_curves(jax.random.key(args.seed), SIZES, pcw.PROGRESS_CONTROL_DEFAULT,
                                      repeats=args.repeats)

@@ -5,7 +5,7 @@
 Reads each sweep's full runs.npz (the interaction memory's floats are needed; a committed record's evidence.npz
 lacks them) and its config.json, rebuilds the sweep's held-out test set from its configuration (the same key and
 world call as the sweep, ``driver.state.setup``), and for every run fits the learners of
-``lppa_jax.data_quality`` to that run's valid memory rows.  Writes DIR/table.md and DIR/table.json: per sweep
+``lppa_jax.results.data_quality`` to that run's valid memory rows.  Writes DIR/table.md and DIR/table.json: per sweep
 and learner, each strategy − LPPA paired by seed (mean, 95 % bootstrap and t intervals, both
 Bonferroni-corrected over the contrasts against LPPA), beside the same contrast of the sweep's own final test
 error (the strategy and its own tree together).  The rebuilt test sets are kept in DIR/cache/ and reused.
@@ -111,7 +111,7 @@ def lppa_tree_errors(cfg, arrays, test, log) -> tuple:
     import jax.numpy as jnp
     import numpy as np
 
-    from lppa_jax import data_quality as dq
+    from lppa_jax.results import data_quality as dq
     from lppa_jax import evaluation, learner
     from lppa_jax.driver.worlds import seed_keys
     from lppa_jax.registry import learner_strategies
@@ -148,7 +148,7 @@ def lppa_tree_errors(cfg, arrays, test, log) -> tuple:
 def analyse(directory: str, learners, out: str, reference: str, log) -> dict:
     import numpy as np
 
-    from lppa_jax import data_quality as dq
+    from lppa_jax.results import data_quality as dq
     from lppa_jax.checkpoint import file_digest
 
     check_input(directory)
@@ -206,13 +206,13 @@ def analyse(directory: str, learners, out: str, reference: str, log) -> dict:
 
 
 def _iv(iv) -> str:
-    from lppa_jax.verdicts.stats import num
+    from lppa_jax.results.verdicts.stats import num
 
     return "—" if iv is None else f"[{num(iv[0], '+.3f')}, {num(iv[1], '+.3f')}]"
 
 
 def table_md(results: list[dict], argv: list[str]) -> str:
-    from lppa_jax.verdicts.stats import num
+    from lppa_jax.results.verdicts.stats import num
 
     lines = ["# Data quality: each strategy − LPPA, paired by seed", "",
              "Command: `python -m experiments.data_quality " + " ".join(argv) + "`", "",

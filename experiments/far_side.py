@@ -27,7 +27,7 @@ import sys
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, fail, parse_named_dirs, write_md_and_json
-from lppa_jax import evidence
+from lppa_jax.results import evidence
 
 L1_MARGIN = 0.10     # L1 holds when far − near en-route contact share is above this on its 95 % interval
 L3_MIN_ETA2 = 0.10   # L3 holds when the regions explain at least this share of the side's variance
@@ -40,8 +40,9 @@ def en_route_contacts(config, n: int, seed: int) -> dict:
 
     from lppa_jax.labels import Category
     from lppa_jax.outcome import categorize
-    from lppa_jax.verdicts import far_side_share
-    from lppa_jax.world import execute, sample_actions
+    from lppa_jax.results.verdicts import far_side_share
+    from lppa_jax.worlds.robot.execute import execute
+    from lppa_jax.worlds.robot.action import sample_actions
 
     actions = np.asarray(sample_actions(jax.random.key(seed), n, config))
     out = execute(actions, backend="mujoco", config=config)
@@ -76,8 +77,8 @@ def _loop(arrays) -> slice:
 
 def predictability(arrays, object_xy, strategy: str) -> dict:
     """L2 for one strategy: per seed, near − far share of correct loop predictions among the scored ones."""
-    from lppa_jax.verdicts import strategy_rows, t_interval
-    from lppa_jax.verdicts.hand_claims import far_side_rows
+    from lppa_jax.results.verdicts import strategy_rows, t_interval
+    from lppa_jax.results.verdicts.hand_claims import far_side_rows
 
     rows = strategy_rows(arrays, strategy)
     loop = _loop(arrays)
@@ -113,8 +114,8 @@ def eta_squared(indicator: np.ndarray, groups: np.ndarray) -> float:
 
 def regions_carry_side(arrays, object_xy) -> dict:
     """L3: η² of the far-side indicator on the region each LPPA loop interaction was drawn from."""
-    from lppa_jax.verdicts import strategy_rows
-    from lppa_jax.verdicts.hand_claims import far_side_rows
+    from lppa_jax.results.verdicts import strategy_rows
+    from lppa_jax.results.verdicts.hand_claims import far_side_rows
 
     loop = _loop(arrays)
     per_seed = []
@@ -137,7 +138,7 @@ def avoidance(arrays, object_xy, strategy: str) -> dict:
     """L4 for one strategy: far-side share in the bootstrap and late, and their ratio (the verdict 9.4's)."""
     import math
 
-    from lppa_jax.verdicts import FAR_SIDE_RATIO, decide, far_side_shares, strategy_rows, t_interval
+    from lppa_jax.results.verdicts import FAR_SIDE_RATIO, decide, far_side_shares, strategy_rows, t_interval
 
     boot, late, ratio = far_side_shares(arrays, strategy_rows(arrays, strategy), object_xy)
     m, ci, n = t_interval(ratio, (0.0, math.inf))
@@ -201,7 +202,7 @@ def markdown(result: dict, n: int, seed: int) -> str:
 def figure(result: dict, path: str, line: str) -> None:
     """OUT.png: L1 and L2 side by side per world, far against near (the two links the text's reason rests on);
     ``line``: its provenance (``plots.common.command_provenance``)."""
-    from lppa_jax.plots.common import plt, save
+    from lppa_jax.results.plots.common import plt, save
 
     names = list(result)
     x = np.arange(len(names))
@@ -237,7 +238,7 @@ def main(argv=None) -> int:
                         help="output path without extension: OUT.md, OUT.json, OUT.png (the committed record: "
                              "docs/results/far-side/links)")
     args = parser.parse_args(argv)
-    from lppa_jax.world.config import WORLDS           # jax-free: bad input is refused before jax loads
+    from lppa_jax.worlds.robot.config import WORLDS           # jax-free: bad input is refused before jax loads
 
     try:
         pairs = parse_named_dirs(args.worlds)
@@ -262,7 +263,7 @@ def main(argv=None) -> int:
     numbers = {name: {"dir": path, **r, "first_link_that_fails": first_broken(r)} for name, (path, r) in result.items()}
     write_md_and_json(args.out, markdown(result, args.n, args.seed), numbers)
     from lppa_jax.host import machine_cpu
-    from lppa_jax.plots.common import command_provenance
+    from lppa_jax.results.plots.common import command_provenance
 
     figure(result, args.out + ".png", command_provenance("python -m experiments.far_side",
                                                          sys.argv[1:] if argv is None else argv, machine_cpu()))

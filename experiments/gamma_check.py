@@ -69,7 +69,7 @@ def _shares(pos, tilt, params) -> dict:
     import numpy as np
 
     from lppa_jax import effects
-    from lppa_jax.world import effect as reach_effect
+    from lppa_jax.worlds.robot import effect as reach_effect
 
     pos_tol, tilt_tol = float(params.pos_tol), float(params.tilt_tol)
     ok = np.asarray(effects.within_tolerance(pos, tilt, pos_tol, tilt_tol))
@@ -85,7 +85,7 @@ def category_accuracy(state, boot) -> dict:
     import numpy as np
 
     from lppa_jax import effects
-    from lppa_jax.world import effect as reach_effect
+    from lppa_jax.worlds.robot import effect as reach_effect
     from lppa_jax import forward_model as fm
     from lppa_jax.labels import CATEGORY_NAMES, Category
 

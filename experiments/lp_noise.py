@@ -26,7 +26,8 @@ import sys
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, fail, parse_named_dirs
-from lppa_jax import evidence, formats
+from lppa_jax import formats
+from lppa_jax.results import evidence
 from lppa_jax.labels import Family
 
 LATE_FRAC = 0.8

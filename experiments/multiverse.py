@@ -4,7 +4,7 @@
 
 Each DIR is a sweep directory whose ``--grid`` spans readings of the learner (docs/design/learner.md, "Open
 readings"; the runs of docs/results/multiverse/PREREGISTRATION.md).  For each grid point the unchanged rules
-of ``lppa_jax.verdicts`` judge that point's runs alone (``verdicts.point_arrays``).  Beside them, per point:
+of ``lppa_jax.results.verdicts`` judge that point's runs alone (``verdicts.point_arrays``).  Beside them, per point:
 
 * the control check written before the control ran (PREREGISTRATION.md, "What the positive control must
   show"): in the first 500 loop steps, (a) push − grasp family LP at selection < 0 and (b) LPPA's grasp
@@ -23,20 +23,21 @@ import sys
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, fail, write_md_and_json
-from lppa_jax import evidence, formats
-from lppa_jax.verdicts.runs import reading_label
+from lppa_jax import formats
+from lppa_jax.results import evidence
+from lppa_jax.results.verdicts.runs import reading_label
 
 CONTROL_STEPS = 500        # "the first 500 loop steps" of the pre-registered control check
 
 
 def _rows(arrays, name):
-    from lppa_jax import verdicts as V
+    from lppa_jax.results import verdicts as V
     return V.strategy_rows(arrays, name) if V.STRATEGY_IDS[name] in np.asarray(arrays["run_strategy"]) else np.zeros(0, int)
 
 
 def control_check(arrays) -> dict:
     """The two pre-registered inequalities over the first ``CONTROL_STEPS`` loop steps (see module doc)."""
-    from lppa_jax import verdicts as V
+    from lppa_jax.results import verdicts as V
     from lppa_jax.labels import Family
 
     st = np.asarray(arrays["step_t"])
@@ -65,7 +66,7 @@ def control_check(arrays) -> dict:
 
 def mechanism(arrays) -> dict:
     """What LPPA's choices rested on, and what it physically did (LPPA rows)."""
-    from lppa_jax import verdicts as V
+    from lppa_jax.results import verdicts as V
     from lppa_jax.labels import Family
     rows = _rows(arrays, "lppa")
     if rows.size == 0:
@@ -111,7 +112,7 @@ def switch_time(push: np.ndarray, step_t: np.ndarray, window: int = SWITCH_WINDO
 
 def judge_sweep(path: str) -> dict:
     """Every point of one sweep directory: its reading, the claims' verdicts, the control check, mechanism."""
-    from lppa_jax import verdicts as V
+    from lppa_jax.results import verdicts as V
     from lppa_jax.learner import LearnerParams
 
     config, summary = formats.read_config(path), formats.read_summary(path)

@@ -22,7 +22,7 @@ from lppa_jax.driver.build import PEER_FIELDS, check_memory, experiment_config, 
 from lppa_jax.learner import LearnerParams
 from lppa_jax.learner.config import INTEGER_PARAMS
 from lppa_jax.names import PURE_WORLDS, THESIS_STRATEGIES
-from lppa_jax.world.config import WORLDS
+from lppa_jax.worlds.robot.config import WORLDS
 
 SEED_MAX = (2**32 - 1 - 999) // 1000    # ExperimentConfig.validate's bound on --seed (a test holds them equal)
 
@@ -105,7 +105,7 @@ PARAM_HELP = {
 
 
 # What the learner's None defaults become (LearnerParams.resolve).
-NONE_DEFAULTS = {"pos_tol": "the task's unit, for the robot the object radius (lppa_jax.world.effect.object_units)",
+NONE_DEFAULTS = {"pos_tol": "the task's unit, for the robot the object radius (lppa_jax.worlds.robot.effect.object_units)",
                  "tilt_tol": "the task's unit, for the robot the tilt moving the object by a radius",
                  "min_child": "10 per parameter of the local linear fit, for the robot 10 · (6 + 1) = 70",
                  "split_threshold": "4 · min_child, for the robot 280"}

@@ -18,7 +18,7 @@ import numpy as np
 
 from experiments.cli import OneLineParser, check_out_file, fail, finish
 from lppa_jax import formats
-from lppa_jax.verdicts.stats import num, t_interval
+from lppa_jax.results.verdicts.stats import num, t_interval
 
 
 def _errors(summary: dict, name: str, seeds: int | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -26,7 +26,7 @@ def main(argv=None) -> int:
     if not Path(args.dir).is_dir():
         print(f"error: no such sweep directory: {args.dir}", file=sys.stderr)
         return 2
-    from lppa_jax.plots import FIGURES, draw_all
+    from lppa_jax.results.plots import FIGURES, draw_all
     only = tuple(x.strip() for x in args.only.split(",") if x.strip()) or None
     known = {f[0] for f in FIGURES}
     if only and set(only) - known:
@@ -40,8 +40,8 @@ def main(argv=None) -> int:
     for f in figures:
         print(f"Fig. {f.fig:4s} {'skipped' if f.skipped else f.file}" + (f"  ({f.note[9:]})" if f.skipped else ""))
     if not args.no_report:
-        from lppa_jax.plots import FigureResult
-        from lppa_jax.report import write_report, write_verdicts
+        from lppa_jax.results.plots import FigureResult
+        from lppa_jax.results.report import write_report, write_verdicts
         results = write_verdicts(args.dir)
         if only:   # the report still shows the figures drawn earlier that this call did not redraw
             figures += [FigureResult(fid, f"figures/{name}", "drawn earlier", caption)

@@ -213,7 +213,7 @@ def run(key: jax.Array, config: ExperimentConfig, out: str, backend: str, seed: 
 
 def figures(out, data, images, embedding, metrics, preds, test_idx, w, test_mask, line):
     """The chapter's figures into ``out``, each with the provenance ``line`` along its bottom edge."""
-    from lppa_jax.plots.common import plt, save
+    from lppa_jax.results.plots.common import plt, save
 
     names = ("grasp", "push")
     colors = ("tab:blue", "tab:red")
@@ -386,7 +386,7 @@ def main(argv: list[str] | None = None) -> int:
     from tqdm import tqdm
 
     from lppa_jax.host import machine_cpu
-    from lppa_jax.plots.common import command_provenance
+    from lppa_jax.results.plots.common import command_provenance
 
     config = quick_config() if args.quick else ExperimentConfig()
     os.makedirs(args.out, exist_ok=True)

@@ -28,11 +28,12 @@ def _windows(x: np.ndarray) -> np.ndarray:
 
 def panels(path: str):
     """[(label, t (W,), lppa push share (W,), random push share (W,) or None, lp (W, 2))] of one sweep."""
-    from lppa_jax import evidence, formats
-    from lppa_jax import verdicts as V
+    from lppa_jax import formats
+    from lppa_jax.results import evidence
+    from lppa_jax.results import verdicts as V
     from lppa_jax.labels import Family
     from lppa_jax.learner import LearnerParams
-    from lppa_jax.verdicts.runs import reading_label
+    from lppa_jax.results.verdicts.runs import reading_label
 
     summary = formats.read_summary(path)
     arrays = evidence.load(path)
@@ -61,7 +62,7 @@ def main(argv=None) -> int:
                         help="draw only this reading (its table label, e.g. default or gamma_estimator=2); repeatable")
     parser.add_argument("--title", default="", help="a title above the panels")
     args = parser.parse_args(argv)
-    from lppa_jax import evidence
+    from lppa_jax.results import evidence
 
     for d in args.dirs:
         if not os.path.isfile(os.path.join(d, "summary.json")) or not evidence.held(d):
@@ -82,7 +83,7 @@ def main(argv=None) -> int:
 
     from lppa_jax.host import machine_cpu
     from lppa_jax.labels import Family
-    from lppa_jax.plots.common import command_provenance, save
+    from lppa_jax.results.plots.common import command_provenance, save
 
     fig, axes = plt.subplots(2, len(drawn), figsize=(2.4 * len(drawn) + 0.6, 4.4), sharex=True, squeeze=False)
     for k, (sweep, (label, t, lppa, rand, lp)) in enumerate(drawn):

@@ -13,7 +13,7 @@ ordered by world grasp share and then by tolerance; its header gives what distin
   LP ≠ 0 (does γ carry information in this sweep?).
 
 Then one row per thesis claim of ``verdicts.json``: the verdict and its 95 % interval, as
-``lppa_jax/verdicts/`` computed them (rules unchanged; docs/design/report.md). Reads files only.
+``lppa_jax/results/verdicts/`` computed them (rules unchanged; docs/design/report.md). Reads files only.
 """
 from __future__ import annotations
 
@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from experiments.cli import OneLineParser, check_out_file, fail, finish
-from lppa_jax.results import load
+from lppa_jax.results.read import load
 
 CLAIM_NAMES = {
     "7.2": "Fig. 7.2: push ≈ 2 × grasp clusters",

@@ -23,7 +23,7 @@ import sys
 import numpy as np
 
 from experiments.cli import OneLineParser, check_out_stem, fail, parse_named_dirs, write_md_and_json
-from lppa_jax import evidence
+from lppa_jax.results import evidence
 
 DIMS = ("x", "y", "z", "θ", "ϑ")
 

@@ -275,7 +275,7 @@ def _main(argv: list[str] | None) -> int:
         "progress": [{"t": t, "loop_s": s, "left_s": left} for t, s, left in progress.history],  # the bar's estimates
     }
     arrays = experiment.run_arrays(result)
-    from lppa_jax import evidence
+    from lppa_jax.results import evidence
     with timing.phase("output/record"):      # each file whole or absent, and a stop waits for them (stopping)
         write_atomic(os.path.join(out, "summary.json"), lambda f: f.write(json.dumps(summary, indent=1).encode()))
         write_atomic(os.path.join(out, "runs.npz"), lambda f: np.savez_compressed(f, **arrays))
@@ -283,12 +283,12 @@ def _main(argv: list[str] | None) -> int:
     print(headline_table(summary, args.world))
     print(f"wrote {out}/config.json, summary.json, runs.npz, {evidence.FILE}  ({result.wall_s:.1f} s"
           f"{'' if result.resumed_from is None else f', resumed from t = {result.resumed_from}'})")
-    from lppa_jax.report import write_report, write_verdicts
+    from lppa_jax.results.report import write_report, write_verdicts
 
     results = write_verdicts(out)    # summary → verdicts → figures and report, each from what the one before wrote
     print(f"wrote {out}/verdicts.json")
     if not getattr(args, "no_figures", False):
-        from lppa_jax.plots import draw_all
+        from lppa_jax.results.plots import draw_all
 
         figures = draw_all(out)
         drawn = sum(not f.skipped for f in figures)

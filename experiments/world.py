@@ -127,7 +127,7 @@ def plot_effects(outcome, path: Path, title: str, line: str) -> None:
     ax2.set_title("lifted (grasp) vs on the table (push)")
     if title:
         fig.suptitle(title, fontsize=9)
-    from lppa_jax.plots.common import save
+    from lppa_jax.results.plots.common import save
 
     save(fig, path, line, dpi=90)
 
@@ -159,8 +159,9 @@ def run_basin(args) -> int:
 
     from lppa_jax.labels import Category
     from lppa_jax.outcome import categorize
-    from lppa_jax.world import WORLDS, execute
-    from lppa_jax.world.task import ReachTask
+    from lppa_jax.worlds.robot import WORLDS
+    from lppa_jax.worlds.robot.execute import execute
+    from lppa_jax.worlds.robot.task import ReachTask
 
     config = WORLDS[args.world]
     actions = basin_actions(config)
@@ -184,8 +185,9 @@ def run_clusters(args) -> int:
     from lppa_jax import experiment
     from lppa_jax.learner import LearnerConfig
     from lppa_jax.labels import Category, Family
-    from lppa_jax.world import WORLDS, execute
-    from lppa_jax.world.task import ReachTask
+    from lppa_jax.worlds.robot import WORLDS
+    from lppa_jax.worlds.robot.execute import execute
+    from lppa_jax.worlds.robot.task import ReachTask
 
     config = WORLDS[args.world]
     cfg = experiment.ExperimentConfig(n_seeds=args.clusters, n_bootstrap=args.n, n_interactions=args.n + 1,
@@ -224,9 +226,11 @@ def run_compare_engines(args) -> int:
 
     from lppa_jax.labels import Category
     from lppa_jax.outcome import categorize
-    from lppa_jax.world import WORLDS, execute_with_plans, sample_actions
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.measure import c_engine_outcome, grasp_end_spread
+    from lppa_jax.worlds.robot import WORLDS
+    from lppa_jax.worlds.robot.execute import execute_with_plans
+    from lppa_jax.worlds.robot.action import sample_actions
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.measure import c_engine_outcome, grasp_end_spread
 
     config = WORLDS[args.world]
     actions = sample_actions(jax.random.key(args.seed), args.n, config)
@@ -280,10 +284,11 @@ def run_sensitivity(args) -> int:
     import numpy as np
 
     from lppa_jax.labels import Category
-    from lppa_jax.world import WORLDS, sample_actions
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import plan_batch
-    from lppa_jax.world.measure import c_engine_outcome, grasp_end_spread
+    from lppa_jax.worlds.robot import WORLDS
+    from lppa_jax.worlds.robot.action import sample_actions
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import plan_batch
+    from lppa_jax.worlds.robot.measure import c_engine_outcome, grasp_end_spread
 
     config = WORLDS[args.world]
     plans = plan_batch(np.asarray(sample_actions(jax.random.key(args.seed), args.n, config)), config)
@@ -329,8 +334,10 @@ def main(argv=None) -> int:
         return run_clusters(args)
     import jax
 
-    from lppa_jax.world import WORLDS, choose_backend, execute_with_plans, sample_actions
-    from lppa_jax.world.measure import effect_statistics
+    from lppa_jax.worlds.robot import WORLDS
+    from lppa_jax.worlds.robot.execute import choose_backend, execute_with_plans
+    from lppa_jax.worlds.robot.action import sample_actions
+    from lppa_jax.worlds.robot.measure import effect_statistics
 
     config = WORLDS[args.world]
     actions = sample_actions(jax.random.key(args.seed), args.n, config)
@@ -352,7 +359,7 @@ def main(argv=None) -> int:
           f"{stats['push_displacement_m']['median']:.3f} m; wall {wall:.1f} s")
     if args.plot:
         from lppa_jax.host import machine_cpu
-        from lppa_jax.plots.common import command_provenance
+        from lppa_jax.results.plots.common import command_provenance
 
         line = command_provenance("python -m experiments.world", sys.argv[1:] if argv is None else argv,
                                   f"{machine_cpu()}, {jax.default_backend()}")

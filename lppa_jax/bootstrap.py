@@ -3,7 +3,7 @@
 Runs once per run, on the host, with scikit-learn and numpy (off the hot path).  Its result is a plain
 ``BootstrapResult`` of numpy arrays that ``learner.init`` turns into the learner's pytree; the latent
 transform is a linear map ``latent = task.action_features(a) @ matrix + offset`` usable in JAX.  What it
-knows of the world is the ``task.Task`` given as ``world`` (the robot's: ``lppa_jax.world.task.ReachTask``); below,
+knows of the world is the ``task.Task`` given as ``world`` (the robot's: ``lppa_jax.worlds.robot.task.ReachTask``); below,
 the reach's reading of each step.
 
 Steps:

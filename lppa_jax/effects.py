@@ -7,7 +7,7 @@ error is the Euclidean norm of the difference, compared with ``pos_tol`` and ``t
 scoring and the peers' competence measure effects in ``EffectUnits`` (one tolerance unit per part).  A task
 gives its units (``Task.units``); the robot's reach measures position in object radii and its rotation part,
 the object's tilt, in the tilt that moves no point of the object by more than a radius
-(``lppa_jax.world.effect``).
+(``lppa_jax.worlds.robot.effect``).
 
 Everything is pure ``jax.numpy`` with batch axes in front.
 """

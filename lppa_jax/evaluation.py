@@ -3,7 +3,7 @@
 Each test interaction is predicted by the leaf whose box contains its latent image (the nearest leaf box
 where none does, ``regions.assign``), with that leaf's ridge model.  The error of one test point is the
 Euclidean norm of the prediction error of the learner effect (the task's ``learner_effect``; the reach:
-Δposition, tilt) in the task's units (the reach: the object size, ``lppa_jax.world.effect.object_units``; as in
+Δposition, tilt) in the task's units (the reach: the object size, ``lppa_jax.worlds.robot.effect.object_units``; as in
 bootstrapping and γ): 1.0 = the default tolerance
 (a sweep with other ``--pos-tol`` / ``--tilt-tol`` keeps these units, so its errors compare with the others).
 The run's error is the mean over the valid test points.

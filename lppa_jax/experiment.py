@@ -7,7 +7,7 @@ The driver is split by responsibility (see ``lppa_jax.driver``): ``config`` (con
 ``worlds`` (world kinds, call and key numbering), ``state`` (types, set-up, the state constructor),
 ``step`` (the one loop step), ``boundary`` (test error, hand retraining), ``codec`` (checkpoints), ``run``
 (the two drivers), ``build`` (a configuration and a world from the sweep's named options); summaries and
-the runs.npz schema are ``lppa_jax.summary``.
+the runs.npz schema are ``lppa_jax.results.summary``.
 """
 from lppa_jax.driver.boundary import hand_inputs, retrain_hand
 from lppa_jax.driver.codec import config_digest, load_checkpoint, save_checkpoint, state_template
@@ -17,7 +17,7 @@ from lppa_jax.driver.state import (ExperimentResult, ExperimentState, StepRecord
                                    initial_state, make_state, setup)
 from lppa_jax.driver.worlds import WorldCalls, world_key
 from lppa_jax.protocols import HostWorld, JaxWorld
-from lppa_jax.summary import run_arrays, summarize
+from lppa_jax.results.summary import run_arrays, summarize
 
 __all__ = [
     "ExperimentConfig", "HAND_MODELS", "Schedule", "schedule", "run_experiment",

@@ -8,5 +8,5 @@ STRATEGY_IDS = {name: i for i, name in enumerate(STRATEGY_NAMES)}
 THESIS_STRATEGIES = STRATEGY_NAMES[:3]          # §8.2.2's comparison: the default of a sweep
 PEER_STRATEGIES = STRATEGY_NAMES[3:]            # the peers from the learning-progress literature (docs/design/peers.md)
 
-# analytic, pure JAX: lppa_jax.toy_world, lppa_jax.control_world, lppa_jax.progress_control_world
+# analytic, pure JAX: lppa_jax.worlds.toy, lppa_jax.worlds.positive_control, lppa_jax.worlds.progress_control
 PURE_WORLDS = ("toy", "control", "control-curves")

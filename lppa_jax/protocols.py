@@ -4,7 +4,7 @@ driver) imports these and none of them is imported from here.
 Two kinds of world, both batch first (actions (n, 5) -> ``Outcome`` with (n, …) fields):
 
 * ``JaxWorld(execute)`` — pure JAX, ``execute(key, actions)``; the sweep's loop is a ``lax.scan`` around it
-  (the toy and control worlds, ``toy_world.execute``, ``control_world.execute``).
+  (the toy and control worlds, ``worlds.toy.execute``, ``worlds.positive_control.execute``).
 * ``HostWorld(execute)`` — a host callable, ``execute(call, actions numpy)``; ``call`` is the index of
   the world call (``driver.worlds.WorldCalls``), so a world that draws random numbers folds it into its key
   and a resumed sweep continues at the right call.  Any plain callable ``world(actions)`` (the robot world,

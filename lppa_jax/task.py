@@ -24,7 +24,7 @@ and, for the experiment driver's checkpoints and memory estimate (shapes without
 * ``effect_size``: the world's raw effect dimension (``Outcome.effect``'s last axis; the reach: 6).
 
 A task is static: a frozen (hashable) dataclass subclassing ``Task``, the value of ``LearnerConfig.world``.
-Nothing here knows a robot: the reach of §7 is ``lppa_jax.world.task.ReachTask`` (``REACH``: the reference
+Nothing here knows a robot: the reach of §7 is ``lppa_jax.worlds.robot.task.ReachTask`` (``REACH``: the reference
 world's), a task like any other.
 """
 from __future__ import annotations
@@ -75,7 +75,7 @@ def as_task(world) -> Task:
     if isinstance(world, Task):
         return world
     raise TypeError(f"learner world: {type(world).__name__} is not a lppa_jax.task.Task (the robot's reach in a "
-                    f"WorldConfig: lppa_jax.world.task.ReachTask(config))")
+                    f"WorldConfig: lppa_jax.worlds.robot.task.ReachTask(config))")
 
 
 class Dims(NamedTuple):

@@ -4,11 +4,12 @@ import functools
 import jax
 import numpy as np
 
-from lppa_jax import learner, toy_world
+from lppa_jax import learner
+from lppa_jax.worlds import toy
 from lppa_jax.bootstrap import bootstrap
 from lppa_jax.learner import LearnerConfig, LearnerParams
-from lppa_jax.world.action import sample_actions
-from lppa_jax.world.task import REACH
+from lppa_jax.worlds.robot.action import sample_actions
+from lppa_jax.worlds.robot.task import REACH
 
 CONFIG = LearnerConfig(memory_size=260, max_regions=8, capacity=64, gamma_len=40, sample_attempts=64, world=REACH)
 PARAMS = LearnerParams(split_threshold=40, min_child=10)
@@ -18,7 +19,7 @@ N_BOOT = 120
 @functools.lru_cache(maxsize=None)
 def boot(seed: int = 0):
     actions = sample_actions(jax.random.key(seed), N_BOOT)
-    out = toy_world.execute(jax.random.key(100 + seed), actions)
+    out = toy.execute(jax.random.key(100 + seed), actions)
     return bootstrap(np.asarray(actions), jax.tree.map(np.asarray, out), seed=seed, world=REACH)
 
 
@@ -31,7 +32,7 @@ def state(seed: int = 0, strategy: int = 0):
 
 ask = jax.jit(learner.ask)
 tell = jax.jit(learner.tell)
-execute = jax.jit(toy_world.execute)
+execute = jax.jit(toy.execute)
 
 
 def one(out, i=0):

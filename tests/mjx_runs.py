@@ -22,10 +22,11 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(__file__))
 from lppa_jax.protocols import in_chunks  # noqa: E402
 from lppa_jax.outcome import categorize  # noqa: E402
-from lppa_jax.world import DEFAULT, sample_actions  # noqa: E402
-from lppa_jax.world.engine_mjx import batched_simulate  # noqa: E402
-from lppa_jax.world.engine_mujoco import CEngine  # noqa: E402
-from lppa_jax.world.execute import finalize, plan_batch  # noqa: E402
+from lppa_jax.worlds.robot import DEFAULT  # noqa: E402
+from lppa_jax.worlds.robot.action import sample_actions
+from lppa_jax.worlds.robot.engine_mjx import batched_simulate  # noqa: E402
+from lppa_jax.worlds.robot.engine_mujoco import CEngine  # noqa: E402
+from lppa_jax.worlds.robot.execute import finalize, plan_batch  # noqa: E402
 from test_world_apparatus import BRIEF_CONTACT_ACTION  # noqa: E402
 from test_world_engines import aligned_actions  # noqa: E402
 

@@ -11,10 +11,11 @@ from lppa_jax.sharding import initialize_distributed  # noqa: E402
 initialize_distributed()
 import jax  # noqa: E402
 from learner_fixtures import sharded_sweep_config  # noqa: E402
-from lppa_jax import experiment as ex, toy_world  # noqa: E402
+from lppa_jax import experiment as ex  # noqa: E402
+from lppa_jax.worlds import toy
 
 cfg = sharded_sweep_config()      # the 4-device test's config: its one-device run is this run's reference
-world = ex.JaxWorld(toy_world.execute) if sys.argv[2] == "scan" else toy_world.host_world(ex.world_key(cfg))
+world = ex.JaxWorld(toy.execute) if sys.argv[2] == "scan" else toy.host_world(ex.world_key(cfg))
 result = ex.run_experiment(cfg, world)
 print("process", jax.process_index(), "of", jax.process_count(), "devices", result.n_devices, flush=True)
 if jax.process_index() == 0:

@@ -338,7 +338,7 @@ def test_names_world_configs_and_verdicts_import_without_jax():
     import subprocess
     import sys
 
-    code = ("import sys, lppa_jax.names, lppa_jax.world.config, lppa_jax.verdicts; "
+    code = ("import sys, lppa_jax.names, lppa_jax.worlds.robot.config, lppa_jax.results.verdicts; "
             "print(sorted(m for m in ('jax', 'mujoco') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"

@@ -1,9 +1,9 @@
-"""lppa_jax.between and python -m experiments.between: two sweeps of the same seeds, paired run by run."""
+"""lppa_jax.results.between and python -m experiments.between: two sweeps of the same seeds, paired run by run."""
 import json
 
 import numpy as np
 
-from lppa_jax import between
+from lppa_jax.results import between
 from lppa_jax.names import STRATEGY_IDS
 
 

@@ -3,12 +3,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from learner_fixtures import boot
-from lppa_jax import regions as rg, toy_world
-from lppa_jax.world.task import REACH
+from lppa_jax import regions as rg
+from lppa_jax.worlds import toy
+from lppa_jax.worlds.robot.task import REACH
 from lppa_jax.bootstrap import bootstrap
-from lppa_jax.world.action import action_features_np as features_np
+from lppa_jax.worlds.robot.action import action_features_np as features_np
 from lppa_jax.labels import Category, Family
-from lppa_jax.world.action import sample_actions
+from lppa_jax.worlds.robot.action import sample_actions
 
 
 def test_bootstrap_names_grasp_and_matches_physical_categories():
@@ -29,7 +30,7 @@ def test_bootstrap_names_grasp_and_matches_physical_categories():
 
 def test_bootstrap_degenerate_data_says_so():
     actions = sample_actions(jax.random.key(0), 300)
-    out = jax.tree.map(np.asarray, toy_world.execute(jax.random.key(1), actions))
+    out = jax.tree.map(np.asarray, toy.execute(jax.random.key(1), actions))
     pushes = np.asarray(out.lifted) < 0.05
     sub = jax.tree.map(lambda x: x[pushes], out)
     b = bootstrap(np.asarray(actions)[pushes], sub, world=REACH)

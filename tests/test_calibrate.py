@@ -7,7 +7,7 @@ import pytest
 
 from cli import as_typed, assert_one_line_refusal, in_process
 from experiments import calibrate as cal
-from lppa_jax.world import DATASHEET
+from lppa_jax.worlds.robot import DATASHEET
 
 
 def _stats(share, se=0.01, invalid=0.0, miss=0.0, lift=0.13, grasps=10, back=0.2, nan=False):

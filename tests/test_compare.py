@@ -5,7 +5,7 @@ import shutil
 from pathlib import Path
 
 from experiments import compare
-from lppa_jax.results import load
+from lppa_jax.results.read import load
 
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results" / "robot-seeds10"
 

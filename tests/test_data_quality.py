@@ -1,4 +1,4 @@
-"""lppa_jax.data_quality and python -m experiments.data_quality: the shared learners' error is the sweep's test
+"""lppa_jax.results.data_quality and python -m experiments.data_quality: the shared learners' error is the sweep's test
 error (jit, vmap), the bootstrap state read back from a sweep's arrays is the one the sweep built, the replay of a
 run's interactions told to their recorded regions regrows that run's tree and error exactly, the paired contrasts
 and their corrected intervals; the command on a tiny toy sweep of its own, and its one-line refusals."""
@@ -11,7 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lppa_jax import data_quality as dq
+from lppa_jax.results import data_quality as dq
 from lppa_jax import effects
 
 UNITS = effects.EffectUnits(position=0.5, tilt=0.25, n_rotation=1)

@@ -28,7 +28,8 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, PARAMS
-from lppa_jax import experiment as ex, formats, toy_world
+from lppa_jax import experiment as ex, formats
+from lppa_jax.worlds import toy
 from lppa_jax.host import machine_cpu
 from lppa_jax.hand.model import HandModelConfig
 
@@ -73,7 +74,7 @@ def _arrays(result) -> dict:
 
 
 def _world(kind: str, cfg):
-    return ex.JaxWorld(toy_world.execute) if kind == "scan" else toy_world.host_world(ex.world_key(cfg))
+    return ex.JaxWorld(toy.execute) if kind == "scan" else toy.host_world(ex.world_key(cfg))
 
 
 class Killed(Exception):

@@ -8,8 +8,8 @@ from scipy.spatial.transform import Rotation
 
 from learner_fixtures import ask, execute, one, state, tell
 from lppa_jax import effects, evaluation, learner
-from lppa_jax.world import effect as reach_effect
-from lppa_jax.world.config import WorldConfig
+from lppa_jax.worlds.robot import effect as reach_effect
+from lppa_jax.worlds.robot.config import WorldConfig
 
 
 def _spun(rotvec: np.ndarray, spin: np.ndarray) -> np.ndarray:

@@ -1,4 +1,4 @@
-"""lppa_jax.evidence: a sweep's compact evidence gives every verdict and table number its runs.npz gives."""
+"""lppa_jax.results.evidence: a sweep's compact evidence gives every verdict and table number its runs.npz gives."""
 import json
 import shutil
 
@@ -6,10 +6,11 @@ import numpy as np
 import pytest
 
 from experiments import multiverse
-from lppa_jax import evidence, formats
-from lppa_jax import verdicts as V
+from lppa_jax import formats
+from lppa_jax.results import evidence
+from lppa_jax.results import verdicts as V
 from lppa_jax.outcome import GRASP_LIFT_M
-from lppa_jax.verdicts.hand_claims import DEFAULT_OBJECT_XY, far_side_share
+from lppa_jax.results.verdicts.hand_claims import DEFAULT_OBJECT_XY, far_side_share
 
 
 

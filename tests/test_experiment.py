@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, PARAMS
-from lppa_jax import experiment as ex, toy_world
+from lppa_jax import experiment as ex
+from lppa_jax.worlds import toy
 from lppa_jax.hand import model as hand_model
-from lppa_jax.world import effect as reach_effect
+from lppa_jax.worlds.robot import effect as reach_effect
 from lppa_jax.hand.model import HandModelConfig
 
 HAND = HandModelConfig(hidden_size=8, steps=10, batch_size=8, retrain_interval=40)
@@ -26,7 +27,7 @@ def scan_result():
 
     hand_model.retrain_and_evaluate = counting
     try:
-        return ex.run_experiment(CFG, ex.JaxWorld(toy_world.execute))
+        return ex.run_experiment(CFG, ex.JaxWorld(toy.execute))
     finally:
         hand_model.retrain_and_evaluate = original
 
@@ -59,7 +60,7 @@ def _assert_phases(phases, names, steps):
 
 
 def test_scan_path_equals_host_path(scan_result):
-    host = ex.run_experiment(CFG, toy_world.host_world(ex.world_key(CFG)))
+    host = ex.run_experiment(CFG, toy.host_world(ex.world_key(CFG)))
     # Each result carries its own wall time per phase (lppa_jax.timing): the fused scan times its chunks,
     # the host loop each of its four steps.
     steps = CFG.n_interactions - CFG.n_bootstrap
@@ -109,8 +110,8 @@ def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_resu
     import dataclasses
 
     cfg = dataclasses.replace(CFG, batch=4)
-    scan = ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute))
-    host = ex.run_experiment(cfg, toy_world.host_world(ex.world_key(cfg)))
+    scan = ex.run_experiment(cfg, ex.JaxWorld(toy.execute))
+    host = ex.run_experiment(cfg, toy.host_world(ex.world_key(cfg)))
     a, b = ex.run_arrays(scan), ex.run_arrays(host)
     for k in a:
         if a[k].dtype.kind == "f":
@@ -148,8 +149,8 @@ def test_batch_k_keeps_one_record_per_interaction_and_both_paths_agree(scan_resu
 
     ckpt = dataclasses.replace(cfg, checkpoint_every=40)
     with pytest.raises(Killed):
-        ex.run_experiment(ckpt, toy_world.host_world(ex.world_key(cfg)), progress=kill, checkpoint_dir=str(tmp_path))
-    resumed = ex.run_arrays(ex.run_experiment(ckpt, toy_world.host_world(ex.world_key(cfg)),
+        ex.run_experiment(ckpt, toy.host_world(ex.world_key(cfg)), progress=kill, checkpoint_dir=str(tmp_path))
+    resumed = ex.run_arrays(ex.run_experiment(ckpt, toy.host_world(ex.world_key(cfg)),
                                               checkpoint_dir=str(tmp_path), resume=True, report=lambda line: None))
     for k in b:
         np.testing.assert_array_equal(resumed[k], b[k], err_msg=k)

@@ -60,7 +60,7 @@ def test_each_link_reads_what_it_names():
 
 def test_en_route_contacts_on_real_reaches():
     """L1 on a few reaches of the reference world: shares are shares, the two sides add up to the valid reaches."""
-    from lppa_jax.world.config import DEFAULT
+    from lppa_jax.worlds.robot.config import DEFAULT
 
     r = far_side.en_route_contacts(DEFAULT, 8, 11)
     assert r["sides"]["far"]["n"] + r["sides"]["near"]["n"] + r["invalid"] == 8

@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 
 from lppa_jax import experiment as ex
-from lppa_jax import formats, toy_world
+from lppa_jax import formats
+from lppa_jax.worlds import toy
 from lppa_jax.checkpoint import CheckpointStore, NoCheckpointError
 from lppa_jax.peers.riac import RiacParams
-from lppa_jax.world.task import REACH
+from lppa_jax.worlds.robot.task import REACH
 from lppa_jax.driver.build import parse_grid
 from lppa_jax.hand.model import HandModelConfig
 from lppa_jax.learner import LearnerConfig, LearnerParams
@@ -98,7 +99,7 @@ def test_a_format_1_checkpoint_resumes_and_a_foreign_one_is_refused(tmp_path):
     """A checkpoint written as format 1 wrote it (no ``format`` in its metadata, format 1's digest) is
     continued to the same arrays as an uninterrupted sweep; one whose format-1 digest names another
     configuration is refused."""
-    world = ex.JaxWorld(toy_world.execute)
+    world = ex.JaxWorld(toy.execute)
     whole = ex.run_experiment(dataclasses.replace(CFG, checkpoint_every=0), world)
 
     def kill(done):

@@ -3,9 +3,9 @@ import jax.numpy as jnp
 import numpy as np
 
 from lppa_jax import effects, forward_model as fm
-from lppa_jax.world.effect import UNITS as U
-from lppa_jax.world.task import REACH
-from lppa_jax.world.action import action_features, sample_actions
+from lppa_jax.worlds.robot.effect import UNITS as U
+from lppa_jax.worlds.robot.task import REACH
+from lppa_jax.worlds.robot.action import action_features, sample_actions
 
 
 def _scaler(actions):

@@ -7,7 +7,7 @@ import numpy as np
 
 from learner_fixtures import state
 from lppa_jax import effects, evaluation
-from lppa_jax.world import effect as reach_effect
+from lppa_jax.worlds.robot import effect as reach_effect
 
 
 def test_in_sample_accuracy_jit_vmap_and_rule():

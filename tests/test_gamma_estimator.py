@@ -7,7 +7,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lppa_jax import effects, learner, toy_world
+from lppa_jax import effects, learner
+from lppa_jax.worlds import toy
 from lppa_jax import forward_model as fm
 from lppa_jax.evaluation import make_test_set
 from lppa_jax.regions import assign
@@ -19,7 +20,7 @@ TELL = jax.jit(learner.tell)     # compiled once per learner structure (TRACED, 
 
 @pytest.fixture(scope="module")
 def holdout():
-    return make_test_set(jax.random.key(42), 150, lambda a: toy_world.execute(jax.random.key(43), a), lf.CONFIG.task)
+    return make_test_set(jax.random.key(42), 150, lambda a: toy.execute(jax.random.key(43), a), lf.CONFIG.task)
 
 
 _INITIAL = {}

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from lppa_jax import bootstrap, effects, evaluation, learner, task
-from lppa_jax.world.task import REACH
-from lppa_jax.world import effect as reach_effect
+from lppa_jax.worlds.robot.task import REACH
+from lppa_jax.worlds.robot import effect as reach_effect
 from lppa_jax import forward_model as fm
 from lppa_jax.labels import Category, Family
 from lppa_jax.outcome import GRASP_LIFT_M, Outcome, categorize
@@ -21,8 +21,8 @@ from lppa_jax.protocols import typed_outcome
 from lppa_jax.regions import to_latent
 from lppa_jax.peers.hooks import ALPGMM, RIAC
 from lppa_jax.learner.strategies import THESIS
-from lppa_jax.world import action as reach
-from lppa_jax.world.config import DEFAULT
+from lppa_jax.worlds.robot import action as reach
+from lppa_jax.worlds.robot.config import DEFAULT
 
 A, F, E, L = 4, 5, 3, 3      # action, feature, effect and latent dimensions
 N_BOOT, STEPS = 120, 60
@@ -161,7 +161,7 @@ def test_the_robot_is_one_task_the_learner_is_given():
     what the learner did before is what it does now (tests/test_driver_fingerprint.py)."""
     from lppa_jax.config_error import ConfigError
     from lppa_jax.driver.config import ExperimentConfig
-    from lppa_jax.world.task import ReachTask
+    from lppa_jax.worlds.robot.task import ReachTask
 
     with pytest.raises(ConfigError, match="world=None is not set"):
         learner.LearnerConfig().validate()

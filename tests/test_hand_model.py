@@ -276,7 +276,7 @@ def test_family_errors_nan_when_family_absent():
 
 
 def test_hand_error_summary_and_plot(tmp_path):
-    from lppa_jax.plots.hand import plot_hand_error
+    from lppa_jax.results.plots.hand import plot_hand_error
     t = [500, 750, 1000]
     grasp = np.array([[0.05, 0.03, 0.02], [0.07, 0.04, np.nan]])
     push = np.array([[0.09, 0.07, 0.05], [0.10, 0.08, 0.06]])

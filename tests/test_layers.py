@@ -141,9 +141,9 @@ def test_the_graph_reader_sees_what_it_should():
 
 def test_the_world_and_the_worlds_never_import_the_driver():
     """The worlds sit below the driver (its protocols are in ``lppa_jax.protocols``): nothing under
-    ``lppa_jax.world`` nor the toy and control worlds imports ``lppa_jax.driver``."""
+    ``lppa_jax.worlds`` (the robot, the toy and the control worlds) imports ``lppa_jax.driver``."""
     graph = import_graph()
-    worlds = [a for a in graph if a.startswith("lppa_jax.world") or a in ("lppa_jax.toy_world", "lppa_jax.control_world")]
+    worlds = [a for a in graph if a.startswith("lppa_jax.worlds")]
     assert len(worlds) > 5
     assert [(a, b) for a in worlds for b in graph[a] if b.startswith("lppa_jax.driver")] == []
 
@@ -164,7 +164,7 @@ def summary(root: Path = ROOT) -> str:
     across = sorted((a, b) for a, arrows in graph.items() if a.startswith("experiments.") for b in arrows
                     if b.startswith("experiments.") and b not in SUPPORT and a not in SUPPORT)
     world_up = sorted((a, b) for a, arrows in graph.items()
-                      if a.startswith("lppa_jax.world") or a in ("lppa_jax.toy_world", "lppa_jax.control_world")
+                      if a.startswith("lppa_jax.worlds")
                       for b in arrows if b.startswith("lppa_jax.driver") or b == "lppa_jax.experiment")
     long = sorted(((n, name) for name, path in modules.items() if name.startswith("lppa_jax")
                    and (n := len(path.read_text().splitlines())) > MAX_LINES), reverse=True)
@@ -203,10 +203,10 @@ CORE = ("lppa_jax.task", "lppa_jax.regions", "lppa_jax.splitting", "lppa_jax.pro
 
 def test_the_learner_core_knows_no_robot_and_no_strategy_table():
     """The generic core (the learner package, the peers, the task, regions, splits, LP, models, bootstrap,
-    evaluation) imports nothing of the robot (``lppa_jax.world``) and never reads the name → strategy table
+    evaluation) imports nothing of the robot (``lppa_jax.worlds.robot``) and never reads the name → strategy table
     (``lppa_jax.registry``, above it)."""
     graph = import_graph()
     core = [a for a in graph if a in CORE or any(a.startswith(c + ".") for c in CORE)]
     assert len(core) > 15
-    bad = [(a, b) for a in core for b in graph[a] if b.startswith("lppa_jax.world") or b == "lppa_jax.registry"]
+    bad = [(a, b) for a in core for b in graph[a] if b.startswith("lppa_jax.worlds.robot") or b == "lppa_jax.registry"]
     assert bad == []

@@ -5,8 +5,8 @@ import pytest
 
 from learner_fixtures import CONFIG, N_BOOT, ask, execute, one, state, tell
 from lppa_jax import effects, learner
-from lppa_jax.world import effect as reach_effect
-from lppa_jax.world.task import REACH
+from lppa_jax.worlds.robot import effect as reach_effect
+from lppa_jax.worlds.robot.task import REACH
 from lppa_jax.regions import in_box, sample_in_box, to_latent
 
 

@@ -9,15 +9,16 @@ import numpy as np
 import pytest
 
 from learner_fixtures import CONFIG, PARAMS as SWEEP_PARAMS, boot
-from lppa_jax import experiment as ex, learner, names, toy_world
-from lppa_jax.world.task import REACH
+from lppa_jax import experiment as ex, learner, names
+from lppa_jax.worlds import toy
+from lppa_jax.worlds.robot.task import REACH
 from lppa_jax.peers import alpgmm, hooks, riac
 from lppa_jax.peers.alpgmm import AlpGmmParams
 from lppa_jax.peers.riac import RiacParams
 from lppa_jax.regions import assign, subtree, to_latent
 from lppa_jax.splitting import split_candidates
 from lppa_jax.learner.strategies import THESIS
-from lppa_jax.world.action import sample_actions
+from lppa_jax.worlds.robot.action import sample_actions
 
 ALL = tuple(range(5))                                 # lppa, random, variance, riac, alpgmm
 PEER_CONFIG = dataclasses.replace(CONFIG, strategies=THESIS + (hooks.RIAC, hooks.ALPGMM))
@@ -38,7 +39,7 @@ def _batch(config, ids):
 def _loop(states, steps):
     ask, tell = jax.jit(learner.ask_runs), jax.jit(learner.tell_runs)
     # every row sees the same world noise: run r's outcome depends only on its own action
-    world = jax.jit(jax.vmap(lambda key, a: toy_world.execute(key, a[None]), in_axes=(None, 0)))
+    world = jax.jit(jax.vmap(lambda key, a: toy.execute(key, a[None]), in_axes=(None, 0)))
     n = states.t.shape[0]
     for i in range(steps):
         actions, regions = ask(jax.random.split(jax.random.key(i), n), states)
@@ -230,7 +231,7 @@ class Killed(Exception):
 
 @pytest.fixture(scope="module")
 def sweep_scan():
-    return ex.run_experiment(SWEEP, ex.JaxWorld(toy_world.execute))
+    return ex.run_experiment(SWEEP, ex.JaxWorld(toy.execute))
 
 
 def test_five_strategy_sweep_runs_and_summarises(sweep_scan):
@@ -245,16 +246,16 @@ def test_five_strategy_sweep_runs_and_summarises(sweep_scan):
 
 
 def test_five_strategy_sweep_host_driver_equals_scan(sweep_scan):
-    host = ex.run_experiment(SWEEP, toy_world.host_world(ex.world_key(SWEEP)))
+    host = ex.run_experiment(SWEEP, toy.host_world(ex.world_key(SWEEP)))
     _assert_same(_arrays(host), _arrays(sweep_scan))
 
 
 def test_the_verdicts_and_figures_find_every_strategys_rows(sweep_scan, tmp_path):
     """The results layer knows all five strategies (one name table, ``lppa_jax.registry``): Fig. 9.4, which
     draws every strategy of a sweep, once failed on R-IAC's rows."""
-    from lppa_jax import verdicts
-    from lppa_jax.plots.common import Run
-    from lppa_jax.plots.exploration import fig_9_4
+    from lppa_jax.results import verdicts
+    from lppa_jax.results.plots.common import Run
+    from lppa_jax.results.plots.exploration import fig_9_4
 
     arrays = ex.run_arrays(sweep_scan)
     assert [verdicts.strategy_rows(arrays, n).tolist() for n in names.STRATEGY_NAMES] == [[0], [1], [2], [3], [4]]
@@ -271,8 +272,8 @@ def test_five_strategy_sweep_resumes_bit_identically(sweep_scan, tmp_path):
             raise Killed
 
     with pytest.raises(Killed):
-        ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute), progress=kill, checkpoint_dir=str(tmp_path))
-    resumed = ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute), checkpoint_dir=str(tmp_path), resume=True,
+        ex.run_experiment(cfg, ex.JaxWorld(toy.execute), progress=kill, checkpoint_dir=str(tmp_path))
+    resumed = ex.run_experiment(cfg, ex.JaxWorld(toy.execute), checkpoint_dir=str(tmp_path), resume=True,
                                 report=lambda line: None)
     assert resumed.resumed_from == 160
     _assert_same(_arrays(resumed), _arrays(sweep_scan))

@@ -3,8 +3,9 @@ run), and one consistency check of a committed record."""
 import json
 
 from experiments import multiverse, separability
-from lppa_jax import evidence, formats
-from lppa_jax import verdicts as V
+from lppa_jax import formats
+from lppa_jax.results import evidence
+from lppa_jax.results import verdicts as V
 
 COMMITTED = "docs/results/robot-seeds10"
 

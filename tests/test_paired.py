@@ -15,7 +15,7 @@ SUMMARY = _summary({"lppa": [[7.0, 6.0], [7.0, 6.2], [7.0, 6.4], [7.0, 9.0]],
 
 
 def test_the_table_pairs_by_seed_and_can_keep_the_first_seeds():
-    from lppa_jax.verdicts.stats import t_interval
+    from lppa_jax.results.verdicts.stats import t_interval
 
     rows = {line.split(" | ")[0].strip("| "): line for line in paired.table(SUMMARY).splitlines() if line.startswith("| ")}
     m, ci, _ = t_interval(np.asarray([0.5, 0.3, 0.5, -4.0]))

@@ -13,8 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from lppa_jax.peers import alpgmm, riac
-from lppa_jax.world.task import REACH
-from lppa_jax.world import effect as reach_effect
+from lppa_jax.worlds.robot.task import REACH
+from lppa_jax.worlds.robot import effect as reach_effect
 from lppa_jax.peers.common import competence, competence_cap
 
 STEPS = 600

@@ -13,7 +13,8 @@ import pytest
 from flax import struct
 
 from learner_fixtures import CONFIG, PARAMS, boot
-from lppa_jax import experiment as ex, learner, registry, toy_world
+from lppa_jax import experiment as ex, learner, registry
+from lppa_jax.worlds import toy
 from lppa_jax.learner.strategies import THESIS
 from lppa_jax.strategy import Strategy
 
@@ -62,7 +63,7 @@ def test_a_sixth_strategy_runs_beside_lppa_in_one_jitted_batch(registered):
         return jax.tree.map(lambda *xs: jnp.stack(xs), *states)
 
     ask, tell = jax.jit(learner.ask_runs), jax.jit(learner.tell_runs)
-    world = jax.jit(jax.vmap(lambda key, a: toy_world.execute(key, a[None]), in_axes=(None, 0)))
+    world = jax.jit(jax.vmap(lambda key, a: toy.execute(key, a[None]), in_axes=(None, 0)))
     mixed = batch(config, ("lppa", "busiest", "first-leaf"))
     plain = batch(CONFIG, ("lppa",))
     for i in range(40):
@@ -91,7 +92,7 @@ def test_a_registered_strategy_runs_through_run_experiment_and_the_sweep_command
 
     cfg = ex.ExperimentConfig(n_seeds=1, strategies=("lppa", "busiest"), n_interactions=200, n_bootstrap=120,
                               n_test=60, chunk=40, learner=CONFIG, params=PARAMS, hand=None)
-    result = ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute))
+    result = ex.run_experiment(cfg, ex.JaxWorld(toy.execute))
     assert result.run_strategy.tolist() == [0, registry.strategy_id("busiest")]
     assert int(np.asarray(result.states.strategy_state["busiest"].n)[1]) == 80
     assert list(ex.summarize(result)["strategies"]) == ["lppa", "busiest"]

@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from lppa_jax import verdicts as V
-from lppa_jax.plots import FIGURES
+from lppa_jax.results import verdicts as V
+from lppa_jax.results.plots import FIGURES
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = {**os.environ, "JAX_PLATFORMS": "cpu", "MPLBACKEND": "Agg"}
@@ -71,7 +71,7 @@ def test_gamma_figure_is_drawn_from_summary_json(tmp_path):
 
     import numpy as np
 
-    from lppa_jax.plots import draw_all
+    from lppa_jax.results.plots import draw_all
 
     gamma = {"t": [600, 700, 800], "grasp": [0.2, 0.4, 0.5], "push": [None, 0.05, 0.1],
              "grasp_std": [0.1, 0.1, 0.05], "push_std": [None, 0.0, 0.02],
@@ -94,7 +94,7 @@ def test_every_figure_carries_its_command_hardware_and_date(sweep_dir, tmp_path,
     import re
     import shutil
 
-    from lppa_jax.plots import common, draw_all
+    from lppa_jax.results.plots import common, draw_all
 
     for name in ("config.json", "summary.json", "runs.npz"):
         shutil.copy(sweep_dir / name, tmp_path / name)
@@ -110,7 +110,7 @@ def test_every_figure_carries_its_command_hardware_and_date(sweep_dir, tmp_path,
 
 
 def test_provenance_says_what_a_sweep_did_not_record():
-    from lppa_jax.plots.common import Run, provenance
+    from lppa_jax.results.plots.common import Run, provenance
 
     old = Run(Path("."), {"world": "toy"}, {"strategies": {}}, {})
     assert provenance(old) == "command not recorded · hardware not recorded · date not recorded"
@@ -123,7 +123,7 @@ def test_provenance_says_what_a_sweep_did_not_record():
 def test_a_command_figure_states_its_command_machine_and_now():
     import re
 
-    from lppa_jax.plots.common import command_provenance
+    from lppa_jax.results.plots.common import command_provenance
 
     line = command_provenance("python -m experiments.world", ["--n", "20", "--plot", "a b.png"], "CPU X, cpu")
     assert re.fullmatch(r"python -m experiments\.world --n 20 --plot 'a b\.png' · CPU X, cpu · "
@@ -137,7 +137,7 @@ def test_a_long_provenance_line_is_wrapped_inside_a_narrow_figure(tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from lppa_jax.plots.common import stamp
+    from lppa_jax.results.plots.common import stamp
 
     line = ("python -m experiments.sweep --world toy --seeds 3 --interactions 1000 --out runs/a-long-directory-name "
             "--hand-interval 250 · AMD EPYC 7B13, 2 cores; CPU · 2026-12-25T10:00:00Z")
@@ -154,8 +154,8 @@ def test_a_long_provenance_line_is_wrapped_inside_a_narrow_figure(tmp_path):
 def test_fig_8_8_quotes_robot_units_on_a_robot_world_only_and_counts_one_seed(tmp_path, monkeypatch):
     """The footnote of Fig. 8.8 gives the reference world's cm and rad on a robot world only (an analytic world
     has no physical units); a legend counts "1 seed"."""
-    from lppa_jax.plots import errors
-    from lppa_jax.plots.common import Run
+    from lppa_jax.results.plots import errors
+    from lppa_jax.results.plots.common import Run
 
     summary = {"strategies": {"lppa": {"test_error": {"t": [120, 200], "mean": [1.0, 0.9], "std": [0.0, 0.0],
                                                       "per_seed": [[1.0, 0.9]]}}}}

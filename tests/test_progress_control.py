@@ -1,12 +1,12 @@
-"""The learning-curve control (lppa_jax.progress_control_world): its curves have the shape §8.2.1 presumes,
+"""The learning-curve control (lppa_jax.worlds.progress_control): its curves have the shape §8.2.1 presumes,
 measured with the project's own forward model, and its effects separate as the first control's do."""
 import jax
 import numpy as np
 import pytest
 
-from lppa_jax import progress_control_world as pcw
+from lppa_jax.worlds import progress_control as pcw
 from lppa_jax.bootstrap import bootstrap
-from lppa_jax.world.task import ReachTask
+from lppa_jax.worlds.robot.task import ReachTask
 
 SIZES = (20, 100, 300, 500, 1000, 2000)
 

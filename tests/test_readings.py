@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 
 from lppa_jax import effects, learner, progress
-from lppa_jax.world.task import REACH
-from lppa_jax.world import effect as reach_effect
+from lppa_jax.worlds.robot.task import REACH
+from lppa_jax.worlds.robot import effect as reach_effect
 from lppa_jax import forward_model as fm
 from lppa_jax.learner.readings import INTERACTION_CLOCK, LATENT_UNIFORM
 from lppa_jax.regions import box_distance, sample_in_box, to_latent
-from lppa_jax.world.action import sample_actions
+from lppa_jax.worlds.robot.action import sample_actions
 from tests import learner_fixtures as lf
 
 READINGS = {"default": {}, "loop only": {"boot_weight": 0.0}, "weak prior": {"boot_weight": 0.1},
@@ -188,13 +188,13 @@ def test_reading_values_are_validated():
 
 
 # ---------------------------------------------------------------------------------------------------
-# the positive-control world's stated properties (lppa_jax/control_world.py)
+# the positive-control world's stated properties (lppa_jax/worlds/positive_control.py)
 
 @pytest.fixture(scope="module")
 def control_boot():
-    from lppa_jax import control_world as cw
+    from lppa_jax.worlds import positive_control as cw
     from lppa_jax.bootstrap import bootstrap
-    from lppa_jax.world.task import ReachTask
+    from lppa_jax.worlds.robot.task import ReachTask
     world = cw.CONTROL_DEFAULT.world
     actions = sample_actions(jax.random.key(40), 500, world)
     out = jax.tree.map(np.asarray, jax.jit(cw.execute)(jax.random.key(41), actions))
@@ -202,7 +202,7 @@ def control_boot():
 
 
 def test_control_world_one_grasp_per_two_pushes_and_jit_vmap():
-    from lppa_jax import control_world as cw
+    from lppa_jax.worlds import positive_control as cw
     world = cw.CONTROL_DEFAULT.world
     actions = sample_actions(jax.random.key(0), 6000, world)
     share = float(np.mean(np.asarray(cw.is_grasp(actions))))
@@ -219,7 +219,7 @@ def test_control_world_one_grasp_per_two_pushes_and_jit_vmap():
 
 
 def test_control_world_z_decides_and_the_initial_boxes_are_pure(control_boot):
-    from lppa_jax import control_world as cw
+    from lppa_jax.worlds import positive_control as cw
     actions, out, boot = control_boot
     assert not boot.degenerate
     # LDA axis 1, on standardised features: z carries most of the absolute weight (§8.1.2)
@@ -236,7 +236,7 @@ def test_control_world_z_decides_and_the_initial_boxes_are_pure(control_boot):
 
 
 def test_control_world_grasp_is_linear_and_push_is_not(control_boot):
-    from lppa_jax import control_world as cw
+    from lppa_jax.worlds import positive_control as cw
     world = cw.CONTROL_DEFAULT.world
     _, _, boot = control_boot
     scaler = fm.FeatureScaler(jnp.asarray(boot.feature_mean), jnp.asarray(boot.feature_std))

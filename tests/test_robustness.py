@@ -7,7 +7,7 @@ import shutil
 import pytest
 
 from experiments import robustness
-from lppa_jax.results import load
+from lppa_jax.results.read import load
 
 SHARES = {"world-mid": 0.30, "world-low": 0.10, "world-high": 0.50}     # grasp fraction of the bootstrap
 VERDICT_8_2 = {"world-mid": "not reproduced", "world-low": "not reproduced", "world-high": "reproduced"}

@@ -70,7 +70,7 @@ def test_backend_choice_and_help():
     """``auto`` keeps the host choice (the C engine on this CPU); the backends are auto, mjx and mujoco, for the
     robot worlds only; the withdrawn mjx-fused is refused in one line."""
     from experiments import options
-    from lppa_jax.world import choose_backend
+    from lppa_jax.worlds.robot.execute import choose_backend
 
     assert choose_backend(30) == "mujoco"
     assert options.CHOICES["backend"] == ("auto", "mjx", "mujoco")

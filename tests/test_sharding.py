@@ -15,7 +15,8 @@ SCRIPT = textwrap.dedent("""
     import jax, numpy as np
     sys.path.insert(0, "tests")
     from learner_fixtures import sharded_sweep_config
-    from lppa_jax import experiment as ex, toy_world
+    from lppa_jax import experiment as ex
+    from lppa_jax.worlds import toy
 
     assert len(jax.devices()) == 4, jax.devices()
     # A two-point hyper-parameter grid as the extra run axis: 2 seeds × 2 points × 2 strategies = 8 runs.
@@ -23,8 +24,8 @@ SCRIPT = textwrap.dedent("""
     # The fused-scan path on one device against the host-loop path sharded over four (the scan path sharded
     # across processes is the next test, against this run's one-device arrays; scan and host paths agree on
     # one device in test_experiment.py).
-    runs = {"one_scan": ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute), devices=jax.devices()[:1]),
-            "four_host": ex.run_experiment(cfg, toy_world.host_world(ex.world_key(cfg)), devices=jax.devices())}
+    runs = {"one_scan": ex.run_experiment(cfg, ex.JaxWorld(toy.execute), devices=jax.devices()[:1]),
+            "four_host": ex.run_experiment(cfg, toy.host_world(ex.world_key(cfg)), devices=jax.devices())}
     assert runs["one_scan"].n_devices == 1 and runs["four_host"].n_devices == 4
     ref = ex.run_arrays(runs["one_scan"])
     np.savez(sys.argv[1], **{k: v for k, v in ref.items() if v.dtype.kind in "biuf"})

@@ -2,18 +2,19 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax import effects, forward_model as fm, splitting, toy_world
-from lppa_jax.world import effect as reach_effect
-from lppa_jax.world.task import REACH
+from lppa_jax import effects, forward_model as fm, splitting
+from lppa_jax.worlds import toy
+from lppa_jax.worlds.robot import effect as reach_effect
+from lppa_jax.worlds.robot.task import REACH
 from lppa_jax.regions import keep_indices
-from lppa_jax.world.action import action_features, sample_actions
+from lppa_jax.worlds.robot.action import action_features, sample_actions
 
 U = reach_effect.UNITS  # tolerances = units (the object-size rule)
 
 
 def _data(n=150, seed=0):
     actions = sample_actions(jax.random.key(seed), n)
-    out = toy_world.execute(jax.random.key(seed + 1), actions)
+    out = toy.execute(jax.random.key(seed + 1), actions)
     eff = reach_effect.learner_effect(jnp.where(out.valid[:, None], jnp.nan_to_num(out.effect), 0.0))
     f = np.asarray(action_features(actions))
     design = fm.design_matrix(actions, fm.FeatureScaler(jnp.asarray(f.mean(0)), jnp.asarray(f.std(0))), REACH)

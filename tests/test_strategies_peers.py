@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from lppa_jax import effects
-from lppa_jax.world import effect as reach_effect
+from lppa_jax.worlds.robot import effect as reach_effect
 from lppa_jax.peers import alpgmm, prediction_error, proportional_choice, riac
 from lppa_jax.regions import make_regions
 from lppa_jax.splitting import apply_split, empty_log, split_candidates

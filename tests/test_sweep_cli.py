@@ -153,7 +153,7 @@ def test_config_json_records_every_engine_choice_and_a_resume_keeps_them(sweeps)
     assert config["engine"] == {"backend": "toy (pure JAX)", "engine": "jax", "plans_on": None}
     assert config["device"] == "cpu:cpu"                       # and the device, and every world parameter
     assert config["host_cpu"] == host.machine_cpu() and config["format"] == 2   # the CPU kind decides last bits
-    from lppa_jax.toy_world import TOY_DEFAULT
+    from lppa_jax.worlds.toy import TOY_DEFAULT
     assert config["world_config"]["grasp_threshold"] == TOY_DEFAULT.grasp_threshold
     assert config["world_config"]["world"]["interaction_end"] == TOY_DEFAULT.world.interaction_end
     args, _ = options.resolve_args(["--world", "robot", "--seeds", "1"])

@@ -4,10 +4,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from lppa_jax import experiment as ex, toy_world
+from lppa_jax import experiment as ex
+from lppa_jax.worlds import toy
 from lppa_jax.learner import LearnerConfig
 from lppa_jax.learner.readings import LATENT_UNIFORM
-from lppa_jax.world.task import REACH
+from lppa_jax.worlds.robot.task import REACH
 
 # Hand models off: they never feed back into the learner (own key, own state), and the claims here are the
 # learner's; the default hand models would only add training time.
@@ -19,7 +20,7 @@ CFG = ex.ExperimentConfig(n_seeds=3, strategies=("lppa", "random"), n_interactio
 
 @pytest.fixture(scope="module")
 def summary():
-    return ex.summarize(ex.run_experiment(CFG, ex.JaxWorld(toy_world.execute)))
+    return ex.summarize(ex.run_experiment(CFG, ex.JaxWorld(toy.execute)))
 
 
 def test_lppa_test_error_below_random(summary):
@@ -58,7 +59,7 @@ def latent_uniform():
     square; docs/design/learner.md, "Open readings"): the same program, another traced value."""
     cfg = dataclasses.replace(CFG, params=dataclasses.replace(CFG.params, sampling=LATENT_UNIFORM),
                               n_interactions=800)        # the claim is about the first 300 loop steps
-    return ex.summarize(ex.run_experiment(cfg, ex.JaxWorld(toy_world.execute)))
+    return ex.summarize(ex.run_experiment(cfg, ex.JaxWorld(toy.execute)))
 
 
 def test_lppa_concentrates_on_learnable_family_first_under_latent_uniform_sampling(latent_uniform):

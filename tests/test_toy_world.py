@@ -1,15 +1,15 @@
 import jax
 import numpy as np
 
-from lppa_jax import toy_world
+from lppa_jax.worlds import toy
 from lppa_jax.labels import Category
 from lppa_jax.outcome import categorize
-from lppa_jax.world.action import sample_actions
+from lppa_jax.worlds.robot.action import sample_actions
 
 
 def test_shapes_categories_and_determinism():
     actions = sample_actions(jax.random.key(0), 2000)
-    execute = jax.jit(toy_world.execute)
+    execute = jax.jit(toy.execute)
     out = execute(jax.random.key(1), actions)
     assert out.effect.shape == (2000, 6) and out.hand.shape == (2000, 60, 3)
     cat = np.asarray(categorize(out))
@@ -24,9 +24,9 @@ def test_shapes_categories_and_determinism():
 
 def test_host_world_matches_pure_calls():
     key = jax.random.key(3)
-    host = toy_world.host_world(key)
+    host = toy.host_world(key)
     actions = np.asarray(sample_actions(jax.random.key(0), 8))
     for i in (0, 1, 7):                       # the call index is an argument: any order, nothing counted
         got = host.execute(i, actions)
-        want = jax.jit(toy_world.execute)(jax.random.fold_in(key, i), actions)
+        want = jax.jit(toy.execute)(jax.random.fold_in(key, i), actions)
         np.testing.assert_array_equal(got.effect, np.asarray(want.effect))

@@ -1,8 +1,8 @@
-"""Decision rules of lppa_jax.verdicts on synthetic arrays (no world, no learner)."""
+"""Decision rules of lppa_jax.results.verdicts on synthetic arrays (no world, no learner)."""
 import numpy as np
 import pytest
 
-from lppa_jax import verdicts as V
+from lppa_jax.results import verdicts as V
 
 B, L, S = 500, 2500, 10
 STRATS = ("lppa", "random", "variance")
@@ -206,7 +206,7 @@ def test_needed_end_is_the_thesis_timeline_at_its_bootstrap():
 
 
 def test_report_says_which_claims_this_run_cannot_judge_and_reads_the_lp_sign():
-    from lppa_jax import report
+    from lppa_jax.results import report
 
     s, a = synth(seeds=3, L=500)
     text = report.render(s, a, [], {"world": "toy", "seeds": 3, "interactions": 1000, "bootstrap": 500})
@@ -226,7 +226,7 @@ def test_a_short_runs_report_says_each_thing_once_keeps_shares_in_range_and_says
     its denominator; every claim is shown beside its own figure (§9.4 beside Fig. 9.4)."""
     import re
 
-    from lppa_jax import report
+    from lppa_jax.results import report
 
     s, a = synth(seeds=3, L=500, grasp_early=0.5, push_late=0.5)
     a["split_n"][a["run_strategy"] == 0] = 0            # LPPA seed 0 never splits, seed 1 splits grasp only
@@ -258,7 +258,7 @@ def test_report_gives_each_reason_once_in_a_legend_and_names_each_interval():
     interval method is said once; one minus sign (U+2212) in the prose; "1 seed", never "1 seeds"."""
     import re
 
-    from lppa_jax import report
+    from lppa_jax.results import report
 
     s, a = synth(seeds=3, L=500, falls=-0.5)
     hand(s, seeds=3)

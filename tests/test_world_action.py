@@ -2,8 +2,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from lppa_jax.world import DEFAULT
-from lppa_jax.world import action as A
+from lppa_jax.worlds.robot import DEFAULT
+from lppa_jax.worlds.robot import action as A
 
 
 def test_sample_actions_follow_section_7_2():

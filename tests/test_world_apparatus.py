@@ -8,11 +8,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from lppa_jax.world import DEFAULT, WORLDS, gripper
-from lppa_jax.world.config import WorldConfig
-from lppa_jax.world.engine_mujoco import CEngine, sensor_model
-from lppa_jax.world.execute import plan_batch
-from lppa_jax.world.scene import REFLEX_GEOMS, build_scene
+from lppa_jax.worlds.robot import DEFAULT, WORLDS, gripper
+from lppa_jax.worlds.robot.config import WorldConfig
+from lppa_jax.worlds.robot.engine_mujoco import CEngine, sensor_model
+from lppa_jax.worlds.robot.execute import plan_batch
+from lppa_jax.worlds.robot.scene import REFLEX_GEOMS, build_scene
 
 # A uniform action (seed 3, row 2) whose gripper touches the object for two physics steps between two
 # control instants: the object is struck and leaves; a reflex that read contact only at control instants
@@ -132,12 +132,12 @@ def test_every_named_world_is_offered_by_the_commands():
 
 
 def test_named_worlds_are_the_committed_calibration_result():
-    """The presets in lppa_jax/world/config.py are what `python -m experiments.calibrate` chose: reads the
+    """The presets in lppa_jax/worlds/robot/config.py are what `python -m experiments.calibrate` chose: reads the
     committed record docs/results/calibration/calibration.json (a consistency check of that record)."""
     import json
     from pathlib import Path
 
-    from lppa_jax.world import DATASHEET
+    from lppa_jax.worlds.robot import DATASHEET
 
     result = json.loads((Path(__file__).parents[1] / "docs/results/calibration/calibration.json").read_text())
     for name in ("robot", "robot-literal"):

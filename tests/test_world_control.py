@@ -4,7 +4,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lppa_jax.world import DEFAULT, control
+from lppa_jax.worlds.robot import DEFAULT, control
 
 
 def _run(xp, touches):

@@ -6,7 +6,9 @@ import pytest
 
 from lppa_jax.labels import Category
 from lppa_jax.outcome import categorize
-from lppa_jax.world import DEFAULT, choose_backend, execute, sample_actions
+from lppa_jax.worlds.robot import DEFAULT
+from lppa_jax.worlds.robot.execute import choose_backend, execute
+from lppa_jax.worlds.robot.action import sample_actions
 
 
 def aligned_actions(azimuths, aperture=0.0, offset=0.0, height=0.075):
@@ -76,7 +78,7 @@ def test_execute_rejects_bad_actions():
 
 
 def test_plans_are_computed_in_padded_buckets_and_rows_do_not_interact():
-    from lppa_jax.world.execute import PLAN_CHUNK, plan_batch
+    from lppa_jax.worlds.robot.execute import PLAN_CHUNK, plan_batch
 
     assert PLAN_CHUNK == 32
     a = sample_actions(jax.random.key(3), 3)
@@ -98,7 +100,7 @@ def test_a_plan_does_not_depend_on_the_batch_it_is_planned_in():
     """Bit for bit: each of 80 actions planned in a batch of 80 (three chunks), in reverse order, and among
     twice as many actions; so a run's outcomes on the robot world do not depend on the other runs of its
     sweep (the world calls of a five-strategy sweep are 5/3 as wide as a three-strategy one's)."""
-    from lppa_jax.world.execute import plan_batch
+    from lppa_jax.worlds.robot.execute import plan_batch
 
     a = np.asarray(sample_actions(jax.random.key(5), 80))
     ref = np.asarray(plan_batch(a).arm)
@@ -110,7 +112,7 @@ def test_a_plan_does_not_depend_on_the_batch_it_is_planned_in():
 def test_wide_batches_are_planned_in_chunks(monkeypatch):
     import importlib
 
-    ex = importlib.import_module("lppa_jax.world.execute")   # the module (lppa_jax.world.execute is also the function)
+    ex = importlib.import_module("lppa_jax.worlds.robot.execute")   # the module (lppa_jax.worlds.robot.execute is also the function)
     a = sample_actions(jax.random.key(4), 20)
     whole = ex.plan_batch(a)                       # one call at width 32
     monkeypatch.setattr(ex, "PLAN_CHUNK", 16)
@@ -124,13 +126,13 @@ def test_auto_follows_the_width_it_is_given_and_never_a_timing(monkeypatch):
     """``auto`` is a rule of the batch width with a stated crossover: MJX from ``mjx_from`` on, never when
     None; on a CPU-only machine the machine's crossover is never.  A sweep resolves the crossover once and
     records it (tests/test_sweep_cli.py), so nothing about the engines is decided by a race at run time."""
-    from lppa_jax.world import auto_mjx_from
+    from lppa_jax.worlds.robot.execute import auto_mjx_from
 
     assert auto_mjx_from() is None
     assert choose_backend(5000, "auto", 1024) == "mjx" and choose_backend(1023, "auto", 1024) == "mujoco"
     assert choose_backend(10 ** 6, "auto", None) == "mujoco" and choose_backend(1, "mjx", None) == "mjx"
     import importlib
-    ex_mod = importlib.import_module("lppa_jax.world.execute")   # the module (the package exports the function)
+    ex_mod = importlib.import_module("lppa_jax.worlds.robot.execute")   # the module (the package exports the function)
     monkeypatch.setattr(jax, "default_backend", lambda: "gpu")
     monkeypatch.setattr(ex_mod, "mjx_crossover", lambda: 512)
     assert auto_mjx_from() == 512 and choose_backend(600) == "mjx"
@@ -180,8 +182,8 @@ def test_mjx_and_c_engine_agree(mjx_runs):
 def test_c_engine_results_do_not_depend_on_threads_lanes_or_batch_neighbours():
     """Lockstep batching over the rollout pools: each interaction's result is its own, whatever the
     thread and lane counts and whichever other interactions share its batch."""
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import plan_batch
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import plan_batch
 
     a = sample_actions(jax.random.key(5), 5)
     plans = plan_batch(a)
@@ -205,8 +207,8 @@ def test_c_engine_runs_several_worlds_in_one_call_as_it_runs_each_alone():
     its rows earlier — and gets exactly the result that world gives alone."""
     import dataclasses
 
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import plan_batch
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import plan_batch
 
     worlds = (DEFAULT,
               dataclasses.replace(DEFAULT, reflex_trigger="gripper", object_friction=0.5, reflex_pause_periods=0),
@@ -236,7 +238,7 @@ def test_contact_model_options_reach_the_compiled_model_and_the_sensitivity_prob
     import json
 
     from experiments import world as world_cli
-    from lppa_jax.world.engine_mujoco import CEngine, sensor_model
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine, sensor_model
 
     engine = CEngine(DEFAULT, nthread=1, options=world_cli.SOLVERS["elliptic-impratio10"])
     assert int(engine.model.opt.cone) == 1 and engine.model.opt.impratio == 10.0
@@ -258,11 +260,11 @@ def test_compare_engines_reports_parity_beside_the_floor(tmp_path, monkeypatch):
     engines agree exactly, and the C engine's own floor (plan moved by 1e-7 rad) is reported beside."""
     import json
 
-    import lppa_jax.world as world_pkg
     from experiments import world as world_cli
+    from lppa_jax.worlds.robot import execute as execute_module
 
-    c_only = world_pkg.execute_with_plans
-    monkeypatch.setattr(world_pkg, "execute_with_plans", lambda a, backend, config: c_only(a, "mujoco", config))
+    c_only = execute_module.execute_with_plans
+    monkeypatch.setattr(execute_module, "execute_with_plans", lambda a, backend, config: c_only(a, "mujoco", config))
     out = tmp_path / "e.json"
     assert world_cli.main(["--compare-engines", "--n", "4", "--seed", "3", "--json", str(out)]) == 0
     r = json.loads(out.read_text())
@@ -290,7 +292,7 @@ def test_mjx_capsule_cylinder_contacts_match_the_c_engine():
     the configurations of a finger against the object: side, rim, flat and tilted over the cap, oblique."""
     import mujoco
 
-    from lppa_jax.world.collide import capsule_cylinder_local
+    from lppa_jax.worlds.robot.collide import capsule_cylinder_local
 
     xml = """<mujoco><worldbody>
       <body><freejoint/><geom type="cylinder" size="0.035 0.06"/></body>
@@ -328,8 +330,8 @@ def test_an_interaction_ends_when_its_world_says():
     interaction's state: the same rule, ``control.finished``.)"""
     import dataclasses
 
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import plan_batch
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import plan_batch
 
     assert DEFAULT.interaction_end == "fixed"
     settle = dataclasses.replace(DEFAULT, interaction_end="settle")
@@ -359,7 +361,7 @@ def test_warp_refuses_an_interaction_that_ends_early():
     is one for the batch: the withdrawn early ends are refused on Warp before any model is built."""
     import dataclasses
 
-    from lppa_jax.world.engine_mjx import make_simulate
+    from lppa_jax.worlds.robot.engine_mjx import make_simulate
 
     for end in ("settle", "rest"):
         with pytest.raises(ValueError, match=f"interaction_end='{end}' is not supported on MJX's Warp backend"):
@@ -375,8 +377,8 @@ def test_each_world_of_a_warp_batch_reads_only_its_own_contacts():
     the CPU: 2 worlds × 3 contacts, worldid 0 0 0 1 1 1, then unused rows)."""
     from types import SimpleNamespace
 
-    from lppa_jax.world import control
-    from lppa_jax.world.engine_mjx import _contacts
+    from lppa_jax.worlds.robot import control
+    from lppa_jax.worlds.robot.engine_mjx import _contacts
 
     geom = jnp.asarray([[1, 2], [1, 3], [4, 5], [1, 2], [4, 5], [4, 5], [1, 2], [1, 2]], jnp.int32)
     dist = jnp.asarray([-0.01, 0.02, -0.003, 0.01, -0.002, -0.001, -0.5, -0.5], jnp.float32)
@@ -408,9 +410,9 @@ def test_mjx_warp_and_c_engine_agree_where_warp_is_installed():
     pytest.importorskip("warp")
     from test_world_apparatus import BRIEF_CONTACT_ACTION
 
-    from lppa_jax.world.engine_mjx import batched_simulate
-    from lppa_jax.world.engine_mujoco import CEngine
-    from lppa_jax.world.execute import finalize, plan_batch
+    from lppa_jax.worlds.robot.engine_mjx import batched_simulate
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+    from lppa_jax.worlds.robot.execute import finalize, plan_batch
 
     a = jnp.concatenate([aligned_actions([-1.5, 2.0]), aligned_actions([-1.5], aperture=5.0),
                          jnp.asarray(BRIEF_CONTACT_ACTION, jnp.float32).reshape(1, 5)])

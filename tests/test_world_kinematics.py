@@ -4,9 +4,9 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from lppa_jax.world import DEFAULT, kinematics
-from lppa_jax.world.scene import build_scene
-from lppa_jax.world.trajectory import HOME_Q, HOME_TOOL_POSITION
+from lppa_jax.worlds.robot import DEFAULT, kinematics
+from lppa_jax.worlds.robot.scene import build_scene
+from lppa_jax.worlds.robot.trajectory import HOME_Q, HOME_TOOL_POSITION
 
 
 def test_mjcf_forward_kinematics_matches_dh():

@@ -3,8 +3,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from lppa_jax.world import DEFAULT, kinematics, trajectory
-from lppa_jax.world.action import sample_actions, task_waypoints
+from lppa_jax.worlds.robot import DEFAULT, kinematics, trajectory
+from lppa_jax.worlds.robot.action import sample_actions, task_waypoints
 
 
 def test_spline_passes_through_the_knots_and_is_c1():
@@ -37,7 +37,7 @@ def test_plan_reaches_the_task_waypoints():
 
 
 def test_finger_preshape_spans_open_to_tips_together():
-    from lppa_jax.world import gripper
+    from lppa_jax.worlds.robot import gripper
 
     np.testing.assert_allclose(np.asarray(trajectory.finger_targets(jnp.float32(0.0))),
                                np.tile(trajectory.FINGER_OPEN, 3), atol=1e-6)

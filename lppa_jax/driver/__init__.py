@@ -13,5 +13,5 @@ One module per responsibility (``lppa_jax.experiment`` re-exports the public nam
 * ``run``        — ``run_experiment``: the pure driver (``lax.scan`` chunks) and the host driver (a Python
                    loop around jitted halves), both calling ``step.step``.
 
-Summaries and the runs.npz schema are ``lppa_jax.summary``.
+Summaries and the runs.npz schema are ``lppa_jax.results.summary``.
 """

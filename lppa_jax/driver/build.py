@@ -84,11 +84,11 @@ def _grid_product(text: str) -> list:
 
 def pure_worlds() -> dict:
     """name → (execute, its config) of the analytic worlds (``names.PURE_WORLDS``)."""
-    from lppa_jax import control_world, progress_control_world, toy_world
+    from lppa_jax.worlds import positive_control, progress_control, toy
 
-    return {"toy": (toy_world.execute, toy_world.TOY_DEFAULT),
-            "control": (control_world.execute, control_world.CONTROL_DEFAULT),
-            "control-curves": (progress_control_world.execute, progress_control_world.PROGRESS_CONTROL_DEFAULT)}
+    return {"toy": (toy.execute, toy.TOY_DEFAULT),
+            "control": (positive_control.execute, positive_control.CONTROL_DEFAULT),
+            "control-curves": (progress_control.execute, progress_control.PROGRESS_CONTROL_DEFAULT)}
 
 
 def experiment_config(opts, strategies: tuple[str, ...] | None = None):
@@ -97,8 +97,8 @@ def experiment_config(opts, strategies: tuple[str, ...] | None = None):
     from lppa_jax.driver.config import ExperimentConfig
     from lppa_jax.hand.model import HandModelConfig
     from lppa_jax.learner import LearnerConfig
-    from lppa_jax.world import WORLDS
-    from lppa_jax.world.task import ReachTask
+    from lppa_jax.worlds.robot import WORLDS
+    from lppa_jax.worlds.robot.task import ReachTask
 
     given = {name: getattr(opts, name, None) for name in GRID_NAMES}
     params = LearnerParams(**{name: value for name, value in given.items() if value is not None})
@@ -144,11 +144,10 @@ def world(opts, cfg=None, engine: dict | None = None):
         return JaxWorld(pure[opts.world][0]), device, {"backend": f"{opts.world} (pure JAX)",
                                                                   "engine": "jax", "plans_on": None}
     try:
-        from lppa_jax.world import WORLDS, execute
+        from lppa_jax.worlds.robot import WORLDS
+        from lppa_jax.worlds.robot.execute import auto_mjx_from, execute, mjx_backend
     except ImportError as err:
         raise RuntimeError(f"--world {opts.world} is not available ({err}); use --world toy") from None
-    from lppa_jax.world import auto_mjx_from
-    from lppa_jax.world.execute import mjx_backend
 
     backend, config = opts.backend, WORLDS[opts.world]
     mjx_impl = mjx_backend()      # wherever MJX runs: Warp's physics is not the JAX backend's (docs/PERFORMANCE.md)
@@ -182,7 +181,7 @@ def _same_mjx(stored: dict | None, record: dict, mjx_runs: bool) -> None:
 def world_config(opts) -> dict:
     """Every parameter of the options' world (its ``WorldConfig``, or the toy / control world's config), as
     plain JSON values: what config.json records beside the engine, so that a run's physics is on file."""
-    from lppa_jax.world import WORLDS
+    from lppa_jax.worlds.robot import WORLDS
 
     pure = pure_worlds()
     config = pure[opts.world][1] if opts.world in pure else WORLDS[opts.world]

@@ -20,7 +20,7 @@ from lppa_jax import registry
 from lppa_jax.learner import LearnerConfig, LearnerParams
 from lppa_jax.names import THESIS_STRATEGIES
 from lppa_jax.learner.readings import TRACED_READINGS
-from lppa_jax.world.task import REACH
+from lppa_jax.worlds.robot.task import REACH
 
 HAND_MODELS = ("family", "leaf")
 

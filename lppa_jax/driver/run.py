@@ -9,7 +9,7 @@ Two drivers around the one ``step.step``, chosen by the kind of world (``worlds`
   jitted and vmapped, the world called on the host with the step's call index.
 
 Both consume the same keys in the same order, so on the same world they give identical results (tested on
-the toy world through ``toy_world.host_world``).  Chunk boundaries (``config.schedule``) are where the
+the toy world through ``worlds.toy.host_world``).  Chunk boundaries (``config.schedule``) are where the
 generalisation error is evaluated, the hand LSTMs are retrained and evaluated, progress is reported and
 checkpoints are written, in that order; a resume continues at a boundary with the same numbers as an
 uninterrupted run.

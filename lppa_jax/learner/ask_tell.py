@@ -13,7 +13,7 @@ carried in the state's tree structure); numeric hyper-parameters are traced (``L
 they, and the strategy, can differ between the rows of one vmapped batch.
 
 The world is ``LearnerConfig.world``'s ``task.Task`` (what is sampled, featurised, predicted and scored;
-the robot's reach is ``lppa_jax.world.task.ReachTask``), so every shape follows from the task's arrays.
+the robot's reach is ``lppa_jax.worlds.robot.task.ReachTask``), so every shape follows from the task's arrays.
 
 Interactions live in a global per-run memory (row = time: bootstrap rows 0..N−1, then one row per
 ``tell``); regions own interactions through index buffers (see ``regions``).

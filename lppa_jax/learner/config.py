@@ -1,7 +1,7 @@
 """The learner's configuration (thesis §6.2–§6.4): the static ``LearnerConfig`` (structural sizes; changing
 it recompiles) against the traced ``LearnerParams`` (numeric hyper-parameters, the strategy and the open
 readings, which may differ between the rows of one vmapped batch), each with its host-side ``validate``.
-``LearnerConfig.world`` is the world's ``task.Task`` (the robot's reach: ``lppa_jax.world.task.ReachTask``).
+``LearnerConfig.world`` is the world's ``task.Task`` (the robot's reach: ``lppa_jax.worlds.robot.task.ReachTask``).
 """
 from __future__ import annotations
 
@@ -47,7 +47,7 @@ class LearnerConfig:
     gamma_len: int = 64          # γ history per region (≥ τ + ω + 1)
     sample_attempts: int = 512   # rejection-sampling candidates per proposal
     n_cuts: int = N_CUTS         # cut values per latent dimension
-    # the world's task (lppa_jax.task.Task; the robot's reach: lppa_jax.world.task.REACH); no default, the learner
+    # the world's task (lppa_jax.task.Task; the robot's reach: lppa_jax.worlds.robot.task.REACH); no default, the learner
     # knows no world
     world: object = None
     # The strategies a run's params.strategy indexes (lppa_jax.strategy): only these are traced.  The default,
@@ -87,7 +87,7 @@ class LearnerConfig:
     def validate(self) -> "LearnerConfig":
         if self.world is None:
             raise ConfigError("learner config: {} is not set: give the world's lppa_jax.task.Task (the robot: "
-                              "lppa_jax.world.task.REACH)", ("world", "None"))
+                              "lppa_jax.worlds.robot.task.REACH)", ("world", "None"))
         self.task                       # TypeError unless world is a Task
         for name in ("memory_size", "max_regions", "capacity", "gamma_len", "sample_attempts", "n_cuts"):
             if getattr(self, name) < 1:
