@@ -179,9 +179,10 @@ def test_mjx_and_c_engine_agree(mjx_runs):
     assert r["c_reflex"][-1] and r["m_reflex"][-1]     # the last action: a contact between control instants
 
 
-def test_c_engine_results_do_not_depend_on_threads_lanes_or_batch_neighbours():
+def test_c_engine_results_do_not_depend_on_threads_lanes_or_batch_neighbours(monkeypatch):
     """Lockstep batching over the rollout pools: each interaction's result is its own, whatever the
-    thread and lane counts and whichever other interactions share its batch."""
+    thread and lane counts (given, or the environment's ``LPPA_C_LANES``) and whichever other interactions
+    share its batch."""
     from lppa_jax.worlds.robot.engine_mujoco import CEngine
     from lppa_jax.worlds.robot.execute import plan_batch
 
@@ -194,11 +195,25 @@ def test_c_engine_results_do_not_depend_on_threads_lanes_or_batch_neighbours():
     lanes = two_lanes.run(arm, fingers)                            # 2 lanes (rows 0–2 and 3–4), 1 thread each
     threads = CEngine(DEFAULT, nthread=3, lanes=1).run(arm, fingers)   # 1 lane of 3 threads
     alone = CEngine(DEFAULT, nthread=2).run(arm[3:4], fingers[3:4])
+    monkeypatch.setenv("LPPA_C_LANES", "3")
+    three = CEngine(DEFAULT, nthread=3)
+    assert three.lanes == 3
+    three_lanes = three.run(arm, fingers)                          # rows 0–1, 2–3, 4: 1 thread each
     for key in serial:
         np.testing.assert_array_equal(serial[key], lanes[key])
         np.testing.assert_array_equal(serial[key], threads[key])
+        np.testing.assert_array_equal(serial[key], three_lanes[key])
         np.testing.assert_array_equal(serial[key][3:4], alone[key])
     assert serial["hand"].shape == (5, 60, 3) and serial["contact_time"].dtype == np.int32
+
+
+def test_c_engine_refuses_a_bad_lanes_setting_in_one_line(monkeypatch):
+    from lppa_jax.worlds.robot.engine_mujoco import CEngine
+
+    for bad in ("0", "two", "-1"):
+        monkeypatch.setenv("LPPA_C_LANES", bad)
+        with pytest.raises(ValueError, match="LPPA_C_LANES"):
+            CEngine(DEFAULT)
 
 
 def test_c_engine_runs_several_worlds_in_one_call_as_it_runs_each_alone():

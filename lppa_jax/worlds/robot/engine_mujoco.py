@@ -76,6 +76,15 @@ def _with_options(model: mujoco.MjModel, options: dict | None) -> mujoco.MjModel
     return model
 
 
+def _lanes_from_environment() -> int | None:
+    text = os.environ.get("LPPA_C_LANES", "").strip()
+    if not text:
+        return None
+    if not text.isdigit() or int(text) < 1:
+        raise ValueError(f"LPPA_C_LANES={text!r}: a whole number ≥ 1 of C-engine lanes")
+    return int(text)
+
+
 class CEngine:
     """Runs planned reaches on the C engine.  Results do not depend on ``nthread`` or ``lanes`` (each
     interaction is simulated from the same initial state by one thread at a time).
@@ -90,8 +99,9 @@ class CEngine:
     (probes of the contact model, ``experiments.world --sensitivity``; the named worlds set none).
 
     ``lanes``: Python threads the batch is split over, each with a rollout pool of ``nthread // lanes``
-    threads (default 2 where ``nthread`` ≥ 2: on the 2-core machine 2 lanes of 1 thread ran 10–30 % more
-    interactions per second than 1 lane of 2 threads; docs/DESIGN.md, "C-engine lanes")."""
+    threads (default: the environment's ``LPPA_C_LANES`` where set, a machine's tuning like
+    ``OMP_NUM_THREADS``, else 2 where ``nthread`` ≥ 2: on the 2-core machine 2 lanes of 1 thread ran 10–30 %
+    more interactions per second than 1 lane of 2 threads; docs/DESIGN.md, "C-engine lanes")."""
 
     def __init__(self, config: WorldConfig | Sequence[WorldConfig], nthread: int | None = None,
                  lanes: int | None = None, options: dict | None = None):
@@ -129,7 +139,8 @@ class CEngine:
             mujoco.mj_getState(m, d, self._state0[w], STATE)
             self._sensor0[w] = d.sensordata
         self.nthread = max(1, nthread or os.cpu_count() or 1)
-        self.lanes = max(1, min(lanes or (2 if self.nthread >= 2 else 1), self.nthread))
+        lanes = lanes or _lanes_from_environment() or (2 if self.nthread >= 2 else 1)
+        self.lanes = max(1, min(lanes, self.nthread))
         per_lane = self.nthread // self.lanes
         self._pools = [rollout.Rollout(nthread=per_lane if per_lane > 1 else 0) for _ in range(self.lanes)]
         self._datas = [[mujoco.MjData(self.model) for _ in range(per_lane)] for _ in range(self.lanes)]
