@@ -131,10 +131,20 @@ OPTIONS.update(PARAM_OPTIONS)
 # defaults (docs/design/peers.md, "Parameters").
 PEER_HELP = {
     "riac_window": "R-IAC ζ: last scored interactions per region in its interest (≤ --riac-history)",
-    "riac_history": "R-IAC: scored interactions kept per region node, the buffer its interest reads (≥ 3)",
+    "riac_history": "R-IAC: scored interactions kept per region node, the buffer its interest reads and its "
+                    "split rule counts (≥ 3; > --riac-max-region-size under --riac-split-rule riac)",
     "riac_p_random": "R-IAC: share of uniformly random actions (its mode 2)",
     "riac_p_near_error": "R-IAC: share of actions near a chosen region's worst-predicted interaction (mode 3)",
     "riac_near_spread": "R-IAC: half-width of the box around that interaction, latent units (mode 3)",
+    "riac_max_region_size": "R-IAC's split rule: a leaf whose history holds more interactions than this, inherited "
+                            "ones counted, splits (< --riac-history)",
+    "riac_min_region_size": "R-IAC's split rule: fewest history interactions of each child of a cut",
+    "riac_min_range_ratio": "R-IAC's split rule: narrowest child box of a cut, as a share of the initial regions' "
+                            "latent range in each dimension",
+    "riac_discard_ratio": "R-IAC's split rule: when no cut is admissible the leaf forgets its oldest "
+                          "max_region_size · this interactions",
+    "riac_split_rule": "riac (R-IAC's own: the four options above) or lppa (LPPA's trigger --split-threshold and "
+                       "smallest child --min-child; no range rule, nothing forgotten)",
     "alpgmm_random_share": "ALP-GMM: share of uniformly random actions",
     "alpgmm_reg_covar": "ALP-GMM: added to the mixture's covariance diagonals",
     "alpgmm_fit_window": "ALP-GMM N: refit the mixture every N interactions on the last N",
@@ -166,7 +176,7 @@ PEER_OPTIONS = _peer_options()
 OPTIONS.update(PEER_OPTIONS)
 ROBOT_WORLDS = tuple(WORLDS)
 CHOICES = {"world": ROBOT_WORLDS + PURE_WORLDS, "backend": ("auto", "mjx", "mujoco"), "hand_models": ("family", "leaf"),
-           "alpgmm_criterion": ("aic", "bic")}
+           "alpgmm_criterion": ("aic", "bic"), "riac_split_rule": ("riac", "lppa")}
 
 
 # The groups of --help: (title, what they have in common, option names).  A learner parameter's flag is in

@@ -150,6 +150,7 @@ def digest_matches(meta: dict, cfg) -> bool:
 
 
 _PEER_FIELDS_V1 = {"riac", "alpgmm", "peers", "riac_history"}
+_RIAC_FIELDS_V1 = ["window", "p_random", "p_near_error", "near_spread"]   # RiacParams' fields in format 1
 _PARAMS_AFTER_V1 = {"gamma_estimator", "lp_abs"}      # LearnerParams fields format 1's repr never held
 
 
@@ -166,8 +167,11 @@ def _repr_v1(cfg) -> str:
     peers = tuple(s.name for s in resolved.strategies if s.name in PEER_STRATEGIES)
     skip = (set() if peers else _PEER_FIELDS_V1) | (set() if resolved.readings else {"readings"})
     riac, alpgmm = cfg.params_of("riac"), cfg.params_of("alpgmm")
-    v1_riac = "RiacParams(" + ", ".join(f"{f.name}={getattr(riac, f.name)!r}" for f in dataclasses.fields(riac)
-                                        if f.name != "history") + ")"
+    # format 1's R-IAC split at LPPA's trigger and held four fields; R-IAC's own split rule (its default since)
+    # names its fields too, so that no format-1 checkpoint is taken for it
+    v1_fields = _RIAC_FIELDS_V1 if riac.split_rule == "lppa" else [
+        f.name for f in dataclasses.fields(riac) if f.name != "history"]
+    v1_riac = "RiacParams(" + ", ".join(f"{name}={getattr(riac, name)!r}" for name in v1_fields) + ")"
 
     def text(obj, skip):
         def value(v):

@@ -17,9 +17,16 @@ A strategy says where the next interaction is, in one of two ways:
 
 and optionally takes part in the rest of the loop:
 
+* ``split_due(own, learner, region) -> () bool``: whether leaf ``region``, just told a valid interaction, is
+  to split now (``learner`` already holds the interaction and ``own`` its record); None: LPPA's trigger, more
+  than ``split_threshold`` interactions sampled from the region since it was made (§6.4);
 * ``cut(own, learner, region, dims, values, scores) -> (best (), admissible ())``: its choice among the
-  candidate cuts of ``region`` (``splitting.CandidateScores`` of LPPA's local linear fits); None: LPPA's
-  predictability rule, the highest accuracy of the children (§6.4);
+  candidate cuts of ``region`` (``splitting.CandidateScores`` of LPPA's local linear fits), its own smallest
+  child and any other admissibility rule included; None: LPPA's predictability rule, the highest accuracy of
+  the children, each owning at least ``min_child`` interactions (§6.4);
+* ``no_cut(own, learner, region) -> own``: the run's own state after a split of ``region`` was due and no
+  candidate was admissible (R-IAC: its leaf forgets its oldest quarter); None: unchanged, and the region is
+  tried again at its next interaction;
 * ``record(own, learner, action, region, row, error, valid) -> own``: after the interaction at memory ``row``
   was scored (``error``: the scaled prediction error, ``peers.prediction_error``; computed where some strategy
   of the tuple sets ``reads_error``);
@@ -53,7 +60,9 @@ class Strategy:
     name: str
     choose: Hook | None = dataclasses.field(default=None, repr=False)
     propose: Hook | None = dataclasses.field(default=None, repr=False)
+    split_due: Hook | None = dataclasses.field(default=None, repr=False)
     cut: Hook | None = dataclasses.field(default=None, repr=False)
+    no_cut: Hook | None = dataclasses.field(default=None, repr=False)
     record: Hook | None = dataclasses.field(default=None, repr=False)
     inherit: Hook | None = dataclasses.field(default=None, repr=False)
     refit_due: Hook | None = dataclasses.field(default=None, repr=False)
@@ -70,8 +79,9 @@ class Strategy:
             raise ValueError(f"strategy {self.name!r}: give exactly one of choose (a region) or propose (an action)")
         if (self.refit is None) != (self.refit_due is None):
             raise ValueError(f"strategy {self.name!r}: refit and refit_due come together")
-        if self.init is None and any(h is not None for h in (self.record, self.inherit, self.refit)):
-            raise ValueError(f"strategy {self.name!r}: record, inherit and refit update a state of its own: give init")
+        if self.init is None and any(h is not None for h in (self.record, self.inherit, self.no_cut, self.refit)):
+            raise ValueError(f"strategy {self.name!r}: record, inherit, no_cut and refit update a state of its own: "
+                             "give init")
 
     @property
     def stateful(self) -> bool:

@@ -314,6 +314,8 @@ def test_every_peer_parameter_has_a_flag_that_reaches_the_config():
     assert options.PEER_FIELDS == expected
     help_text = options.build_parser().format_help()
     values = {"riac_window": "150", "riac_history": "160", "riac_p_random": "0.3", "riac_p_near_error": "0.05", "riac_near_spread": "0.2",
+              "riac_max_region_size": "120", "riac_min_region_size": "12", "riac_min_range_ratio": "0.1",
+              "riac_discard_ratio": "0.5", "riac_split_rule": "lppa",
               "alpgmm_random_share": "0.1", "alpgmm_reg_covar": "1e-5", "alpgmm_fit_window": "200",
               "alpgmm_k_min": "3", "alpgmm_k_max": "6", "alpgmm_criterion": "bic", "alpgmm_em_iters": "50"}
     assert set(values) == set(expected)

@@ -22,6 +22,7 @@ from lppa_jax.learner import LearnerConfig, LearnerParams
 
 RESULTS = Path(__file__).resolve().parents[1] / "docs" / "results"
 V1_SWEEP = RESULTS / "robot-tol-double-seeds10-batch1-nohand"      # written in format 1, with --rot-tol given
+FORMAT_1_RIAC = RiacParams(history=256, split_rule="lppa")         # R-IAC as format 1 ran it: LPPA's trigger
 
 
 def test_format_1_digests_are_the_ones_format_1_wrote():
@@ -30,7 +31,8 @@ def test_format_1_digests_are_the_ones_format_1_wrote():
     cfgs = {
         "f4a5a68ca009ded6": ex.ExperimentConfig(),
         "1ee075aaf541a24b": ex.ExperimentConfig(strategies=("lppa", "riac", "alpgmm"), hand=None, batch=10,
-                                                params=LearnerParams(pos_tol=0.07, tilt_tol=1.0561)),
+                                                params=LearnerParams(pos_tol=0.07, tilt_tol=1.0561),
+                                                strategy_params={"riac": FORMAT_1_RIAC}),
         "e8fe57e7f8edf305": ex.ExperimentConfig(n_seeds=2, grid=parse_grid("tilt_tol=0.5,1.0 boot_weight=0,1"),
                                                 hand=HandModelConfig(warm_steps=300),
                                                 learner=LearnerConfig(world=REACH, readings=("boot_weight",))),
@@ -38,6 +40,9 @@ def test_format_1_digests_are_the_ones_format_1_wrote():
     for digest, cfg in cfgs.items():
         assert formats.config_digest(cfg, 1) == digest
         assert formats.config_digest(cfg) != digest
+    # R-IAC's own split rule (the default since) is no configuration format 1 wrote
+    own_rule = dataclasses.replace(cfgs["1ee075aaf541a24b"], strategy_params={})
+    assert formats.config_digest(own_rule, 1) != "1ee075aaf541a24b"
 
 
 def test_format_2_digests_every_field_but_the_checkpoint_interval():

@@ -14,6 +14,8 @@ from lppa_jax.worlds import toy
 from lppa_jax.worlds.robot.task import REACH
 from lppa_jax.peers import alpgmm, hooks, riac
 from lppa_jax.peers.alpgmm import AlpGmmParams
+from lppa_jax.peers.common import competence
+from lppa_jax.learner.ask_tell import split, split_due
 from lppa_jax.peers.riac import RiacParams
 from lppa_jax.regions import assign, subtree, to_latent
 from lppa_jax.splitting import split_candidates
@@ -22,7 +24,8 @@ from lppa_jax.worlds.robot.action import sample_actions
 
 ALL = tuple(range(5))                                 # lppa, random, variance, riac, alpgmm
 PEER_CONFIG = dataclasses.replace(CONFIG, strategies=THESIS + (hooks.RIAC, hooks.ALPGMM))
-RIAC = RiacParams(window=40, history=96)   # a node history ≥ the 80 loop steps
+# a node history ≥ the 80 loop steps; R-IAC's own split rule at this size (a leaf of more than 30 splits, children ≥ 5)
+RIAC = RiacParams(window=40, history=96, max_region_size=30, min_region_size=5)
 ALPGMM = AlpGmmParams(fit_window=20, k_max=3, em_iters=10)
 PARAMS = dataclasses.replace(SWEEP_PARAMS, split_threshold=30)   # splits within the 80 steps for every strategy
 STEPS = 80                                            # 120 bootstrap rows + 80 = CONFIG.memory_size − 60
@@ -131,8 +134,10 @@ def test_riac_asks_by_interest_over_the_whole_tree(runs):
 
 
 def test_riac_cuts_by_the_interest_gap(runs):
-    """For an R-IAC row the learner's best split is riac.choose_split of the candidates' interest gaps; for
-    an LPPA row the same state keeps LPPA's choice (the one a state without peers makes)."""
+    """For an R-IAC row the learner's best split is riac.choose_split of the candidates' interest gaps, among
+    the cuts whose children hold ``min_region_size`` history entries and are ``min_range_ratio`` of the
+    initial regions' range wide (its own rule), or ``min_child`` entries (``split_rule`` "lppa"); for an LPPA
+    row the same state keeps LPPA's choice (the one a state without peers makes)."""
     s = _row(runs[0], I_RIAC)
     region = jnp.int32(0)
     members = s.regions.members[0]                                    # an initial region's rows as its history
@@ -144,13 +149,92 @@ def test_riac_cuts_by_the_interest_gap(runs):
     key = jax.random.fold_in(s.key, s.t)
     dims, values = split_candidates(key, s.regions.lo[0], s.regions.hi[0], CONFIG.n_cuts)
     rows = jnp.maximum(hist, 0)
-    scores = riac.split_scores(dims, values, s.memory.latent[rows], error[rows], hist >= 0, RIAC.window)
+    c = competence(error[rows], s.strategy_state["riac"].cap)
+    scores = riac.split_scores(dims, values, s.memory.latent[rows], c, hist >= 0, RIAC.window)
+    reg = s.regions
+    wide = riac.wide_enough(dims, values, reg.lo[0], reg.hi[0], riac.initial_span(reg.lo, reg.hi, reg.used, reg.parent),
+                            RIAC.min_range_ratio)
+    best, want_ok = riac.choose_split(scores, RIAC.min_region_size, wide)
+    assert bool(ok) == bool(want_ok) and int(dim) == int(dims[best]) and float(value) == float(values[best])
+    assert not np.all(np.asarray(wide)) and bool(want_ok)          # the range rule refuses some candidates here
+    g = s.strategy_state["riac"]
+    by_lppa = s.with_strategy_state("riac", g.replace(params=g.params.replace(split_rule="lppa")))
+    dim, value, ok = best_split(by_lppa, region)
     best, want_ok = riac.choose_split(scores, PARAMS.min_child)
     assert bool(ok) == bool(want_ok) and int(dim) == int(dims[best]) and float(value) == float(values[best])
     lppa = s.replace(params=s.params.replace(strategy=jnp.int32(I_LPPA)))
     plain = learner.init(jax.random.key(0), CONFIG, boot(0), PARAMS).replace(
         memory=lppa.memory.replace(error=None), regions=lppa.regions, t=lppa.t, key=lppa.key)
     assert [float(x) for x in best_split(lppa, region)] == [float(x) for x in best_split(plain, region)]
+
+
+def _with_history(s, region, rows):
+    """State ``s`` with R-IAC's history of ``region`` holding memory ``rows`` (time order), right-aligned."""
+    g = s.strategy_state["riac"]
+    rows = jnp.asarray(rows, jnp.int32)
+    hist = jnp.concatenate([jnp.full((RIAC.history - rows.shape[0],), -1, jnp.int32), rows])
+    return s.with_strategy_state("riac", g.replace(history=g.history.at[region].set(hist)))
+
+
+def test_split_due_is_each_strategys_trigger(runs):
+    """``split_due`` dispatches on the run's strategy: an R-IAC row (its own rule) is due when the
+    leaf's history holds more than max_region_size = 30 entries, inherited ones counted, whatever it sampled; an
+    LPPA row, and an R-IAC row under ``split_rule`` "lppa", when more than split_threshold = 30 interactions were
+    sampled from it.  The hand-written rule decides 8 cases, met and missed, under jit and vmap."""
+    peers, _ = runs
+    s = _row(peers, I_RIAC)
+    leaf = int(np.flatnonzero(np.asarray(s.regions.leaf))[0])
+    rows = np.flatnonzero(np.asarray(s.memory.valid))[-40:]
+    cases, want = [], []
+    for strategy in (I_RIAC, I_LPPA):
+        for n_hist, n_sampled in ((30, 31), (31, 30), (0, 0), (40, 40)):
+            st = _with_history(s, leaf, rows[-n_hist:] if n_hist else rows[:0])
+            st = st.replace(params=st.params.replace(strategy=jnp.int32(strategy)),
+                            regions=st.regions.replace(n_sampled=st.regions.n_sampled.at[leaf].set(n_sampled)))
+            cases.append(st)
+            want.append(n_hist > RIAC.max_region_size if strategy == I_RIAC else n_sampled > PARAMS.split_threshold)
+    batch = jax.tree.map(lambda *x: jnp.stack(x), *cases)
+    got = jax.jit(jax.vmap(split_due, (0, None)))(batch, jnp.int32(leaf))
+    assert np.asarray(got).tolist() == want == [False, True, False, True, True, False, False, True]
+    assert [bool(jax.jit(split_due)(c, jnp.int32(leaf))) for c in cases] == want
+    g = s.strategy_state["riac"]
+    lppa_rule = [c.with_strategy_state("riac", c.strategy_state["riac"].replace(
+        params=g.params.replace(split_rule="lppa"))) for c in cases[:4]]
+    assert [bool(jax.jit(split_due)(c, jnp.int32(leaf))) for c in lppa_rule] == [True, False, False, True]
+    assert [bool(jax.jit(hooks.riac_split_due)(c.strategy_state["riac"], c, jnp.int32(leaf))) for c in cases[:4]] == want[:4]
+
+
+def test_riac_forgets_its_oldest_quarter_when_no_cut_is_admissible(runs):
+    """A due split with no admissible cut (here no two children of 31 entries can both hold 16) leaves the tree
+    as it was and, for an R-IAC row, drops the leaf's ⌊30 · 0.25⌋ = 7 oldest history entries (its 24 newest
+    stay, in order); an LPPA row whose own split finds no cut keeps R-IAC's state as it was (R-IAC's rule is
+    the R-IAC run's).  Under jit and vmap, and as ``hooks.riac_no_cut`` alone."""
+    peers, _ = runs
+    s = _row(peers, I_RIAC)
+    leaf = int(np.flatnonzero(np.asarray(s.regions.leaf))[0])
+    rows = np.flatnonzero(np.asarray(s.memory.valid))[-31:]
+    st = _with_history(s, leaf, rows)
+    g = st.strategy_state["riac"]
+    st = st.with_strategy_state("riac", g.replace(params=g.params.replace(min_region_size=jnp.int32(16))))
+    lppa = st.replace(params=st.params.replace(strategy=jnp.int32(I_LPPA), min_child=jnp.int32(10_000)))
+    batch = jax.tree.map(lambda *x: jnp.stack(x), st, lppa)
+    out = jax.jit(jax.vmap(split, (0, None)))(batch, jnp.int32(leaf))
+    hist = np.asarray(out.strategy_state["riac"].history)
+    want = np.full(RIAC.history, -1)
+    want[-24:] = rows[7:]
+    np.testing.assert_array_equal(hist[0, leaf], want)
+    np.testing.assert_array_equal(hist[1], np.asarray(g.history))                  # the LPPA row's: untouched
+    for i, before in enumerate((st, lppa)):
+        for name in ("lo", "hi", "leaf", "used", "members", "n_nodes"):
+            np.testing.assert_array_equal(np.asarray(getattr(out.regions, name))[i],
+                                          np.asarray(getattr(before.regions, name)), err_msg=name)
+        assert int(out.splits.n[i]) == int(before.splits.n)
+    one = jax.jit(split)(st, jnp.int32(leaf))
+    np.testing.assert_array_equal(np.asarray(one.strategy_state["riac"].history), hist[0])
+    alone = jax.jit(hooks.riac_no_cut)(st.strategy_state["riac"], st, jnp.int32(leaf))
+    np.testing.assert_array_equal(np.asarray(alone.history), hist[0])
+    by_lppa = jax.jit(hooks.riac_no_cut)(g.replace(params=g.params.replace(split_rule="lppa")), st, jnp.int32(leaf))
+    np.testing.assert_array_equal(np.asarray(by_lppa.history), np.asarray(g.history))
 
 
 def test_alpgmm_refits_at_the_scheduled_steps_only(runs):

@@ -171,8 +171,9 @@ def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
 
 # ---------------------------------------------------------------------------------------------------
 # Inside the learner: both peers as strategies of ``learner.ask`` / ``learner.tell`` (their competence from the
-# learner's own predictions, their regions the learner's tree, grown at the learner's split trigger), on a
-# 2-D task of three kinds.  Each kind is one jitted, vmapped scan over both peers × SEEDS seeds.
+# learner's own predictions, their regions the learner's tree: R-IAC's grown by its own split rule, a leaf of more
+# than 200 history entries, inherited ones counted, children of at least 10, ALP-GMM's by LPPA's trigger), on a 2-D
+# task of three kinds.  One jitted, vmapped scan over both peers × SEEDS seeds, compiled once for the three kinds.
 
 import dataclasses  # noqa: E402
 
@@ -189,6 +190,7 @@ import pytest  # noqa: E402
 
 IN_BOOT, IN_STEPS, SEEDS = 200, 800, 4
 SWITCH = IN_BOOT + IN_STEPS // 2        # memory time at which the moving task changes
+KINDS = ("noise", "constant", "moving")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -213,42 +215,37 @@ HALVES = Halves()
 
 
 def halves_world(kind, key, a, t):
-    """The effect of actions ``a`` (..., 2) at memory time ``t``.  ``noise``: the left half (x < 0) is a wavy map
-    of y, learnable only as the tree refines it (each leaf's model is linear), the right half uniform noise of
-    the same amplitude; ``constant``: the same left half, the right half always 0 (nothing to learn);
-    ``moving``: two linear maps, the left fixed, the right replaced by another at ``SWITCH``."""
+    """The effect of actions ``a`` (..., 2) at memory time ``t`` on task ``KINDS[kind]`` (``kind`` may be traced).
+    ``noise``: the left half (x < 0) is a wavy map of y, learnable only as the tree refines it (each leaf's model
+    is linear), the right half uniform noise of the same amplitude; ``constant``: the same left half, the right
+    half always 0 (nothing to learn); ``moving``: two linear maps, the left fixed, the right replaced by another
+    at ``SWITCH``."""
     x, y = a[..., 0], a[..., 1]
     left = (x < 0)[..., None]
     wavy = jnp.stack([jnp.sin(4 * y), jnp.cos(4 * y)], -1)
-    if kind == "noise":
-        effect = jnp.where(left, wavy, jax.random.uniform(key, a.shape, minval=-1.0, maxval=1.0))
-    elif kind == "constant":
-        effect = jnp.where(left, wavy, 0.0)
-    else:
-        before, after = jnp.stack([y + 2.0, -x], -1), jnp.stack([-y - 2.0, x + 1.0], -1)
-        effect = jnp.where(left, jnp.stack([x + y, x - y], -1), jnp.where(t >= SWITCH, after, before))
+    noise = jax.random.uniform(key, a.shape, minval=-1.0, maxval=1.0)
+    before, after = jnp.stack([y + 2.0, -x], -1), jnp.stack([-y - 2.0, x + 1.0], -1)
+    moving = kind == KINDS.index("moving")
+    right = jnp.where(kind == KINDS.index("noise"), noise,
+                      jnp.where(moving, jnp.where(t >= SWITCH, after, before), 0.0))
+    effect = jnp.where(left, jnp.where(moving, jnp.stack([x + y, x - y], -1), wavy), right)
     return Outcome(effect=effect, valid=jnp.ones(a.shape[:-1], bool))
 
 
 IN_CONFIG = learner.LearnerConfig(memory_size=IN_BOOT + IN_STEPS, max_regions=16, capacity=320, gamma_len=40,
                                   sample_attempts=64, world=HALVES, strategies=THESIS + (RIAC, ALPGMM))
-PEER_PARAMS = {"riac": RiacParams(history=200),                       # ζ = 200, its default
+PEER_PARAMS = {"riac": RiacParams(),                                   # its defaults: ζ = 200, its own split rule
                "alpgmm": AlpGmmParams(fit_window=50, k_max=sized_k_max(50, 3), em_iters=30)}
+# R-IAC rows whose children must be 0.3 of the initial range wide (its default: 1/6): their leaves soon admit no
+# cut, so the forgetting of the oldest quarter happens inside the learner too (the ratio is traced: no recompile)
+NARROW = dataclasses.replace(PEER_PARAMS["riac"], min_range_ratio=0.3)
+IN_PARAMS = dict(min_child=15, split_threshold=100)                   # LPPA's trigger, for the ALP-GMM rows
+ROWS = (("riac", PEER_PARAMS["riac"]), ("alpgmm", PEER_PARAMS["riac"]), ("riac", NARROW))
 
 
-def in_learner_runs(kind):
-    """{peer: (SEEDS, IN_STEPS) bool: each loop action on the left half}, and the final states, of both peers
-    on task ``kind``, SEEDS seeds each (the bootstrap of seed s shared by both peers), in one jitted vmapped scan."""
-    states = []
-    for name in ("riac", "alpgmm"):
-        for seed in range(SEEDS):
-            first = HALVES.sample_actions(jax.random.key(seed), IN_BOOT)
-            outcome = jax.tree.map(np.asarray, halves_world(kind, jax.random.key(1000 + seed), first, 0))
-            boot = lppa_bootstrap.bootstrap(np.asarray(first), outcome, seed=seed, world=HALVES)
-            params = learner.LearnerParams(min_child=15, split_threshold=100, strategy=IN_CONFIG.index(name))
-            states.append(learner.init(jax.random.key(seed), IN_CONFIG, boot, params, PEER_PARAMS))
-    batch = jax.tree.map(lambda *x: jnp.stack(x), *states)
-
+@jax.jit
+def in_learner_loop(batch, keys, kind):
+    """(final states, (R, IN_STEPS, 2) actions) of the runs ``batch`` on task ``kind`` (traced)."""
     def run(state, key):
         def step(st, k):
             key_ask, key_world = jax.random.split(k)
@@ -256,10 +253,27 @@ def in_learner_runs(kind):
             outcome = jax.tree.map(lambda v: v[0], halves_world(kind, key_world, action[None], st.t))
             return learner.tell(st, action, region, outcome), action
         return jax.lax.scan(step, state, jax.random.split(key, IN_STEPS))
+    return jax.vmap(run)(batch, keys)
 
-    final, actions = jax.jit(jax.vmap(run))(batch, jax.random.split(jax.random.key(7), 2 * SEEDS))
+
+def in_learner_runs(kind):
+    """{peer: (SEEDS, IN_STEPS) bool: each loop action on the left half}, and the final states (rows: R-IAC,
+    ALP-GMM, R-IAC with ``NARROW``, SEEDS seeds each; the bootstrap of seed s shared by all three) on task
+    ``kind``."""
+    k = KINDS.index(kind)
+    states = []
+    for name, riac_params in ROWS:
+        for seed in range(SEEDS):
+            first = HALVES.sample_actions(jax.random.key(seed), IN_BOOT)
+            outcome = jax.tree.map(np.asarray, halves_world(k, jax.random.key(1000 + seed), first, 0))
+            boot = lppa_bootstrap.bootstrap(np.asarray(first), outcome, seed=seed, world=HALVES)
+            params = learner.LearnerParams(**IN_PARAMS, strategy=IN_CONFIG.index(name))
+            states.append(learner.init(jax.random.key(seed), IN_CONFIG, boot, params,
+                                       {**PEER_PARAMS, "riac": riac_params}))
+    batch = jax.tree.map(lambda *x: jnp.stack(x), *states)
+    final, actions = in_learner_loop(batch, jax.random.split(jax.random.key(7), len(states)), jnp.int32(k))
     left = np.asarray(actions[..., 0] < 0)
-    return {"riac": left[:SEEDS], "alpgmm": left[SEEDS:]}, final
+    return {"riac": left[:SEEDS], "alpgmm": left[SEEDS:2 * SEEDS]}, final
 
 
 def quarters(left):
@@ -282,20 +296,94 @@ def moving_half():
     return in_learner_runs("moving")
 
 
+def riac_replay(state, params=RiacParams()):
+    """R-IAC's split rule replayed by hand from one run's record (its memory: which leaf each scored loop
+    interaction was told to; its split log; its final tree): every node's history (the last ``history`` rows
+    told to it or a descendant), a leaf due when its history holds more than ``max_region_size``; a due leaf
+    either split as logged (its children then take their side of its history, time order kept) or, with no
+    split logged at that time, forgot its ⌊max_region_size · discard_ratio⌋ oldest rows.  Returns the histories
+    ({slot: rows}) and one event per trigger: (time, leaf, history size, rows told to the leaf since it was made,
+    children's sizes or None for a forgetting)."""
+    mem, reg, log = state.memory, state.regions, state.splits
+    scored, told, latent = np.asarray(mem.scored), np.asarray(mem.region), np.asarray(mem.latent)
+    parent = np.asarray(reg.parent)
+    splits = {int(t): i for i, t in enumerate(np.asarray(log.t)[: int(log.n)])}
+    hist = {r: [] for r in range(len(parent))}
+    own = {r: 0 for r in range(len(parent))}
+    nodes = int(np.sum(np.asarray(reg.used) & (parent < 0)))             # the initial regions
+    drop = int(np.floor(np.float32(params.max_region_size) * np.float32(params.discard_ratio)))
+    events = []
+    for i in np.flatnonzero(scored):
+        leaf = node = int(told[i])
+        while node >= 0:
+            hist[node] = (hist[node] + [int(i)])[-params.history:]
+            node = int(parent[node])
+        own[leaf] += 1
+        if len(hist[leaf]) <= params.max_region_size or nodes + 2 > len(parent):
+            assert int(i) not in splits, i
+            continue
+        if int(i) in splits:
+            k = splits[int(i)]
+            assert int(log.parent[k]) == leaf
+            d, v = int(log.dim[k]), np.float32(log.value[k])
+            lo_c, hi_c = (int(c) for c in np.asarray(log.children[k]))
+            hist[lo_c] = [r for r in hist[leaf] if latent[r, d] < v]
+            hist[hi_c] = [r for r in hist[leaf] if latent[r, d] >= v]
+            events.append((int(i), leaf, len(hist[leaf]), own[leaf], (len(hist[lo_c]), len(hist[hi_c]))))
+            nodes += 2
+        else:
+            events.append((int(i), leaf, len(hist[leaf]), own[leaf], None))
+            hist[leaf] = hist[leaf][drop:]
+    return hist, events
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_in_the_learner_riac_splits_by_its_own_rule(kind, request):
+    """Every R-IAC run's tree is the one its own rule grows, replayed by hand (``riac_replay``): the final
+    histories of every node equal the replay's, entry for entry, so each split came when the told leaf's history
+    reached 201 (> 200), inherited entries counted, and each due leaf without an admissible cut forgot its 50
+    oldest.  Every split's children hold ≥ 10 entries and are ≥ 1/6 (``NARROW``: 0.3) of the initial regions'
+    range wide; on each task some leaf split with fewer than 201 interactions of its own (its inherited ones
+    counted), and some ``NARROW`` leaf forgot (its default's leaves here always find a cut)."""
+    _, final = request.getfixturevalue(f"{kind}_half")
+    inherited, forgot = [], []
+    for r in [*range(SEEDS), *range(2 * SEEDS, 3 * SEEDS)]:
+        params = NARROW if r >= 2 * SEEDS else PEER_PARAMS["riac"]
+        s = jax.tree.map(lambda x: x[r], final)
+        hist, events = riac_replay(s, params)
+        got = np.asarray(s.strategy_state["riac"].history)
+        for slot, rows in hist.items():
+            assert got[slot][got[slot] >= 0].tolist() == rows, (r, slot)
+        splits = [e for e in events if e[4] is not None]
+        assert len(splits) == int(s.splits.n) >= 2, events
+        reg = s.regions
+        span = np.asarray(riac.initial_span(reg.lo, reg.hi, reg.used, reg.parent))
+        width = np.asarray(reg.hi - reg.lo)[np.asarray(s.splits.children)[: int(s.splits.n)]]   # (S, 2, L)
+        assert np.all(width >= np.float32(params.min_range_ratio) * span - 1e-6), (r, width, span)
+        for t, leaf, size, told, children in splits:
+            assert size == 201 and min(children) >= 10 and sum(children) == 201, (r, t, children)
+            inherited.append(told < 201)
+        forgot += [r >= 2 * SEEDS for e in events if e[4] is None]
+    assert any(inherited), inherited
+    assert forgot and all(forgot), forgot
+
+
 def test_in_the_learner_both_peers_split_and_score_every_interaction(noise_half):
     """The peers' competence is the learner's own prediction error (every loop interaction scored, finite), and
-    their tree grows at the learner's trigger: more than 100 interactions told to a leaf split it."""
+    both trees grow: R-IAC's by its own rule, ALP-GMM's at LPPA's trigger (more than 100 interactions told to a
+    leaf)."""
     _, final = noise_half
     error = np.asarray(final.memory.error)[:, IN_BOOT:]
     assert np.all(np.isfinite(error)) and np.all(np.asarray(final.memory.scored)[:, IN_BOOT:])
-    assert np.all(np.asarray(final.splits.n) >= 3), np.asarray(final.splits.n)
-    assert np.all(np.asarray(final.strategy_state["alpgmm"].n_fits)[SEEDS:] == IN_STEPS // 50)
+    assert np.all(np.asarray(final.splits.n) >= 2), np.asarray(final.splits.n)
+    assert np.all(np.asarray(final.strategy_state["alpgmm"].n_fits)[SEEDS:2 * SEEDS] == IN_STEPS // 50)
 
 
 def test_in_the_learner_riac_moves_to_the_learnable_half_and_away_from_noise(noise_half):
-    """R-IAC (ζ = 200) against a noise half of the same amplitude: in the last quarter of the loop more than half
-    of every seed's interactions are on the learnable half, and more than in the first quarter on average
-    (measured 2026-12-25 on these seeds: 0.53 → 0.63 over the seeds' mean; each seed's last quarter 0.56–0.72)."""
+    """R-IAC (ζ = 200, its own split rule) against a noise half of the same amplitude: in the last quarter of the
+    loop more than half of every seed's interactions are on the learnable half, and more than in the first quarter
+    on average (measured 2026-12-25 on these seeds: 0.52 → 0.61 over the seeds' mean; each seed's last quarter
+    0.57–0.67)."""
     q = quarters(noise_half[0]["riac"])
     assert np.all(q[:, 3] > 0.5) and q[:, 3].mean() > q[:, 0].mean() + 0.04, np.round(q, 2)
 
@@ -312,8 +400,8 @@ def test_in_the_learner_alpgmm_goes_to_the_noise(noise_half):
 def test_in_the_learner_both_peers_leave_an_unlearnable_constant_half(constant_half):
     """Against a half whose effect is always 0 (learnt from the bootstrap, no progress left), both peers put more
     than 0.6 of their second-half interactions on the learnable half on the seeds' mean, and ALP-GMM more once its
-    mixture is fitted than in the loop's first eighth (measured 2026-12-25, second half per seed: R-IAC 0.56–0.82;
-    ALP-GMM 0.69, 0.72, 0.79 and 0.50: one seed of four at even)."""
+    mixture is fitted than in the loop's first eighth (measured 2026-12-25, second half per seed: R-IAC 0.46–0.81,
+    0.65 on the mean; ALP-GMM 0.69, 0.72, 0.79 and 0.50: one seed of four at even)."""
     left, _ = constant_half
     for name in ("riac", "alpgmm"):
         second = left[name][:, IN_STEPS // 2:].mean(axis=1)
@@ -326,7 +414,7 @@ def test_in_the_learner_both_peers_turn_to_the_half_that_changed(moving_half):
     """Two linear maps learnt from the bootstrap; halfway through the loop the right half's map is replaced.  Its
     competence drops, which both peers' absolute progress counts, and every seed of both puts a smaller share on
     the unchanged left half in the last three eighths than in the two eighths before the change (measured
-    2026-12-25: R-IAC 0.51 → 0.36, ALP-GMM 0.50 → 0.32 on the seeds' mean)."""
+    2026-12-25: R-IAC 0.50 → 0.25, ALP-GMM 0.50 → 0.32 on the seeds' mean; R-IAC's closest seed 0.26 → 0.23)."""
     left, _ = moving_half
     for name in ("riac", "alpgmm"):
         e = np.stack([w.mean(axis=1) for w in np.array_split(left[name], 8, axis=1)], axis=1)

@@ -184,6 +184,77 @@ def test_split_applies_with_the_learners_apply_split():
 
 
 # ---------------------------------------------------------------------------------------------------
+# R-IAC: its own split rule's pieces (docs/design/peers.md, "R-IAC's own split rule")
+
+def test_initial_span_is_the_initial_regions_range():
+    """The initial regions are the used slots without a parent; their boxes' joint range, children and unused
+    slots ignored."""
+    lo = jnp.array([[0.0, -1.0], [0.5, -3.0], [0.0, -1.0], [0.2, -1.0], [-9.0, -9.0]])
+    hi = jnp.array([[1.0, 1.0], [2.0, 0.0], [0.2, 1.0], [1.0, 1.0], [9.0, 9.0]])
+    used = jnp.array([True, True, True, True, False])
+    parent = jnp.array([-1, -1, 0, 0, -1], jnp.int32)
+    np.testing.assert_allclose(np.asarray(riac.initial_span(lo, hi, used, parent)), [2.0, 4.0])
+    assert_jit_vmap(lambda l, h: riac.initial_span(l, h, used, parent), lo, hi)
+
+
+def direct_wide_enough(dim, value, lo, hi, span, ratio):
+    """The reference rule written out: each child's box, every dimension at least ratio · span wide."""
+    low_hi, high_lo = np.array(hi, float), np.array(lo, float)
+    low_hi[dim], high_lo[dim] = value, value
+    return bool(np.all(low_hi - np.asarray(lo) >= ratio * np.asarray(span))
+                and np.all(np.asarray(hi) - high_lo >= ratio * np.asarray(span)))
+
+
+def test_wide_enough_refuses_cuts_that_leave_a_thin_child():
+    """Box [0, 1] × [0, 0.5] in a span of (1.2, 2.4): with ratio 1/6 a child must be ≥ 0.2 wide in x and ≥ 0.4
+    in y, so x cuts in [0.2, 0.8] pass, x cuts near the edges and every y cut fail (no y cut leaves two
+    children of 0.4)."""
+    lo, hi, span = jnp.array([0.0, 0.0]), jnp.array([1.0, 0.5]), jnp.array([1.2, 2.4])
+    dims = jnp.array([0, 0, 0, 0, 1, 1], jnp.int32)
+    values = jnp.array([0.1, 0.25, 0.5, 0.85, 0.25, 0.4], jnp.float32)
+    got = np.asarray(riac.wide_enough(dims, values, lo, hi, span, 1 / 6)).tolist()
+    assert got == [False, True, True, False, False, False]
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        lo = rng.uniform(-1, 0, 2)
+        hi = lo + rng.uniform(0.1, 2, 2)
+        span, ratio = rng.uniform(0.5, 3, 2), rng.uniform(0, 0.3)
+        d = rng.integers(0, 2, 8)
+        v = lo[d] + rng.uniform(0, 1, 8) * (hi - lo)[d]
+        f32 = lambda a: jnp.asarray(a, jnp.float32)
+        got = np.asarray(riac.wide_enough(jnp.asarray(d, jnp.int32), f32(v), f32(lo), f32(hi), f32(span), ratio))
+        want = [direct_wide_enough(d[k], np.float32(v[k]), np.float32(lo), np.float32(hi), np.float32(span),
+                                   np.float32(ratio)) for k in range(8)]
+        assert got.tolist() == want
+    assert_jit_vmap(lambda d, v, l, h, sp: riac.wide_enough(d, v, l, h, sp, 0.2), dims, values, lo, hi, span)
+
+
+def test_forget_oldest_drops_the_oldest_entries_and_keeps_the_order():
+    buf = jnp.array([-1, -1, 3, 5, 8, 9, 12, 20], jnp.int32)
+    assert np.asarray(riac.forget_oldest(buf, 2)).tolist() == [-1, -1, -1, -1, 8, 9, 12, 20]
+    assert np.asarray(riac.forget_oldest(buf, 0)).tolist() == buf.tolist()
+    assert np.asarray(riac.forget_oldest(buf, 10)).tolist() == [-1] * 8
+    full = jnp.arange(201, dtype=jnp.int32) + 100          # a full leaf of R-IAC's default: 201 entries
+    kept = np.asarray(riac.forget_oldest(full, 50))
+    assert kept.tolist() == [-1] * 50 + list(range(150, 301))    # its 151 newest, as the reference keeps
+    assert_jit_vmap(riac.forget_oldest, buf, jnp.int32(3))
+
+
+def test_choose_split_honours_the_allowed_mask():
+    z, err = progress_field()
+    dims = jnp.array([0, 0, 0, 1], jnp.int32)
+    values = jnp.array([0.3, 0.6, 0.9, 0.5], jnp.float32)
+    scores = riac.split_scores(dims, values, z, err, jnp.ones(len(err), bool), 200)
+    assert int(riac.choose_split(scores, 10)[0]) == 0
+    allowed = jnp.array([False, True, True, True])
+    gap = np.where(np.asarray(allowed), np.asarray(scores.gap), -np.inf)
+    best, ok = riac.choose_split(scores, 10, allowed)
+    assert bool(ok) and int(best) == int(np.argmax(gap)) != 0
+    assert not bool(riac.choose_split(scores, 10, jnp.zeros(4, bool))[1])
+    assert_jit_vmap(lambda s, a: riac.choose_split(s, 10, a), scores, allowed)
+
+
+# ---------------------------------------------------------------------------------------------------
 # R-IAC: multi-resolution tree
 
 # slots 0, 1: initial regions; 2, 3 children of 0; 4, 5 children of 3; 6, 7 unused
@@ -270,7 +341,9 @@ def test_plan_boxes_per_mode():
 
 def test_riac_params_defaults_and_validation():
     p = riac.RiacParams()
-    assert (p.window, p.p_random, p.p_near_error, p.history) == (200, 0.20, 0.10, 256)
+    assert (p.window, p.p_random, p.p_near_error, p.history) == (200, 0.20, 0.10, 201)
+    assert (p.split_rule, p.max_region_size, p.min_region_size, p.min_range_ratio, p.discard_ratio) == (
+        "riac", 200, 10, 1 / 6, 0.25)
     p.validate()
     with pytest.raises(ValueError, match="window"):
         riac.RiacParams(history=64).validate()
@@ -278,6 +351,17 @@ def test_riac_params_defaults_and_validation():
         riac.RiacParams(history=2).validate()
     with pytest.raises(ValueError, match="p_near_error"):
         riac.RiacParams(p_random=0.95, p_near_error=0.1).validate()
+    bad = [({"history": 200}, r"max_region_size=200 out of range; must be a whole number in \[1, history − 1 = 199\]"),
+           ({"max_region_size": 20.5}, "max_region_size=20.5"), ({"min_region_size": 0}, "min_region_size=0"),
+           ({"min_region_size": 101}, r"min_region_size=101 out of range; must be a whole number ≥ 1 with 2 · "
+                                      r"min_region_size ≤ max_region_size \+ 1"),
+           ({"min_range_ratio": 0.5}, "min_range_ratio=0.5"), ({"discard_ratio": 1.0}, "discard_ratio=1.0"),
+           ({"discard_ratio": -0.1}, "discard_ratio=-0.1"), ({"split_rule": "iac"}, "split_rule='iac' out of range")]
+    for fields, message in bad:
+        with pytest.raises(ValueError, match=message):
+            riac.RiacParams(**fields).validate()
+    # LPPA's trigger and guard read none of the four: a short history is allowed there
+    riac.RiacParams(history=96, window=40, split_rule="lppa", max_region_size=500).validate()
 
 
 # ---------------------------------------------------------------------------------------------------

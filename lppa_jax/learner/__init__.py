@@ -3,7 +3,7 @@ forms), ``config`` (``LearnerConfig``, ``LearnerParams``), ``state`` (``Memory``
 ``models`` (each region's forward model, γ history and learning progress), ``strategies`` (LPPA, random,
 variance: three values of ``lppa_jax.strategy.Strategy``, the interface at the bottom of the house),
 ``readings`` (the open readings' values)."""
-from lppa_jax.learner.ask_tell import ask, ask_runs, best_split, current_leaf, record, tell, tell_runs
+from lppa_jax.learner.ask_tell import ask, ask_runs, best_split, current_leaf, record, split_due, tell, tell_runs
 from lppa_jax.learner.config import LearnerConfig, LearnerParams
 from lppa_jax.learner.models import (family_lp, gamma_histories, gamma_value, predict, region_data, region_interest,
                                      region_lp, region_model, region_weights, units)

@@ -40,7 +40,7 @@ from lppa_jax.regions import append_index, assign, sample_in_box, subtree, to_la
 from lppa_jax.splitting import apply_split, choose_cut, score_candidates, split_candidates
 from lppa_jax.strategy import Strategy
 
-__all__ = ["ask", "ask_runs", "record", "best_split", "tell", "tell_runs", "current_leaf"]
+__all__ = ["ask", "ask_runs", "record", "split_due", "best_split", "tell", "tell_runs", "current_leaf"]
 
 
 def _switch(state: LearnerState, branches: list):
@@ -136,9 +136,20 @@ def record(state: LearnerState, action: jax.Array, region: jax.Array, outcome: O
         n_fallback=state.n_fallback + (room & ~inside).astype(jnp.int32),
         n_dropped=state.n_dropped + (~room).astype(jnp.int32),
     )
-    need = valid & (regions.n_sampled[region] > state.params.split_threshold) & (
-        regions.n_nodes + 2 <= state.config.max_regions)
+    need = valid & split_due(state, region) & (regions.n_nodes + 2 <= state.config.max_regions)
     return state, need
+
+
+def split_due(state: LearnerState, region: jax.Array) -> jax.Array:
+    """() bool: whether leaf ``region``, just told a valid interaction, is to split by the run's strategy's
+    trigger (``Strategy.split_due``; LPPA's: more than ``split_threshold`` interactions sampled from it since
+    it was made, §6.4)."""
+    lppa = lambda: state.regions.n_sampled[region] > state.params.split_threshold
+    strategies = state.config.strategies
+    if all(s.split_due is None for s in strategies):     # static: every strategy splits at LPPA's trigger
+        return lppa()
+    return _switch(state, [lppa if s.split_due is None else (lambda s=s: s.split_due(_own(state, s), state, region))
+                           for s in strategies])
 
 
 def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.Array, jax.Array]:
@@ -160,20 +171,26 @@ def best_split(state: LearnerState, region: jax.Array) -> tuple[jax.Array, jax.A
 
 
 def split(state: LearnerState, region: jax.Array) -> LearnerState:
-    """Split ``region`` by its best admissible cut (unchanged state if there is none); each stateful
-    strategy's state gives the children their part (``Strategy.inherit``; R-IAC: its histories)."""
+    """Split ``region`` by its best admissible cut (unchanged tree if there is none); each stateful
+    strategy's state gives the children their part (``Strategy.inherit``; R-IAC: its histories).  Where no
+    cut is admissible, the run's own strategy's state takes its ``Strategy.no_cut``."""
     dim, value, ok = best_split(state, region)
     regions, log = apply_split(state.regions, state.splits, region, dim, value, state.memory.latent, state.t - 1)
     pick = lambda a, b: jnp.where(ok, a, b)
     out = state.replace(regions=jax.tree.map(pick, regions, state.regions),
                         splits=jax.tree.map(pick, log, state.splits))
     inheriting = [s for s in state.config.stateful if s.inherit is not None]
-    if inheriting:
+    uncut = [(i, s) for i, s in enumerate(state.config.strategies) if s.no_cut is not None]
+    if inheriting or uncut:
         children = state.regions.n_nodes + jnp.arange(2, dtype=jnp.int32)
         own = dict(state.strategy_state)
         for s in inheriting:
             g = own[s.name]
             own[s.name] = jax.tree.map(pick, s.inherit(g, state, region, children, dim, value), g)
+        for i, s in uncut:
+            g = own[s.name]
+            mine = ~ok & (state.params.strategy == i)
+            own[s.name] = jax.tree.map(lambda a, b: jnp.where(mine, a, b), s.no_cut(g, state, region), g)
         out = out.replace(strategy_state=own)
     return out
 

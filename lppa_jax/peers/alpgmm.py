@@ -61,8 +61,8 @@ class AlpGmmParams:
             ("random_share", np.all((share >= 0) & (share <= 1)), "in [0, 1]"),
             ("reg_covar", np.all(np.isfinite(reg) & (reg > 0)), "finite and > 0"),
             ("fit_window", 2 <= self.fit_window <= history_len, f"in [2, history length={history_len}]"),
+            ("k_max", 1 <= self.k_max <= self.fit_window, f"in [1, fit_window={self.fit_window}]"),
             ("k_min", 1 <= self.k_min <= self.k_max, f"in [1, k_max={self.k_max}]"),
-            ("k_max", self.k_max <= self.fit_window, f"≤ fit_window={self.fit_window}"),
             ("criterion", self.criterion in (AIC, BIC), "'aic' or 'bic'"),
             ("em_iters", self.em_iters >= 1, "≥ 1"),
         ]

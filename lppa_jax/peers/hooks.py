@@ -8,7 +8,9 @@ peer's state (one fixed-shape batch); the run's traced strategy index selects wh
 * R-IAC (``RiacState``): a history buffer per region slot (``RiacParams.history`` long) of the scored interactions in its box, written to
   the leaf *and its ancestors* (``record``), inherited on a split like ``Regions.gamma`` (``inherit``);
   ``ask_riac`` draws a node ∝ interest over the whole tree (``riac.plan``) and returns the leaf the action
-  falls in; ``riac_cut`` scores the learner's 60 candidate cuts by the interest gap.
+  falls in; by its own split rule (``RiacParams.split_rule``) a leaf splits when its history is full
+  (``riac_split_due``), ``riac_cut`` scores the learner's 60 candidate cuts by the interest gap, and a leaf
+  with no admissible cut forgets its oldest quarter (``riac_no_cut``).
 * ALP-GMM (``AlpGmmState``): the history ring buffer of (action features, competence, ALP) and the mixture;
   ``ask_alpgmm`` resamples uniform candidates by a component's density (``alpgmm.plan``); ``refit`` fits
   the mixture on the last N entries at loop steps start + N·j (``refit_due``: a function of memory time
@@ -35,7 +37,7 @@ from lppa_jax.strategy import Strategy
 from lppa_jax.task import Task, dims
 
 __all__ = ["RiacState", "AlpGmmState", "init_riac", "init_alpgmm", "features", "ask_riac", "record_riac",
-           "riac_cut", "inherit", "inherit_riac", "ask_alpgmm", "record_alpgmm", "refit_due", "refit", "RIAC", "ALPGMM"]
+           "riac_split_due", "riac_cut", "riac_no_cut", "inherit", "inherit_riac", "ask_alpgmm", "record_alpgmm", "refit_due", "refit", "RIAC", "ALPGMM"]
 
 ALPGMM_KEY = 0xA19      # folded into the learner's key for the refits (then with the memory time)
 
@@ -107,16 +109,41 @@ def record_riac(g: RiacState, state, action, region, row, error, valid) -> RiacS
     return g.replace(history=riac.record(g.history, state.regions.parent, region, row, valid))
 
 
+def riac_split_due(g: RiacState, state, region: jax.Array) -> jax.Array:
+    """() bool: whether leaf ``region`` splits now.  Rule "riac": its history (inherited entries counted,
+    the interaction just told included) holds more than ``max_region_size``; "lppa": LPPA's trigger, more
+    than ``split_threshold`` interactions sampled from it since it was made."""
+    if g.params.split_rule == riac.LPPA_RULE:
+        return state.regions.n_sampled[region] > state.params.split_threshold
+    return jnp.sum(g.history[region] >= 0) > g.params.max_region_size
+
+
 def riac_cut(g: RiacState, state, region: jax.Array, dims: jax.Array, values: jax.Array,
              fits=None) -> tuple[jax.Array, jax.Array]:
     """(index of the candidate cut with the largest interest gap between the children, any admissible):
-    ``riac.split_scores`` on the region's R-IAC history, children of at least ``min_child`` entries (the
-    learner's linear-fit scores ``fits`` are not R-IAC's criterion)."""
+    ``riac.split_scores`` on the region's R-IAC history (the learner's linear-fit scores ``fits`` are not
+    R-IAC's criterion).  Rule "riac": children of at least ``min_region_size`` history entries, each at least
+    ``min_range_ratio`` of the initial regions' range wide in every dimension (``riac.wide_enough``); "lppa":
+    children of at least the learner's ``min_child`` entries."""
     hist = g.history[region]
     rows = jnp.maximum(hist, 0)
     scores = riac.split_scores(dims, values, state.memory.latent[rows],
                                competence(state.memory.error[rows], g.cap), hist >= 0, g.params.window)
-    return riac.choose_split(scores, state.params.min_child)
+    if g.params.split_rule == riac.LPPA_RULE:
+        return riac.choose_split(scores, state.params.min_child)
+    reg = state.regions
+    span = riac.initial_span(reg.lo, reg.hi, reg.used, reg.parent)
+    wide = riac.wide_enough(dims, values, reg.lo[region], reg.hi[region], span, g.params.min_range_ratio)
+    return riac.choose_split(scores, g.params.min_region_size, wide)
+
+
+def riac_no_cut(g: RiacState, state, region: jax.Array) -> RiacState:
+    """Rule "riac": leaf ``region``'s history without its oldest ⌊``max_region_size`` · ``discard_ratio``⌋
+    entries (no cut was admissible); "lppa": unchanged."""
+    if g.params.split_rule == riac.LPPA_RULE:
+        return g
+    n = jnp.floor(g.params.max_region_size * g.params.discard_ratio).astype(jnp.int32)
+    return g.replace(history=g.history.at[region].set(riac.forget_oldest(g.history[region], n)))
 
 
 def inherit(history: jax.Array, region: jax.Array, children: jax.Array, dim: jax.Array, value: jax.Array,
@@ -177,7 +204,8 @@ def refit(g: AlpGmmState, state) -> AlpGmmState:
 # the two as strategies
 
 RIAC = Strategy(
-    name="riac", propose=ask_riac, record=record_riac, cut=riac_cut, inherit=inherit_riac, reads_error=True,
+    name="riac", propose=ask_riac, record=record_riac, split_due=riac_split_due, cut=riac_cut, no_cut=riac_no_cut,
+    inherit=inherit_riac, reads_error=True,
     params=riac.RiacParams(), init=lambda params, config, n, cap: init_riac(params, config.max_regions,
                                                                             params.history, cap),
     validate=lambda params, config, n_loop: params.validate())

@@ -29,33 +29,46 @@ import jax.numpy as jnp
 from flax import struct
 
 from lppa_jax.peers.common import proportional_choice
-from lppa_jax.regions import append_index
+from lppa_jax.regions import append_index, keep_indices
 from lppa_jax.config_error import ConfigError
 
 INTEREST, RANDOM, NEAR_ERROR = 0, 1, 2  # action-selection modes ("mode 1, 2, 3" of the paper)
 MIN_VALUES = 3          # fewest competence values with an interest (the reference code's compute_alp: 0 below 3)
+RIAC_RULE, LPPA_RULE = "riac", "lppa"   # RiacParams.split_rule: R-IAC's own split rule, or LPPA's trigger and guard
+SPLIT_RULES = (RIAC_RULE, LPPA_RULE)
 
 
 @struct.dataclass
 class RiacParams:
-    """R-IAC's numeric parameters (traced: they may differ between the rows of a vmapped batch).
+    """R-IAC's parameters: numeric ones traced (they may differ between the rows of a vmapped batch), the
+    node history's length and the split rule static.
 
-    Sources in docs/design/peers.md ("Parameters").  The split count and the degenerate-child guard are
-    the learner's own (``LearnerParams.split_threshold`` / ``min_child``), so R-IAC's tree grows at the
-    pace LPPA's does and the comparison is about *where* it cuts and *how* it chooses.
+    Sources in docs/design/peers.md ("Parameters", "R-IAC's own split rule").  ``split_rule`` "riac" (the
+    default): a leaf splits once its history holds more than ``max_region_size`` interactions, inherited
+    ones counted; a cut is admissible when both children hold at least ``min_region_size`` of them and each
+    child's box is at least ``min_range_ratio`` of the initial regions' latent range in every dimension; when
+    no cut is admissible the leaf forgets its oldest ⌊``max_region_size`` · ``discard_ratio``⌋ interactions.
+    "lppa": LPPA's trigger and smallest child (``LearnerParams.split_threshold`` / ``min_child``), no range
+    rule, nothing forgotten.
     """
 
     window: jax.Array = 200          # ζ: last scored interactions per region in the interest (≤ buffer length)
     p_random: jax.Array = 0.20       # mode 2: uniform action in the whole space
     p_near_error: jax.Array = 0.10   # mode 3: near the worst-predicted interaction of a chosen region
     near_spread: jax.Array = 0.10    # mode 3: half-width of the box around that interaction (latent units)
-    history: int = struct.field(pytree_node=False, default=256)   # scored interactions kept per node (static)
+    max_region_size: jax.Array = 200   # a leaf holding more interactions splits ("riac" rule)
+    min_region_size: jax.Array = 10    # smallest child, interactions of its history ("riac" rule)
+    min_range_ratio: jax.Array = 1 / 6   # smallest child box per dimension, share of the initial range ("riac")
+    discard_ratio: jax.Array = 0.25    # share of max_region_size forgotten when no cut is admissible ("riac")
+    history: int = struct.field(pytree_node=False, default=201)   # scored interactions kept per node (static)
+    split_rule: str = struct.field(pytree_node=False, default=RIAC_RULE)   # "riac" or "lppa" (static)
 
     def as_arrays(self) -> "RiacParams":
-        return RiacParams(window=jnp.asarray(self.window, jnp.int32),
-                          p_random=jnp.asarray(self.p_random, jnp.float32),
-                          p_near_error=jnp.asarray(self.p_near_error, jnp.float32),
-                          near_spread=jnp.asarray(self.near_spread, jnp.float32), history=self.history)
+        i32, f32 = (lambda v: jnp.asarray(v, jnp.int32)), (lambda v: jnp.asarray(v, jnp.float32))
+        return RiacParams(window=i32(self.window), p_random=f32(self.p_random), p_near_error=f32(self.p_near_error),
+                          near_spread=f32(self.near_spread), max_region_size=i32(self.max_region_size),
+                          min_region_size=i32(self.min_region_size), min_range_ratio=f32(self.min_range_ratio),
+                          discard_ratio=f32(self.discard_ratio), history=self.history, split_rule=self.split_rule)
 
     def validate(self) -> "RiacParams":
         """ValueError naming the first out-of-range field (host-side, concrete values)."""
@@ -63,8 +76,14 @@ class RiacParams:
         if not isinstance(self.history, (int, np.integer)) or isinstance(self.history, bool) or self.history < MIN_VALUES:
             raise ConfigError(f"{{}} out of range; must be an integer ≥ {MIN_VALUES}",
                               ("riac params: history", repr(self.history)))
+        if self.split_rule not in SPLIT_RULES:
+            raise ConfigError("{} out of range; must be " + " or ".join(map(repr, SPLIT_RULES)),
+                              ("riac params: split_rule", repr(self.split_rule)))
         buffer_len = int(self.history)
-        v = {k: np.asarray(getattr(self, k)) for k in ("window", "p_random", "p_near_error", "near_spread")}
+        v = {k: np.asarray(getattr(self, k)) for k in ("window", "p_random", "p_near_error", "near_spread",
+                                                        "max_region_size", "min_region_size", "min_range_ratio",
+                                                        "discard_ratio")}
+        whole = lambda a: np.all(np.isfinite(a) & (np.floor(a) == a))
         checks = [
             ("window", np.all((v["window"] >= MIN_VALUES) & (v["window"] <= buffer_len)),
              f"in [{MIN_VALUES}, history={buffer_len}]"),
@@ -72,7 +91,17 @@ class RiacParams:
             ("p_near_error", np.all((v["p_near_error"] >= 0) & (v["p_random"] + v["p_near_error"] <= 1)),
              "≥ 0 with p_random + p_near_error ≤ 1"),
             ("near_spread", np.all(np.isfinite(v["near_spread"]) & (v["near_spread"] > 0)), "finite and > 0"),
+            ("max_region_size", whole(v["max_region_size"]) and np.all((v["max_region_size"] >= 1)
+                                                                      & (v["max_region_size"] < buffer_len)),
+             f"a whole number in [1, history − 1 = {buffer_len - 1}] (a leaf splits when its history holds more)"),
+            ("min_region_size", whole(v["min_region_size"]) and np.all(
+                (v["min_region_size"] >= 1) & (2 * v["min_region_size"] <= v["max_region_size"] + 1)),
+             "a whole number ≥ 1 with 2 · min_region_size ≤ max_region_size + 1"),
+            ("min_range_ratio", np.all((v["min_range_ratio"] >= 0) & (v["min_range_ratio"] < 0.5)), "in [0, 0.5)"),
+            ("discard_ratio", np.all((v["discard_ratio"] >= 0) & (v["discard_ratio"] < 1)), "in [0, 1)"),
         ]
+        if self.split_rule == LPPA_RULE:          # the learner's trigger and guard: the four are not read
+            checks = checks[:4]
         for name, ok, allowed in checks:
             if not ok:
                 raise ConfigError(f"{{}} out of range; must be {allowed}", (f"riac params: {name}", repr(v[name].tolist())))
@@ -135,14 +164,45 @@ def split_scores(dims: jax.Array, values: jax.Array, latent: jax.Array, competen
                        n_low=jnp.sum(low_mask, -1).astype(jnp.int32), n_high=jnp.sum(high_mask, -1).astype(jnp.int32))
 
 
-def choose_split(scores: SplitScores, min_child: jax.Array | int) -> tuple[jax.Array, jax.Array]:
+def choose_split(scores: SplitScores, min_child: jax.Array | int,
+                 allowed: jax.Array | None = None) -> tuple[jax.Array, jax.Array]:
     """(index of the admissible candidate with the largest interest gap, whether any is admissible).
 
-    Admissible: both children hold at least ``min_child`` scored interactions.  Ties go to the first.
+    Admissible: both children hold at least ``min_child`` scored interactions, and the candidate is
+    ``allowed`` (K,) bool where given (``wide_enough``).  Ties go to the first.
     """
     ok = (scores.n_low >= min_child) & (scores.n_high >= min_child)
+    if allowed is not None:
+        ok = ok & jnp.asarray(allowed, bool)
     best = jnp.argmax(jnp.where(ok, scores.gap, -jnp.inf)).astype(jnp.int32)
     return best, jnp.any(ok)
+
+
+def initial_span(lo: jax.Array, hi: jax.Array, used: jax.Array, parent: jax.Array) -> jax.Array:
+    """(L,) the latent range of the initial regions together (the used slots without a parent): R-IAC's
+    "initial range of each dimension", the space its trees start from.  lo, hi (R, L); used, parent (R,)."""
+    root = (jnp.asarray(used, bool) & (parent < 0))[:, None]
+    return (jnp.max(jnp.where(root, hi, -jnp.inf), axis=0) - jnp.min(jnp.where(root, lo, jnp.inf), axis=0))
+
+
+def wide_enough(dims: jax.Array, values: jax.Array, lo: jax.Array, hi: jax.Array, span: jax.Array,
+                ratio: jax.Array | float) -> jax.Array:
+    """(K,) bool: the cut latent[dims[k]] = values[k] of the box [lo, hi] (L,) leaves both children at least
+    ``ratio`` · ``span`` (L,) wide in every dimension (the other dimensions keep the box's width)."""
+    width = (hi - lo)[None, :]                                              # (1, L)
+    cut = jnp.arange(lo.shape[-1])[None, :] == dims[:, None]                # (K, L)
+    low = jnp.where(cut, values[:, None] - lo[None, :], width)
+    high = jnp.where(cut, hi[None, :] - values[:, None], width)
+    least = jnp.asarray(ratio, jnp.float32) * span[None, :]
+    return jnp.all((low >= least) & (high >= least), axis=-1)
+
+
+def forget_oldest(buffer: jax.Array, n: jax.Array | int) -> jax.Array:
+    """(H,) a right-aligned, time-ordered index buffer without its ``n`` oldest entries (all of them when it
+    holds fewer), still right-aligned, −1 elsewhere."""
+    filled = buffer >= 0
+    rank = jnp.cumsum(filled.astype(jnp.int32))                             # 1 for the oldest entry
+    return keep_indices(buffer, filled & (rank > n))
 
 
 # ---------------------------------------------------------------------------------------------------
