@@ -50,6 +50,10 @@ def parser() -> argparse.ArgumentParser:
     p.add_argument("--learners", default=DEFAULT_LEARNERS,
                    help=f"comma-separated, of knn, forest, lppa_tree (default {DEFAULT_LEARNERS})")
     p.add_argument("--reference", default="lppa", help="the strategy every contrast is against (default lppa)")
+    p.add_argument("--family-size", type=int, default=None, metavar="M",
+                   help="Bonferroni over M contrasts, for contrasts of several sweeps reported as one family (at "
+                        "least each sweep's number of contrasts; default: each sweep's own, its strategies other "
+                        "than the reference)")
     return p
 
 
@@ -66,6 +70,18 @@ def check_input(directory: str) -> None:
         raise InputError(f"{directory}: no runs.npz (give a sweep's output directory)")
     if not os.path.isfile(os.path.join(directory, "config.json")):
         raise InputError(f"{directory}: no config.json beside runs.npz (copy the sweep's config.json there)")
+
+
+def check_family(directories, size: int) -> None:
+    """InputError in one line where ``size`` is smaller than some sweep's number of contrasts (its strategies but
+    the reference)."""
+    import numpy as np
+
+    for d in directories:
+        with np.load(os.path.join(d, "runs.npz")) as z:
+            m = len(z["strategy_names"]) - 1
+        if size < max(m, 1):
+            raise InputError(f"--family-size {size}: {d} alone holds {m} contrasts; give at least {max(m, 1)}")
 
 
 def sweep_setup(directory: str):
@@ -145,7 +161,7 @@ def lppa_tree_errors(cfg, arrays, test, log) -> tuple:
     return final, check
 
 
-def analyse(directory: str, learners, out: str, reference: str, log) -> dict:
+def analyse(directory: str, learners, out: str, reference: str, log, family_size: int | None = None) -> dict:
     import numpy as np
 
     from lppa_jax.results import data_quality as dq
@@ -201,7 +217,7 @@ def analyse(directory: str, learners, out: str, reference: str, log) -> dict:
                         for i in sorted(set(arrays["run_strategy"].tolist()))}
         result["learners"][learner_name] = {
             "label": LABELS[learner_name], "mean_error": per_strategy, "per_run": e.tolist(),
-            **dq.contrasts(e, arrays["run_seed"], arrays["run_strategy"], names, reference)}
+            **dq.contrasts(e, arrays["run_seed"], arrays["run_strategy"], names, reference, family_size=family_size)}
     return result
 
 
@@ -214,13 +230,17 @@ def _iv(iv) -> str:
 def table_md(results: list[dict], argv: list[str]) -> str:
     from lppa_jax.results.verdicts.stats import num
 
+    sizes = sorted({lr["family_size"] for res in results for lr in res["learners"].values()})
+    given = "--family-size" in " ".join(argv)
+    family = (f"m = {sizes[0]}, given: the contrasts of the sweeps below reported together" if given and len(sizes) == 1
+              else "one sweep; m = the strategies other than LPPA")
+
     lines = ["# Data quality: each strategy − LPPA, paired by seed", "",
              "Command: `python -m experiments.data_quality " + " ".join(argv) + "`", "",
              "Columns: the mean over seeds of (strategy − LPPA) test error (mean scaled prediction error on the sweep's "
              "held-out set, 1.0 = one tolerance; lower is better, so a positive difference means worse than LPPA); its "
              "95 % percentile bootstrap interval and Student-t interval; the same two Bonferroni-corrected over the "
-             "family of contrasts against LPPA of one learner in one sweep (m = the strategies other than LPPA; level "
-             "1 − 0.05 / m). Row `own_tree` is the sweep's own final test error (the strategy and its own tree "
+             "family of contrasts against LPPA of one learner (" + family + "; level 1 − 0.05 / m). Row `own_tree` is the sweep's own final test error (the strategy and its own tree "
              "together); the others score every run's collected data by one learner that is the same for all "
              "strategies.", ""]
     for res in results:
@@ -260,7 +280,9 @@ def main(argv: list[str] | None = None) -> int:
             raise InputError(f"--out {args.out} is a file; give a directory")
         os.makedirs(args.out, exist_ok=True)
         log = lambda msg: print(msg, file=sys.stderr, flush=True)
-        results = [analyse(d, learners, args.out, args.reference, log) for d in args.sweeps]
+        if args.family_size is not None:
+            check_family(args.sweeps, args.family_size)
+        results = [analyse(d, learners, args.out, args.reference, log, args.family_size) for d in args.sweeps]
     except InputError as err:
         print(f"data_quality: {err}", file=sys.stderr)
         return 2

@@ -50,6 +50,13 @@ def test_contrasts_pair_by_seed_and_bonferroni_widens():
             wlo, whi = c["bonferroni_" + kind]
             assert wlo < lo < c["mean"] < hi < whi
         assert c["t"][0] < shift < c["t"][1]
+    wider = dq.contrasts(errors, seeds, strategy, ["lppa", "random", "variance"], family_size=5)
+    assert wider["family_size"] == 5 and wider["corrected_level"] == pytest.approx(0.99)
+    for name in ("random", "variance"):
+        c, w = out["contrasts"][name], wider["contrasts"][name]
+        assert w["t"] == c["t"] and w["bonferroni_t"][0] < c["bonferroni_t"][0] < c["bonferroni_t"][1] < w["bonferroni_t"][1]
+    with pytest.raises(ValueError, match="family size 1: a whole number ≥ the 2 contrasts against lppa"):
+        dq.contrasts(errors, seeds, strategy, ["lppa", "random", "variance"], family_size=1)
     assert dq.bootstrap_interval([1.0]) is None and dq.bootstrap_interval([1.0, 1.0]) == (1.0, 1.0)
     assert dq.bootstrap_interval([0.0, 1.0, 2.0, 3.0]) == dq.bootstrap_interval([0.0, 1.0, 2.0, 3.0])
 
@@ -145,6 +152,16 @@ def test_the_command_writes_its_table(tiny_sweep, tmp_path, capsys):
     assert "| knn | variance |" in md and "Bonferroni" in md
     assert res["strategies"] == ["lppa", "variance"]
     assert os.path.isfile(os.path.join(out, "cache", "toy-test_set.npz"))
+    wide = str(tmp_path / "dq5")             # the same sweep as one of a family of 5 contrasts
+    assert cmd.main([tiny_sweep, "--out", wide, "--learners", "knn", "--family-size", "5"]) == 0
+    lr = json.load(open(os.path.join(wide, "table.json")))["results"][0]["learners"]["knn"]
+    assert lr["family_size"] == 5 and lr["corrected_level"] == pytest.approx(0.99)
+    assert lr["contrasts"]["variance"]["t"] == res["learners"]["knn"]["contrasts"]["variance"]["t"]
+    assert "m = 5, given" in open(os.path.join(wide, "table.md")).read()
+    capsys.readouterr()
+    assert cmd.main([tiny_sweep, "--out", wide, "--family-size", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--family-size 0:" in err and "give at least 1" in err
 
 
 def test_bad_input_in_one_line(tmp_path, capsys):

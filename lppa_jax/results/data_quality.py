@@ -163,15 +163,20 @@ def _t_interval(values, level: float) -> tuple[float, float] | None:
 
 
 def contrasts(errors: np.ndarray, run_seed: np.ndarray, run_strategy: np.ndarray, names, reference: str = "lppa",
-              level: float = 0.95) -> dict:
+              level: float = 0.95, family_size: int | None = None) -> dict:
     """Per strategy other than ``reference``: the seed-paired differences of ``errors`` (R,) (strategy −
     reference), their mean, bootstrap and t intervals at ``level`` and Bonferroni-corrected at 1 − (1 − level)
-    / m, m = the number of contrasts (the family: every strategy against ``reference``).  ``names``: the
-    strategy name of each id in ``run_strategy``."""
+    / m, m = ``family_size``, by default the number of contrasts here (the family: every strategy against
+    ``reference``; a larger family, e.g. contrasts of several sweeps reported together, gives its size;
+    ValueError below the contrasts here).  ``names``: the strategy name of each id in ``run_strategy``."""
     names = list(names)
     ref = names.index(reference)
     others = [i for i in sorted(set(np.asarray(run_strategy).tolist())) if i != ref]
     m = max(len(others), 1)
+    if family_size is not None:
+        if int(family_size) != family_size or family_size < m:
+            raise ValueError(f"family size {family_size!r}: a whole number ≥ the {m} contrasts against {reference}")
+        m = int(family_size)
     corrected = 1.0 - (1.0 - level) / m
     by = lambda i: {int(s): float(e) for s, e, k in zip(run_seed, errors, run_strategy) if k == i}
     base = by(ref)
