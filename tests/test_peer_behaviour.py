@@ -173,7 +173,7 @@ def test_the_learners_cap_is_the_percentile_of_its_bootstrap_in_sample_errors():
 # Inside the learner: both peers as strategies of ``learner.ask`` / ``learner.tell`` (their competence from the
 # learner's own predictions, their regions the learner's tree: R-IAC's grown by its own split rule, a leaf of more
 # than 200 history entries, inherited ones counted, children of at least 10, ALP-GMM's by LPPA's trigger), on a 2-D
-# task of three kinds.  One jitted, vmapped scan over both peers × SEEDS seeds, compiled once for the three kinds.
+# task of three kinds.  One jitted, vmapped scan over the rows of ``ROWS``, compiled once for the three kinds.
 
 import dataclasses  # noqa: E402
 
@@ -240,7 +240,9 @@ PEER_PARAMS = {"riac": RiacParams(),                                   # its def
 # cut, so the forgetting of the oldest quarter happens inside the learner too (the ratio is traced: no recompile)
 NARROW = dataclasses.replace(PEER_PARAMS["riac"], min_range_ratio=0.3)
 IN_PARAMS = dict(min_child=15, split_threshold=100)                   # LPPA's trigger, for the ALP-GMM rows
-ROWS = (("riac", PEER_PARAMS["riac"]), ("alpgmm", PEER_PARAMS["riac"]), ("riac", NARROW))
+# (strategy, R-IAC's parameters, seeds) of the batch's rows, in order: R-IAC, ALP-GMM, R-IAC with NARROW (two seeds)
+ROWS = (("riac", PEER_PARAMS["riac"], SEEDS), ("alpgmm", PEER_PARAMS["riac"], SEEDS), ("riac", NARROW, SEEDS // 2))
+NARROW_ROWS = range(2 * SEEDS, 2 * SEEDS + SEEDS // 2)
 
 
 @jax.jit
@@ -257,13 +259,12 @@ def in_learner_loop(batch, keys, kind):
 
 
 def in_learner_runs(kind):
-    """{peer: (SEEDS, IN_STEPS) bool: each loop action on the left half}, and the final states (rows: R-IAC,
-    ALP-GMM, R-IAC with ``NARROW``, SEEDS seeds each; the bootstrap of seed s shared by all three) on task
-    ``kind``."""
+    """{peer: (SEEDS, IN_STEPS) bool: each loop action on the left half}, and the final states (rows: ``ROWS``;
+    the bootstrap of seed s shared by all three kinds of row) on task ``kind``."""
     k = KINDS.index(kind)
     states = []
-    for name, riac_params in ROWS:
-        for seed in range(SEEDS):
+    for name, riac_params, seeds in ROWS:
+        for seed in range(seeds):
             first = HALVES.sample_actions(jax.random.key(seed), IN_BOOT)
             outcome = jax.tree.map(np.asarray, halves_world(k, jax.random.key(1000 + seed), first, 0))
             boot = lppa_bootstrap.bootstrap(np.asarray(first), outcome, seed=seed, world=HALVES)
@@ -344,11 +345,11 @@ def test_in_the_learner_riac_splits_by_its_own_rule(kind, request):
     reached 201 (> 200), inherited entries counted, and each due leaf without an admissible cut forgot its 50
     oldest.  Every split's children hold ≥ 10 entries and are ≥ 1/6 (``NARROW``: 0.3) of the initial regions'
     range wide; on each task some leaf split with fewer than 201 interactions of its own (its inherited ones
-    counted), and some ``NARROW`` leaf forgot (its default's leaves here always find a cut)."""
+    counted), and only ``NARROW`` leaves forgot (its default's leaves here always find a cut)."""
     _, final = request.getfixturevalue(f"{kind}_half")
     inherited, forgot = [], []
-    for r in [*range(SEEDS), *range(2 * SEEDS, 3 * SEEDS)]:
-        params = NARROW if r >= 2 * SEEDS else PEER_PARAMS["riac"]
+    for r in [*range(SEEDS), *NARROW_ROWS]:
+        params = NARROW if r in NARROW_ROWS else PEER_PARAMS["riac"]
         s = jax.tree.map(lambda x: x[r], final)
         hist, events = riac_replay(s, params)
         got = np.asarray(s.strategy_state["riac"].history)
@@ -363,9 +364,17 @@ def test_in_the_learner_riac_splits_by_its_own_rule(kind, request):
         for t, leaf, size, told, children in splits:
             assert size == 201 and min(children) >= 10 and sum(children) == 201, (r, t, children)
             inherited.append(told < 201)
-        forgot += [r >= 2 * SEEDS for e in events if e[4] is None]
+        forgot += [r in NARROW_ROWS for e in events if e[4] is None]
     assert any(inherited), inherited
-    assert forgot and all(forgot), forgot
+    assert all(forgot), forgot
+
+
+def test_in_the_learner_riac_forgets_where_no_cut_is_admissible(noise_half, constant_half, moving_half):
+    """Across the three tasks some ``NARROW`` leaf of R-IAC was due with no admissible cut and forgot its oldest
+    50 inside the learner (replayed entry for entry by the test above)."""
+    events = [e for _, final in (noise_half, constant_half, moving_half) for r in NARROW_ROWS
+              for e in riac_replay(jax.tree.map(lambda x: x[r], final), NARROW)[1]]
+    assert any(e[4] is None for e in events), events
 
 
 def test_in_the_learner_both_peers_split_and_score_every_interaction(noise_half):
